@@ -137,9 +137,11 @@ def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
 @njit(cache=True, error_model="numpy")
 def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_closed, end_vertex,
            vert, v_in, v_out, v_closed, n_mid):
-    """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny)."""
+    """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny,
+    face), ``face`` the segment of a face hit, -1 for a vertex (or no hit)."""
     best = np.inf
     bseg = -1
+    bface = -1
     bnx = 0.0
     bny = 0.0
     # faces
@@ -168,6 +170,7 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
         if tf < best:
             best = tf
             bseg = k
+            bface = k
             bnx, bny = side * lx, side * ly
     # vertices: start and end of every candidate segment
     vv = vx * vx + vy * vy
@@ -212,7 +215,8 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
                 best = tv
                 bnx, bny = cx / cn, cy / cn
                 bseg = _attribute(bnx, bny, v_in[j], v_out[j], normal)
-    return best, bseg, bnx, bny
+                bface = -1
+    return best, bseg, bnx, bny, bface
 
 
 @njit(cache=True, error_model="numpy")
@@ -341,6 +345,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         else:
             c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
         c_normal[i, s, 0], c_normal[i, s, 1] = mx, my
+        cf[i, s, 16] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
 
 
 @njit(cache=True, error_model="numpy")
@@ -705,6 +710,77 @@ def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_
     cf[i, s, 13] = 0.0
     cf[i, s, 14] = 0.0
     cf[i, s, 15] = 0.0
+    cf[i, s, 16] = -1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _half_turn_tan(k, q, tang):
+    """``face_pieces.half_turn_tangent`` of segments ``k`` and ``q``."""
+    cos = tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1]
+    sin = abs(tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0])
+    den = 1.0 + cos
+    return sin / den if den > 0.0 else np.inf
+
+
+@njit(cache=True, error_model="numpy")
+def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_vertex,
+               v_in):
+    """``face_pieces.face_piece_time(*face_rooms(...), ...)`` for the centre ``(px, py)`` on
+    face ``k``, in the contact frame of tangent ``(tx, ty)``."""
+    rx, ry = px - a[k, 0], py - a[k, 1]
+    along = rx * tang[k, 0] + ry * tang[k, 1]
+    signed = -rx * tang[k, 1] + ry * tang[k, 0]
+    height = abs(signed)
+    side = 1.0 if signed >= 0.0 else -1.0
+    room_start = np.inf
+    room_end = np.inf
+    prev = v_in[k]
+    nxt = end_vertex[k]
+    for end in range(2):
+        q = prev if end == 0 else (nxt if nxt < a.shape[0] else -1)
+        gap = along if end == 0 else length[k] - along
+        if q >= 0:
+            # the neighbour leaves the shared vertex along +t_q (end) or -t_q (start); it
+            # bends towards the centre's side (a concave end) where that has t . n_side > 0
+            rise = side * (tang[q, 1] * tang[k, 0] - tang[q, 0] * tang[k, 1])
+            if end == 0:
+                rise = -rise
+            if rise > 0.0:
+                t2 = _half_turn_tan(k, q, tang)
+                gap = -np.inf if t2 == np.inf else gap - height * t2
+        if end == 0:
+            room_start = gap
+        else:
+            room_end = gap
+    c = 1.0 if tx * tang[k, 0] + ty * tang[k, 1] >= 0.0 else -1.0
+    u0 = c * wd0
+    ahead = 1.0 if u0 >= 0.0 else -1.0
+    wf = ahead * c * w0
+    speed = abs(u0)
+    if ahead > 0.0:
+        room_ahead, room_behind = room_end, room_start
+    else:
+        room_ahead, room_behind = room_start, room_end
+    v_max = math.sqrt(speed * speed + psi_t * psi_t * wf * wf)
+    if v_max <= 0.0:
+        return np.inf
+    t_ahead = max(room_ahead, 0.0) / v_max
+    reach = v_max / psi_t if psi_t > 0.0 else np.inf
+    if reach + wf <= room_behind:
+        return t_ahead
+    # face_pieces.reversal_time
+    b = psi_t * psi_t * wf + at * speed
+    g = math.sqrt(max(at * at - psi_t * psi_t, 0.0))
+    if b <= 0.0:
+        t_rev = np.inf
+    elif speed <= 0.0:
+        t_rev = 0.0
+    elif g > 0.0:
+        z = g * (speed / b)
+        t_rev = math.atanh(z) / g if z < 1.0 else np.inf
+    else:
+        t_rev = speed / b
+    return min(t_ahead, t_rev + max(room_behind, 0.0) / v_max)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1030,11 +1106,12 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 seg = -1
                 nx = 0.0
                 ny = 0.0
+                face = -1
                 if dg[gi, gj] - off <= r + travel:
                     query += 1
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
-                    frac, seg, nx, ny = _swept(x[i, 0], x[i, 1], chx, chy, r, 1.0, buf, nc, a,
+                    frac, seg, nx, ny, face = _swept(x[i, 0], x[i, 1], chx, chy, r, 1.0, buf, nc, a,
                                                tang, length, normal, seg_closed, end_vertex,
                                                vert, v_in, v_out, v_closed, n_mid)
                 if frac == np.inf:
@@ -1067,6 +1144,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                            v, x, in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                            c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
                            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
+                cf[i, 0, 16] = face
                 if integ != 0:  # a second feature touched at the same moment: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]
@@ -1151,9 +1229,13 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     break
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
+                hmax = cf[i, 0, 2] / steps_per_contact
+                if cf[i, 0, 16] >= 0.0 and not curved:  # on a face, with no forcing: as long
+                    # as it stays the contact feature
+                    hmax = max(hmax, _face_time(x0x, x0y, int(cf[i, 0, 16]), tx, ty, w0, wd0,
+                                                at, psi_t, a, tang, length, end_vertex, v_in))
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
-                    min(h, cf[i, 0, 2] / steps_per_contact), y0, yd0, w0, wd0, psi, om, at,
-                    psi_t)
+                    min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                 ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
                 query += 1

@@ -80,13 +80,14 @@ class ParticleArrays:
     (vector), the velocity, normal and position at onset ``c_v_in``, ``c_n_in``, ``c_x_in``,
     the pieces ``c_steps``, and the floats of ``CONSTANT_FIELDS`` (the constants of
     :class:`~particle_erosion.contact.model.ContactConstants`, the drag rate and onset time,
-    the accumulated works, the largest and the current overlap) as views ``c_<name>`` of
-    ``cf``.
+    the accumulated works, the largest and the current overlap, and the segment of the face the
+    contact presses on, ``-1`` for a vertex or not yet known: ``contact.face_pieces``) as views
+    ``c_<name>`` of ``cf``.
     """
 
     CONSTANT_FIELDS = ("e_n", "e_t", "t_col", "k_n", "eta_n", "k_t", "eta_t", "psi_n",
                        "omega_n", "psi_t", "drag_rate", "t_onset", "work_n", "work_t",
-                       "max_overlap", "overlap")
+                       "max_overlap", "overlap", "face")
 
     SLOT_ARRAYS = ("c_element", "c_wall", "c_normal", "c_stretch", "c_v_in", "c_n_in",
                    "c_x_in", "c_steps", "cf")

@@ -33,6 +33,11 @@ from pathlib import Path
 import numpy as np
 
 from particle_erosion.config import CaseConfig
+from particle_erosion.contact.face_pieces import (
+    NO_FACE,
+    face_piece_time,
+    face_rooms,
+)
 from particle_erosion.contact.model import HOLD_FACTOR, ContactModel
 from particle_erosion.contact.propagator import (
     normal_exit_time,
@@ -51,7 +56,7 @@ from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.field import Carrier, GridCarrier, carrier_from_config
 from particle_erosion.geometry.case_walls import CaseWalls, build_case_walls
 from particle_erosion.geometry.distance_grid import DistanceGrid
-from particle_erosion.geometry.query import VERTEX, contact_features, swept_contact_time
+from particle_erosion.geometry.query import FACE, VERTEX, contact_features, swept_contact_time
 from particle_erosion.injection import InjectionPlan, plan_injection
 from particle_erosion.particles import ACTIVE, ERROR, EXITED, K_SLOTS, PENDING, ParticleArrays
 from particle_erosion.restitution import parse_restitution
@@ -540,12 +545,14 @@ class Simulation:
         near = self.grid.lower_bound(x0) <= p.radius[idx] + travel
         frac = np.full(idx.size, np.inf)
         seg = np.full(idx.size, -1, dtype=np.int64)
+        face = np.full(idx.size, NO_FACE, dtype=np.int64)
         normal = np.zeros((idx.size, 2))
         if np.any(near):
             sw = swept_contact_time(x0[near], chord[near], p.radius[idx[near]],
                                     self.walls.collision, 1.0)
             frac[near] = sw.t
             seg[near] = sw.segment
+            face[near] = np.where(sw.kind == FACE, sw.segment, NO_FACE)
             normal[near] = np.nan_to_num(sw.normal)
         hit = np.isfinite(frac)
         # no contact: whole remaining time in flight
@@ -573,7 +580,8 @@ class Simulation:
                              t_hit)
         p.v[ih] = uh + (v0[hit] - uh) * np.exp(-rr * t_hit)[:, None] + g * reach_hit[:, None]
         self.remaining[ih] -= t_hit
-        self._start_contact(ih, seg[hit], normal[hit], rr, hold=self._hold_speed(ih, rr, uh))
+        self._start_contact(ih, seg[hit], normal[hit], rr, hold=self._hold_speed(ih, rr, uh),
+                            face=face[hit])
         if self.integrator != "exact":
             self._open_simultaneous(ih)
 
@@ -644,10 +652,12 @@ class Simulation:
 
     def _start_contact(self, idx: np.ndarray, seg: np.ndarray, normal: np.ndarray,
                        rate: np.ndarray, slot: int = 0, from_speed: bool = False,
-                       hold: np.ndarray | None = None) -> None:
+                       hold: np.ndarray | None = None, face: np.ndarray | None = None
+                       ) -> None:
         """Open contact ``slot`` of particles ``idx`` on collision segments ``seg`` with
         ``normal``, at the current position, velocity and time (constants: see
-        :meth:`_set_constants`)."""
+        :meth:`_set_constants`); ``face``: the segment of a face hit (``NO_FACE`` for a vertex
+        or not known, the default)."""
         p = self.p
         v = p.v[idx]
         self._set_constants(idx, slot, v, normal, from_speed, hold)
@@ -668,6 +678,7 @@ class Simulation:
         p.c_work_n[idx, s] = 0.0
         p.c_work_t[idx, s] = 0.0
         p.c_max_overlap[idx, s] = 0.0
+        p.c_face[idx, s] = NO_FACE if face is None else face
 
     # -- contact ---------------------------------------------------------------------------------
     def _contact_piece(self, idx: np.ndarray) -> None:
@@ -721,6 +732,28 @@ class Simulation:
         w, _ = tangential_propagate(tau, q["w0"], q["wd0"], q["a"], q["psi_t"])
         return -(y - q["y0"])[:, None] * q["n"] + (w - q["w0"])[:, None] * q["t"]
 
+    def _piece_limit(self, idx: np.ndarray, q: dict[str, np.ndarray]) -> np.ndarray:
+        """Longest single-contact piece: ``t_col / steps_per_contact``, or longer on a face
+        while it stays the contact feature (``contact.face_pieces``)."""
+        p = self.p
+        limit = p.c_t_col[idx, 0] / self.steps_per_contact
+        face = p.c_face[idx, 0].astype(np.int64)
+        # the gas's and gravity's impulse is first order in the piece: not on longer pieces
+        forced = np.any(p.u_gas[idx] != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
+        on = (face != NO_FACE) & ~forced
+        if np.any(on):
+            walls = self.walls.collision
+            f = face[on]
+            # the contact frame's tangent along the face's (+-1), then the motion's direction
+            c = np.sign(np.sum(q["t"][on] * walls.tangent[f], axis=1))
+            u0 = c * q["wd0"][on]
+            ahead = np.where(u0 >= 0.0, 1.0, -1.0)
+            room_ahead, room_behind = face_rooms(p.x[idx[on]], f, ahead, walls)
+            limit[on] = np.maximum(limit[on], face_piece_time(
+                room_ahead, room_behind, ahead * c * q["w0"][on], np.abs(u0), q["a"][on],
+                q["psi_t"][on]))
+        return limit
+
     def _single_piece(self, idx: np.ndarray) -> None:
         """A piece of particles with one contact: exact, the normal frozen over at most
         ``t_col / steps_per_contact``; cut short where the surface touches a second feature
@@ -737,8 +770,7 @@ class Simulation:
         q["om"] = np.sqrt(q["w2"])
         radius = p.radius[idx]
         x0 = p.x[idx].copy()
-        res = self._single_eval(q, np.minimum(self.remaining[idx], p.c_t_col[idx, 0]
-                                              / self.steps_per_contact))
+        res = self._single_eval(q, np.minimum(self.remaining[idx], self._piece_limit(idx, q)))
         feats = contact_features(x0 + res["dx"], radius, self.walls.collision)
         cls = _classify(x0, radius, feats, p.c_normal[idx][:, :1], np.ones((idx.size, 1), bool))
         touch, tau = _first_touch(q, x0, radius, feats, cls, res["h"], self._single_dx)
@@ -1082,6 +1114,8 @@ class Simulation:
                                           st * (mag / np.where(smag > 0.0, smag, 1.0))[:, None],
                                           0.0)
             p.c_normal[ik, s] = n_new
+            p.c_face[ik, s] = np.where(feats.kind[first] == VERTEX, NO_FACE,
+                                       feats.segment[first])
         return lost
 
     def _end_slots(self, idx: np.ndarray, ended: np.ndarray) -> None:
