@@ -23,6 +23,8 @@ from numba import njit
 
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.geometry.walls import WallSet
+from particle_erosion.kernels_flight import BLOCK as FLIGHT_BLOCK
+from particle_erosion.kernels_flight import flight_far
 
 EVENT_FIELDS = 19
 """Floats per recorded event: particle, element, wall, t_onset, t_end, x_in (2), v_in (2),
@@ -187,6 +189,9 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
             disc = bq * bq - vv * cc
             if not (cc >= 0.0 and bq < 0.0 and disc > 0.0):
                 continue
+            tv = cc / (-bq + math.sqrt(disc))
+            if tv > h or tv >= best:
+                continue
             ok = True
             for s in (v_in[j], v_out[j]):
                 if s >= 0:
@@ -202,9 +207,6 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
                     if dist0 < r:
                         ok = False
             if not ok:
-                continue
-            tv = cc / (-bq + math.sqrt(disc))
-            if tv > h:
                 continue
             cx, cy = px + vx * tv, py + vy * tv
             if v_closed[j] == 1 and cx * n_mid[j, 0] + cy * n_mid[j, 1] < 0.0:
@@ -1542,6 +1544,20 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     n_err = st_i[5]
     stop = STOP_STEPS
     done = 0
+    fast_flight = rho_f == 0.0 or drag_law <= 1
+    poly_box = np.empty((max(poly_start.size - 1, 0), 4))  # x and y ranges of each polygon
+    for w in range(poly_start.size - 1):
+        lo, hi = poly_start[w], poly_start[w + 1]
+        poly_box[w, 0], poly_box[w, 1] = np.inf, -np.inf
+        poly_box[w, 2], poly_box[w, 3] = np.inf, -np.inf
+        for k in range(lo, hi):
+            poly_box[w, 0] = min(poly_box[w, 0], poly_pts[k, 0])
+            poly_box[w, 1] = max(poly_box[w, 1], poly_pts[k, 0])
+            poly_box[w, 2] = min(poly_box[w, 2], poly_pts[k, 1])
+            poly_box[w, 3] = max(poly_box[w, 3], poly_pts[k, 1])
+    cols = np.empty((16, FLIGHT_BLOCK))
+    budget = np.full(x.shape[0], -np.inf)  # flight_far's clearances, valid within this call
+    slow = np.empty(active.size, dtype=np.int64)
     # the particles in the domain, the fastest of them and how many still move: found once
     # here, then by the pass that ends each step
     m = 0
@@ -1588,8 +1604,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             stop = STOP_PYTHON
             break
         st_f[1] = dt
-        for q in range(n_act):
-            remaining[active[q]] = dt
+        n_old = n_act  # those before are here for the whole step
+        if gas_grid or not fast_flight:
+            for q in range(n_act):
+                remaining[active[q]] = dt
+            n_old = 0
         for j in range(nxt, i1):
             status[j] = 1
             x[j, 0], x[j, 1] = plan_pos[j, 0], plan_pos[j, 1]
@@ -1614,8 +1633,16 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 m += 1
             n_act = m
         p_steps += n_act
-        # every particle in the domain has time left (dt > 0; a parcel due before t1)
-        got = advance(active[:n_act], t1, remaining, x, v, diam, mass, rho_p, status,
+        # every particle in the domain has time left (dt > 0; a parcel due before t1): those
+        # far from every wall fly in one vectorised pass, the others take ``advance``
+        n_slow = n_act
+        if fast_flight:
+            n_slow = flight_far(active, n_act, n_old, dt, x, v, remaining, in_contact, diam,
+                                drag_k, gas_u, gas_uniform, grav, rho_f, drag_law, dg, dg_lower,
+                                dg_spacing, budget, cols, slow)
+        else:
+            slow[:n_act] = active[:n_act]
+        got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
                       in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                       c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
                       rho_f, mu,
@@ -1654,8 +1681,10 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                         span = hi - lo
                         if pos < lo:
                             x[i, axis] += span * math.ceil((lo - pos) / span)
+                            budget[i] = -np.inf
                         elif pos > hi:
                             x[i, axis] -= span * math.ceil((pos - hi) / span)
+                            budget[i] = -np.inf
                         continue
                     if pos < lo:
                         kind, bound, side = sides[2 * axis], lo, 2 * axis
@@ -1665,6 +1694,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                         continue
                     if kind == SIDE_SYMMETRY:
                         x[i, axis] = 2.0 * bound - x[i, axis]
+                        budget[i] = -np.inf
                         v[i, axis] = -v[i, axis]
                     elif kind == SIDE_INLET or kind == SIDE_OUTLET:
                         status[i] = 2
@@ -1701,11 +1731,14 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 fy = (x[i, 1] - dg_lower[1]) / dg_spacing
                 gi = min(max(int(np.rint(fx)), 0), dg.shape[0] - 1)
                 gj = min(max(int(np.rint(fy)), 0), dg.shape[1] - 1)
-                off = np.hypot(x[i, 0] - (dg_lower[0] + gi * dg_spacing),
-                               x[i, 1] - (dg_lower[1] + gj * dg_spacing))
+                ox = x[i, 0] - (dg_lower[0] + gi * dg_spacing)
+                oy = x[i, 1] - (dg_lower[1] + gj * dg_spacing)
                 bad = False
-                if dg[gi, gj] - off < 0.5 * diam[i]:
+                if dg[gi, gj] - math.sqrt(ox * ox + oy * oy) < 0.5 * diam[i]:
                     for w in range(poly_start.size - 1):
+                        if not (poly_box[w, 0] <= x[i, 0] <= poly_box[w, 1]
+                                and poly_box[w, 2] <= x[i, 1] <= poly_box[w, 3]):
+                            continue
                         if _inside_polygon(x[i, 0], x[i, 1], poly_pts, poly_start[w],
                                            poly_start[w + 1]):
                             bad = True
