@@ -1,5 +1,5 @@
-"""The vectorised flight of the Numba path (``kernels_flight``): its polynomial functions against
-NumPy, and its flights against the closed form of the NumPy reference."""
+"""The vectorised flight of the Numba path (``kernels_numba``, hot slots): its polynomials
+against NumPy, and its flights against the closed form of the NumPy reference."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("numba")
 
-from particle_erosion import kernels_flight as kf  # noqa: E402
+from particle_erosion import kernels_numba as kf  # noqa: E402
 from particle_erosion.simulation import phi2  # noqa: E402
 
 ULP = np.finfo(float).eps
@@ -61,59 +61,91 @@ def _flight_reference(x0, v0, u, k0, k1, h, g, law):
     return x1, v1
 
 
-@pytest.mark.parametrize("law", [0, 1])
-@pytest.mark.parametrize("uniform", [True, False])
-def test_flight_far_against_the_closed_form(law, uniform):
-    rng = np.random.default_rng(3)
-    n = 700  # a few blocks
-    x = rng.uniform(-1e-3, 1e-3, (n, 2))
-    v = np.column_stack([rng.uniform(-80, 80, n), rng.uniform(-80, 80, n)])
+def _hot_slots(n, rng, law_rh_large=0):
+    """Hot slots of random particles (SI), in the layout of ``kernels_numba.run_steps``."""
+    c = np.zeros((kf.HOT_ROWS, n))
+    c[kf.PX], c[kf.PY] = rng.uniform(-1e-3, 1e-3, (2, n))
+    c[kf.VX], c[kf.VY] = rng.uniform(-80, 80, (2, n))
     d = rng.uniform(10e-6, 60e-6, n)
-    k0, k1 = 1.225 * d / 1.81e-5, 18 * 1.81e-5 / (2650 * d * d)
-    drag_k = np.column_stack([k0, k1])
-    gas_u = np.array([[3.0, -1.0]]) if uniform else rng.uniform(-5, 5, (n, 2))
-    grav = np.array([0.0, -9.81])
-    dt = 2e-7
-    remaining = np.full(n, dt)
-    n_old = 600
-    remaining[n_old:] = rng.uniform(0.0, dt, n - n_old)  # injected within the step
-    in_contact = rng.random(n) < 0.05
-    # distance grid: walls far away, except a band at y > 0.8 mm
-    lower = np.array([-1.2e-3, -1.2e-3])
-    sp = 1e-5
-    gx = lower[0] + sp * np.arange(241)
-    gy = lower[1] + sp * np.arange(241)
-    dg = np.broadcast_to(np.maximum(0.8e-3 + 3e-5 - gy, 0.0)[None, :], (gx.size, gy.size)).copy()
-    budget = np.full(n, -np.inf)
-    budget[:50] = 1.0  # carried over: far whatever the grid says
-    active = np.arange(n, dtype=np.int64)[::-1].copy()
-    cols = np.empty((16, kf.BLOCK))
-    slow = np.empty(n, dtype=np.int64)
-    x0, v0 = x.copy(), v.copy()
-    h_of = np.where(np.isin(np.arange(n), active[:n_old]), dt, remaining)
-    n_slow = kf.flight_far(active, n, n_old, dt, x, v, remaining, in_contact, d, drag_k, gas_u,
-                           uniform, grav, 1.225, law, dg, lower, sp, budget, cols, slow)
-    slow = slow[:n_slow]
-    # order kept, every particle in contact is slow, slow ones keep their state and time
-    order = {i: k for k, i in enumerate(active)}
-    assert np.all(np.diff([order[i] for i in slow]) > 0)
-    assert set(np.flatnonzero(in_contact)) <= set(slow)
-    np.testing.assert_array_equal(x[slow], x0[slow])
-    np.testing.assert_array_equal(remaining[slow], h_of[slow])
-    assert np.all(np.isneginf(budget[slow]))
-    far = np.setdiff1d(np.arange(n), slow)
-    assert far.size > n // 2 and n_slow > 40
-    u = gas_u[np.zeros(n, int)] if uniform else gas_u
-    x1, v1 = _flight_reference(x0, v0, u, k0, k1, h_of, grav, law)
-    np.testing.assert_allclose(x[far], x1[far], rtol=0, atol=1e-13 * 1e-3)
-    np.testing.assert_allclose(v[far], v1[far], rtol=1e-13, atol=1e-12)
-    assert np.all(remaining[far] == 0.0)
-    # the carried clearance shrinks by the travel; the grid's covers the travel
+    c[kf.K0], c[kf.K1] = 1.225 * d / 1.81e-5, 18 * 1.81e-5 / (2650 * d * d)
+    c[kf.UX], c[kf.UY] = rng.uniform(-5, 5, (2, n))
+    c[kf.H] = rng.uniform(0.0, 2e-7, n)
+    c[kf.BUD] = rng.choice([-np.inf, 1e-6, 1.0], n)
+    c[kf.CON] = (rng.random(n) < 0.1).astype(float)
+    return c, d
+
+
+@pytest.mark.parametrize("law", [0, 1])
+def test_flight_hot_against_the_closed_form(law):
+    rng = np.random.default_rng(3)
+    n = 701
+    c, _ = _hot_slots(n, rng)
+    c[kf.H, :20] = 1.0  # drag exponents beyond the polynomials' range
+    before = c.copy()
+    grav = (0.0, -9.81)
+    kf.flight_hot(c, n, grav[0], grav[1], law, 1.225)
+    x0 = before[[kf.PX, kf.PY]].T
+    v0 = before[[kf.VX, kf.VY]].T
+    u = before[[kf.UX, kf.UY]].T
+    x1, v1 = _flight_reference(x0, v0, u, before[kf.K0], before[kf.K1], before[kf.H],
+                               np.array(grav), law)
     travel = np.hypot(*(x1 - x0).T)
-    np.testing.assert_allclose(budget[far[far < 50]], 1.0 - travel[far[far < 50]], rtol=1e-12)
-    assert np.all(budget[far] >= 0.0)
-    # a slow particle not in contact really is within reach of the wall band (or carried
-    # nothing and was near): its grid clearance does not cover its travel
-    free = np.setdiff1d(slow, np.flatnonzero(in_contact))
-    gap = 0.8e-3 - x0[free, 1] - 0.5 * d[free]
-    assert np.all(gap < travel[free] + 2 * sp)
+    verdict = c[kf.FAR]
+    flown = verdict == kf.FLOWN
+    slow = verdict == kf.SLOW
+    refresh = verdict == kf.REFRESH
+    assert flown.sum() > 100 and slow.sum() > 40 and refresh.sum() > 100
+    # the verdicts: in contact or a large exponent -> scalar path; else the clearance decides
+    assert np.all(slow[:20]) and np.all(slow[before[kf.CON] == 1.0])
+    able = ~slow
+    np.testing.assert_array_equal(flown[able], (travel < before[kf.BUD])[able])
+    # flown slots take the closed form, the others keep their state and get it in OX..TRAVEL
+    np.testing.assert_allclose(c[[kf.PX, kf.PY]].T[flown], x1[flown], rtol=0, atol=1e-16)
+    np.testing.assert_allclose(c[[kf.VX, kf.VY]].T[flown], v1[flown], rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(c[kf.BUD, flown], before[kf.BUD, flown] - travel[flown],
+                               rtol=1e-12, atol=1e-18)
+    for row in (kf.PX, kf.PY, kf.VX, kf.VY, kf.BUD):
+        np.testing.assert_array_equal(c[row, ~flown], before[row, ~flown])
+    np.testing.assert_allclose(c[[kf.OX, kf.OY]].T[refresh], x1[refresh], rtol=0, atol=1e-16)
+    np.testing.assert_allclose(c[kf.TRAVEL, refresh], travel[refresh], rtol=1e-12, atol=1e-18)
+
+
+def test_clearance_is_the_distance_grid_bound_less_the_radius():
+    from particle_erosion.geometry.distance_grid import DistanceGrid
+    from particle_erosion.geometry.walls import Wall, WallSet
+
+    walls = WallSet([Wall("plate", np.array([[-1e-3, 0.0], [1e-3, 0.2e-3]]), False)])
+    grid = DistanceGrid(walls, (-1.5e-3, -1.5e-3), (1.5e-3, 1.5e-3), 1e-5)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(-1.4e-3, 1.4e-3, (300, 2))
+    got = np.array([kf.clearance(px, py, 2e-5, grid.distance, grid.lower, grid.spacing)
+                    for px, py in pts])
+    np.testing.assert_allclose(got, grid.lower_bound(pts) - 2e-5, rtol=0, atol=1e-18)
+    # and it is a lower bound of the true gap
+    a, b = np.array([-1e-3, 0.0]), np.array([1e-3, 0.2e-3])
+    t = np.clip((pts - a) @ (b - a) / np.sum((b - a) ** 2), 0.0, 1.0)
+    d = np.hypot(*(pts - (a + t[:, None] * (b - a))).T)
+    assert np.all(got <= d - 2e-5 + 1e-12)
+
+
+def test_sides_scan_flags_the_slots_outside_or_not_finite():
+    rng = np.random.default_rng(8)
+    n = 300
+    c, _ = _hot_slots(n, rng)
+    c[kf.CON, :15] = 0.0
+    c[kf.PX, :10] = 2e-3  # outside the box
+    c[kf.VY, 10:15] = np.nan
+    c[kf.CON, 15:20] = kf.DEAD
+    c[kf.CON, 20:25] = 1.0
+    c[kf.PX, 20:25] = -2e-3  # outside but in contact: sides do not apply
+    stall2 = 10.0**2
+    s2, moving = kf.sides_scan(c, n, -1.5e-3, 1.5e-3, -1.5e-3, 1.5e-3, stall2)
+    flag = c[kf.TRAVEL] == 1.0
+    assert np.all(flag[:15]) and not np.any(flag[15:])
+    w2 = c[kf.VX] ** 2 + c[kf.VY] ** 2
+    counted = np.ones(n, bool)
+    counted[:20] = False
+    np.testing.assert_allclose(c[kf.OX, counted], w2[counted], rtol=1e-15)  # FMA
+    assert np.all(c[kf.OX, ~counted] == -1.0)
+    assert s2 == np.max(c[kf.OX, counted])
+    assert moving == np.count_nonzero(w2[counted] >= stall2)

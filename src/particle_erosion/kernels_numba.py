@@ -19,12 +19,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.geometry.walls import WallSet
-from particle_erosion.kernels_flight import BLOCK as FLIGHT_BLOCK
-from particle_erosion.kernels_flight import flight_far
 
 EVENT_FIELDS = 19
 """Floats per recorded event: particle, element, wall, t_onset, t_end, x_in (2), v_in (2),
@@ -1417,6 +1417,264 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     return n_ev
 
 
+# -- hot slots: the vectorised flight of particles far from every wall ---------------------
+# Most particle-steps of a dilute run are a free flight under drag, far from any wall: the
+# closed-form flight of ``Simulation._flight`` (exponential relaxation to the gas velocity at a
+# drag rate frozen over the step, plus gravity) with a clearance showing that no wall is within
+# reach. :func:`run_steps` keeps the state of the particles in the domain in *hot
+# slots*: contiguous rows (:data:`HOT_ROWS`) of positions, velocities, drag factors, gas
+# velocity, time to fly and carried clearance, one column per particle, in no particular order.
+# Each step :func:`flight_hot` flies every slot at once:
+#
+# - LLVM vectorises that loop only without calls into libm, so ``Re^0.687``, ``expm1`` and
+#   ``phi2`` are evaluated by polynomials (:func:`exp_poly`, :func:`log_poly`,
+#   :func:`expm1_neg`, :func:`phi2_series`), accurate to a few units in the last place over the
+#   ranges used (``tests/test_kernels_flight.py``);
+# - a slot takes its result where its carried clearance covers the travel: the distance-grid
+#   bound where it was last read (:func:`clearance`), less the travel since, a valid lower bound
+#   on the gap to every wall as the surface moves at most its travel;
+# - where the clearance ran out, ``run_steps`` reads the grid again; a slot still within reach
+#   of a wall, in contact, or with a drag exponent beyond :data:`MAX_DRAG_EXPONENT` goes to the
+#   scalar path (``kernels_numba.advance``, with libm) through the particle arrays.
+#
+# The results agree with the scalar path to round-off, and so with the NumPy reference
+# (``tests/test_backends.py``).
+
+MAX_DRAG_EXPONENT = 0.5
+"""Largest ``rate h`` the polynomial ``expm1`` and ``phi2`` cover here (a step is at most a
+fifth of the drag time, ``run.drag_time_fraction``, so flights stay well below it)."""
+
+LN2_HI = 6.93147180369123816490e-01
+LN2_LO = 1.90821492927058770002e-10
+"""``ln 2`` split so that ``k * LN2_HI`` is exact for the exponents used (fdlibm)."""
+INV_LN2 = 1.4426950408889634
+SQRT2 = 1.4142135623730951
+LN2 = 0.6931471805599453
+EXP_MIN = -700.0
+"""Below this the argument of :func:`exp_poly` is clamped (``e^-700`` ~ 1e-304)."""
+
+SN_EXPONENT = 0.687
+SN_COEFFICIENT = 0.15
+SN_RE_LIMIT = 1000.0
+"""Schiller-Naumann ``f = 1 + 0.15 Re^0.687`` below ``Re = 1000``, ``0.44 Re / 24`` above
+(``gas.drag``)."""
+
+
+@intrinsic
+def _as_int(typingctx, x):
+    """The bits of a float64 as an int64."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def _as_float(typingctx, x):
+    """An int64's bits as a float64."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def exp_poly(x):
+    """``e^x`` for ``EXP_MIN <= x <= 700``: ``2^k e^r`` with ``|r| <= ln 2 / 2`` and the
+    Taylor series of ``e^r`` to degree 13 (remainder below 1e-17)."""
+    x = max(x, EXP_MIN)
+    k = math.floor(x * INV_LN2 + 0.5)
+    r = (x - k * LN2_HI) - k * LN2_LO
+    p = 1.0 / 6227020800.0
+    p = p * r + 1.0 / 479001600.0
+    p = p * r + 1.0 / 39916800.0
+    p = p * r + 1.0 / 3628800.0
+    p = p * r + 1.0 / 362880.0
+    p = p * r + 1.0 / 40320.0
+    p = p * r + 1.0 / 5040.0
+    p = p * r + 1.0 / 720.0
+    p = p * r + 1.0 / 120.0
+    p = p * r + 1.0 / 24.0
+    p = p * r + 1.0 / 6.0
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    return p * _as_float((np.int64(k) + 1023) << 52)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def log_poly(x):
+    """``ln x`` for finite ``x > 0`` (normal numbers): ``x = 2^e m``, ``m`` in ``[1/sqrt 2,
+    sqrt 2)``, and ``ln m = 2 atanh(s)``, ``s = (m - 1) / (m + 1)``, by its series to
+    ``s^23`` (``|s| <= 0.172``: remainder below 1e-18)."""
+    b = _as_int(x)
+    e = ((b >> 52) & 0x7FF) - 1023
+    m = _as_float((b & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)
+    big = m > SQRT2
+    m = m * 0.5 if big else m
+    e = e + 1 if big else e
+    s = (m - 1.0) / (m + 1.0)
+    z = s * s
+    p = 1.0 / 23.0
+    p = p * z + 1.0 / 21.0
+    p = p * z + 1.0 / 19.0
+    p = p * z + 1.0 / 17.0
+    p = p * z + 1.0 / 15.0
+    p = p * z + 1.0 / 13.0
+    p = p * z + 1.0 / 11.0
+    p = p * z + 1.0 / 9.0
+    p = p * z + 1.0 / 7.0
+    p = p * z + 1.0 / 5.0
+    p = p * z + 1.0 / 3.0
+    p = p * z + 1.0
+    return 2.0 * s * p + e * LN2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def expm1_neg(x):
+    """``e^-x - 1`` for ``0 <= x <= MAX_DRAG_EXPONENT``: Taylor series to degree 17 (remainder
+    below 1e-20 relative)."""
+    p = -1.0 / 355687428096000.0
+    p = p * x + 1.0 / 20922789888000.0
+    p = p * x - 1.0 / 1307674368000.0
+    p = p * x + 1.0 / 87178291200.0
+    p = p * x - 1.0 / 6227020800.0
+    p = p * x + 1.0 / 479001600.0
+    p = p * x - 1.0 / 39916800.0
+    p = p * x + 1.0 / 3628800.0
+    p = p * x - 1.0 / 362880.0
+    p = p * x + 1.0 / 40320.0
+    p = p * x - 1.0 / 5040.0
+    p = p * x + 1.0 / 720.0
+    p = p * x - 1.0 / 120.0
+    p = p * x + 1.0 / 24.0
+    p = p * x - 1.0 / 6.0
+    p = p * x + 0.5
+    p = p * x - 1.0
+    return p * x
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def phi2_series(x):
+    """``(x - 1 + e^-x) / x^2`` (``simulation.phi2``) for ``0 <= x <= MAX_DRAG_EXPONENT``:
+    ``sum (-x)^k / (k + 2)!`` to degree 15 (remainder below 1e-20 relative)."""
+    p = -1.0 / 355687428096000.0
+    p = p * x + 1.0 / 20922789888000.0
+    p = p * x - 1.0 / 1307674368000.0
+    p = p * x + 1.0 / 87178291200.0
+    p = p * x - 1.0 / 6227020800.0
+    p = p * x + 1.0 / 479001600.0
+    p = p * x - 1.0 / 39916800.0
+    p = p * x + 1.0 / 3628800.0
+    p = p * x - 1.0 / 362880.0
+    p = p * x + 1.0 / 40320.0
+    p = p * x - 1.0 / 5040.0
+    p = p * x + 1.0 / 720.0
+    p = p * x - 1.0 / 120.0
+    p = p * x + 1.0 / 24.0
+    p = p * x - 1.0 / 6.0
+    return p * x + 0.5
+
+
+# rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous)
+(PX, PY, VX, VY, K0, K1, UX, UY, H, BUD, CON, OX, OY, OVX, OVY, TRAVEL, FAR) = range(17)
+HOT_ROWS = 17
+"""Rows of the hot state: position, velocity, drag factors (``Re`` per slip speed, Stokes
+rate), gas velocity, time to fly this step, carried clearance, in contact (1.0), and the
+flight's results (end position and velocity, travel, verdict)."""
+
+DEAD = 2.0
+"""Row ``CON`` of a slot whose particle left the domain or was flagged within the step (the
+slot is dropped at the step's end)."""
+
+FLOWN, REFRESH, SLOW = 1.0, 0.0, -1.0
+"""Verdicts of :func:`flight_hot` (row ``FAR``): flown (result taken); the carried clearance
+does not cover the travel (the grid is to be read again); left to the scalar path (in contact,
+or the drag exponent beyond :data:`MAX_DRAG_EXPONENT`)."""
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def flight_hot(c, nb, gvx, gvy, drag_law, rho_f):
+    """The closed-form flight of the hot slots ``0..nb-1`` (no branches, no calls: LLVM
+    vectorises it). Where the carried clearance ``BUD`` covers the travel, the slot takes the
+    result at once (``FAR = FLOWN``, clearance less the travel); the others keep their state
+    (``FAR = REFRESH`` or ``SLOW``) with the result in ``OX..TRAVEL``."""
+    drag = rho_f > 0.0
+    for q in range(nb):
+        px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
+        ux, uy, hq = c[UX, q], c[UY, q], c[H, q]
+        sx, sy = ux - vx, uy - vy
+        re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
+        low = 1.0 + SN_COEFFICIENT * exp_poly(SN_EXPONENT * log_poly(max(re, 1e-300)))
+        f = low if re < SN_RE_LIMIT else (0.44 / 24.0) * re
+        f = 1.0 if drag_law == 0 else f
+        rate = f * c[K1, q] if drag else 0.0
+        rh = rate * hq
+        em = expm1_neg(rh)
+        reach = -em / rate if rate > 0.0 else hq
+        dec = 1.0 + em
+        p2 = hq * hq * phi2_series(rh)
+        dx = ux * hq + (vx - ux) * reach + gvx * p2
+        dy = uy * hq + (vy - uy) * reach + gvy * p2
+        ox, oy = px + dx, py + dy
+        ovx = ux + (vx - ux) * dec + gvx * reach
+        ovy = uy + (vy - uy) * dec + gvy * reach
+        travel = math.sqrt(dx * dx + dy * dy)
+        bud = c[BUD, q]
+        able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
+        far = able & (travel < bud)
+        c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
+        c[PX, q] = ox if far else px
+        c[PY, q] = oy if far else py
+        c[VX, q] = ovx if far else vx
+        c[VY, q] = ovy if far else vy
+        c[BUD, q] = bud - travel if far else bud
+        c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def clearance(px, py, r, dg, dg_lower, dg_spacing):
+    """Lower bound of the gap between a particle's surface and every wall: the distance grid's
+    node value less the offset from the node, less the radius (``DistanceGrid``)."""
+    fx = (px - dg_lower[0]) / dg_spacing
+    fy = (py - dg_lower[1]) / dg_spacing
+    gi = min(max(int(math.floor(fx + 0.5)), 0), dg.shape[0] - 1)
+    gj = min(max(int(math.floor(fy + 0.5)), 0), dg.shape[1] - 1)
+    offx = px - (dg_lower[0] + gi * dg_spacing)
+    offy = py - (dg_lower[1] + gj * dg_spacing)
+    return dg[gi, gj] - math.sqrt(offx * offx + offy * offy) - r
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def sides_scan(c, nb, lo_x, hi_x, lo_y, hi_y, stall2):
+    """Vectorised end-of-step scan of the hot slots ``0..nb-1``: row ``TRAVEL`` <- 1.0 where a
+    live slot needs the scalar sides and finite handling (a free centre outside the domain's
+    box, or a non-finite state), 0.0 otherwise; row ``OX`` <- the squared speed of the other
+    live slots (-1 for the flagged and dead). Returns (largest of those, how many of them move
+    at the stall speed or faster)."""
+    s2 = -1.0
+    moving = 0
+    for q in range(nb):
+        px, py, vx, vy, con = c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[CON, q]
+        live = con != DEAD
+        outside = (px < lo_x) | (px > hi_x) | (py < lo_y) | (py > hi_y)
+        finite = ((px - px) == 0.0) & ((py - py) == 0.0) & ((vx - vx) == 0.0) \
+            & ((vy - vy) == 0.0)
+        flag = live & (((con == 0.0) & outside) | ~finite)
+        w2 = vx * vx + vy * vy
+        counted = live & ~flag
+        w = w2 if counted else -1.0
+        c[OX, q] = w
+        c[TRAVEL, q] = 1.0 if flag else 0.0
+        s2 = max(s2, w)
+        moving += 1 if counted & (w2 >= stall2) else 0
+    return s2, moving
+
+
 # -- whole steps in one call -------------------------------------------------------------------
 STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 """Why :func:`run_steps` returned: its step count done, the run finished, the next step injects
@@ -1545,6 +1803,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     stop = STOP_STEPS
     done = 0
     fast_flight = rho_f == 0.0 or drag_law <= 1
+    gvx, gvy = grav[0], grav[1]
     poly_box = np.empty((max(poly_start.size - 1, 0), 4))  # x and y ranges of each polygon
     for w in range(poly_start.size - 1):
         lo, hi = poly_start[w], poly_start[w + 1]
@@ -1555,27 +1814,25 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             poly_box[w, 1] = max(poly_box[w, 1], poly_pts[k, 0])
             poly_box[w, 2] = min(poly_box[w, 2], poly_pts[k, 1])
             poly_box[w, 3] = max(poly_box[w, 3], poly_pts[k, 1])
-    cols = np.empty((16, FLIGHT_BLOCK))
-    budget = np.full(x.shape[0], -np.inf)  # flight_far's clearances, valid within this call
-    slow = np.empty(active.size, dtype=np.int64)
-    # the particles in the domain, the fastest of them and how many still move: found once
-    # here, then by the pass that ends each step
+    # the hot state: one contiguous slot per particle in the domain (the hot slots above); the
+    # particle arrays (by id) are up to date only for the slots in the scalar path, and for
+    # all at the end of the call
+    cap = active.size
+    hot = np.empty((HOT_ROWS, max(cap, 1)))
+    hid = np.empty(max(cap, 1), dtype=np.int64)
+    slot_of = np.full(x.shape[0], -1, dtype=np.int64)
+    slow = np.empty(max(cap, 1), dtype=np.int64)
+    slow_q = np.empty(max(cap, 1), dtype=np.int64)
+    dead = np.empty(max(cap, 1), dtype=np.int64)
     m = 0
-    s2 = -1.0
-    fast = -1
-    moving = 0
     for q in range(n_act):
         i = active[q]
-        if status[i] == 1:
-            active[m] = i
-            m += 1
-            w2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
-            if w2 > s2:
-                s2 = w2
-                fast = i
-            if w2 >= stall2:
-                moving += 1
-    n_act = m
+        if status[i] != 1:
+            continue
+        _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact)
+        m += 1
+    n_hot = m
+    s2, fvx, fvy, moving = _fastest(hot, n_hot, stall2)
     for k in range(k_max):
         # finished? (Simulation.finished)
         if end_time > 0.0 and time >= end_time:
@@ -1586,14 +1843,14 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             break
         # the time step (Simulation._adapt_dt): the fastest particle by its squared speed,
         # then its speed as NumPy computes it
-        speed = np.hypot(v[fast, 0], v[fast, 1]) if fast >= 0 else 0.0
+        speed = np.hypot(fvx, fvy) if s2 >= 0.0 else 0.0
         if nxt < n:
             speed = max(speed, inj_speed)
         dt = _choose_dt(max(max(speed, dtp[3]), stall), dtp)
         t0 = time
         t1 = t0 + dt
         i1 = np.searchsorted(plan_time, t1)
-        if k > 0 and ev.shape[0] - n_ev < 4 * (n_act + max(i1 - nxt, 0)) + 64:
+        if k > 0 and ev.shape[0] - n_ev < 4 * (n_hot + max(i1 - nxt, 0)) + 64:
             stop = STOP_BUFFER
             break
         clear = True
@@ -1604,44 +1861,63 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             stop = STOP_PYTHON
             break
         st_f[1] = dt
-        n_old = n_act  # those before are here for the whole step
-        if gas_grid or not fast_flight:
-            for q in range(n_act):
-                remaining[active[q]] = dt
-            n_old = 0
+        for q in range(n_hot):
+            hot[H, q] = dt
         for j in range(nxt, i1):
             status[j] = 1
             x[j, 0], x[j, 1] = plan_pos[j, 0], plan_pos[j, 1]
             v[j, 0], v[j, 1] = plan_vel[j, 0], plan_vel[j, 1]
             t_inject[j] = plan_time[j]
             remaining[j] = t1 - max(plan_time[j], t0)
-            active[n_act] = j
-            n_act += 1
+            _load_slot(hot, hid, slot_of, n_hot, j, x, v, drag_k, gas_u, gas_uniform,
+                       in_contact)
+            hot[H, n_hot] = remaining[j]
+            n_hot += 1
         nxt = max(nxt, i1)
         if gas_grid:  # the gas at each particle, frozen over the step
-            m = 0
-            for q in range(n_act):
-                i = active[q]
-                gas_u[i, 0], gas_u[i, 1], eps_f[i] = sample_grid(x[i, 0], x[i, 1], gp, gu, gv,
-                                                                 ge)
+            n_dead = 0
+            for q in range(n_hot):
+                i = hid[q]
+                gas_u[i, 0], gas_u[i, 1], eps_f[i] = sample_grid(hot[PX, q], hot[PY, q], gp, gu,
+                                                                 gv, ge)
+                hot[UX, q], hot[UY, q] = gas_u[i, 0], gas_u[i, 1]
                 if not (math.isfinite(gas_u[i, 0]) and math.isfinite(gas_u[i, 1])
                         and math.isfinite(eps_f[i])):
+                    _store_slot(hot, q, i, x, v)
                     n_err = _flag(i, ERR_GAS, status, in_contact, c_slots, remaining, err,
                                   n_err)
-                    continue
-                active[m] = i
-                m += 1
-            n_act = m
-        p_steps += n_act
+                    dead[n_dead] = q
+                    n_dead += 1
+            n_hot = _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead)
+        p_steps += n_hot
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
-        # far from every wall fly in one vectorised pass, the others take ``advance``
-        n_slow = n_act
+        # whose clearance covers the flight fly in one vectorised pass; where it does not, the
+        # distance grid is read again; the others (near a wall, in contact) take ``advance``
         if fast_flight:
-            n_slow = flight_far(active, n_act, n_old, dt, x, v, remaining, in_contact, diam,
-                                drag_k, gas_u, gas_uniform, grav, rho_f, drag_law, dg, dg_lower,
-                                dg_spacing, budget, cols, slow)
+            flight_hot(hot, n_hot, gvx, gvy, drag_law, rho_f)
         else:
-            slow[:n_act] = active[:n_act]
+            hot[FAR, :n_hot] = SLOW
+        n_slow = 0
+        for q in range(n_hot):
+            verdict = hot[FAR, q]
+            if verdict == FLOWN:
+                continue
+            i = hid[q]
+            if verdict == REFRESH:
+                room = clearance(hot[PX, q], hot[PY, q], 0.5 * diam[i], dg, dg_lower,
+                                 dg_spacing)
+                if hot[TRAVEL, q] < room:
+                    hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
+                    hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
+                    hot[BUD, q] = room - hot[TRAVEL, q]
+                    hot[FAR, q] = FLOWN
+                    continue
+            _store_slot(hot, q, i, x, v)
+            remaining[i] = hot[H, q]
+            hot[BUD, q] = -np.inf
+            slow[n_slow] = i
+            slow_q[n_slow] = q
+            n_slow += 1
         got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
                       in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                       c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
@@ -1660,31 +1936,44 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             if got > ev.shape[0] - n_ev:
                 raise RuntimeError("event buffer overflow")
             n_ev += got
-        # one pass: errors of the step, the domain's sides (Domain.apply), the non-finite
-        # check, and what the next step needs (who is left, the fastest, who still moves)
-        m = 0
-        s2 = -1.0
-        fast = -1
-        moving = 0
-        for q in range(n_act):
-            i = active[q]
+        n_dead = 0
+        for r_ in range(n_slow):  # the scalar path's particles back into their slots
+            i, q = slow[r_], slow_q[r_]
             if status[i] != 1:
                 if ok and status[i] == 4 and remaining[i] > 0.0:
                     n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
                                   err, n_err)
+                hot[CON, q] = DEAD
+                dead[n_dead] = q
+                n_dead += 1
                 continue
-            if not in_contact[i]:
+            hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
+            hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
+            hot[CON, q] = 1.0 if in_contact[i] else 0.0
+        # the domain's sides (Domain.apply), the non-finite check, and what the next step
+        # needs (the fastest, who still moves): a vectorised scan, then the few slots outside
+        # the domain's box or not finite one by one
+        s2, moving = sides_scan(hot, n_hot, bounds[0], bounds[1], bounds[2], bounds[3],
+                                stall2)
+        best = -1.0
+        bvx, bvy = 0.0, 0.0
+        for q in range(n_hot):
+            if hot[TRAVEL, q] != 1.0:
+                continue
+            i = hid[q]
+            if hot[CON, q] == 0.0:
                 for axis in range(2):
                     lo, hi = bounds[2 * axis], bounds[2 * axis + 1]
-                    pos = x[i, axis]
+                    row = PX + axis
+                    pos = hot[row, q]
                     if sides[2 * axis] == SIDE_PERIODIC:
                         span = hi - lo
                         if pos < lo:
-                            x[i, axis] += span * math.ceil((lo - pos) / span)
-                            budget[i] = -np.inf
+                            hot[row, q] += span * math.ceil((lo - pos) / span)
+                            hot[BUD, q] = -np.inf
                         elif pos > hi:
-                            x[i, axis] -= span * math.ceil((pos - hi) / span)
-                            budget[i] = -np.inf
+                            hot[row, q] -= span * math.ceil((pos - hi) / span)
+                            hot[BUD, q] = -np.inf
                         continue
                     if pos < lo:
                         kind, bound, side = sides[2 * axis], lo, 2 * axis
@@ -1693,69 +1982,86 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                     else:
                         continue
                     if kind == SIDE_SYMMETRY:
-                        x[i, axis] = 2.0 * bound - x[i, axis]
-                        budget[i] = -np.inf
-                        v[i, axis] = -v[i, axis]
+                        hot[row, q] = 2.0 * bound - hot[row, q]
+                        hot[VX + axis, q] = -hot[VX + axis, q]
+                        hot[BUD, q] = -np.inf
                     elif kind == SIDE_INLET or kind == SIDE_OUTLET:
                         status[i] = 2
                         exit_side[i] = side
                         exits[side] += 1
                         break
                 if status[i] != 1:
+                    _store_slot(hot, q, i, x, v)
+                    hot[CON, q] = DEAD
+                    dead[n_dead] = q
+                    n_dead += 1
                     continue
-            if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
-                    and math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):
+            if not (math.isfinite(hot[PX, q]) and math.isfinite(hot[PY, q])
+                    and math.isfinite(hot[VX, q]) and math.isfinite(hot[VY, q])):
+                _store_slot(hot, q, i, x, v)
                 n_err = _flag(i, ERR_NONFINITE, status, in_contact, c_slots, remaining, err,
                               n_err)
+                hot[CON, q] = DEAD
+                dead[n_dead] = q
+                n_dead += 1
                 continue
-            active[m] = i
-            m += 1
-            w2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
-            if w2 > s2:
-                s2 = w2
-                fast = i
+            w2 = hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q]
             if w2 >= stall2:
                 moving += 1
-        n_act = m
+            if w2 > best:
+                best = w2
+                bvx, bvy = hot[VX, q], hot[VY, q]
+        if best > s2:
+            s2 = best
+            fvx, fvy = bvx, bvy
+        elif s2 >= 0.0:
+            for q in range(n_hot):
+                if hot[OX, q] == s2:
+                    fvx, fvy = hot[VX, q], hot[VY, q]
+                    break
         for q in range(traj_ids.size):
             j = traj_ids[q]
             if status[j] == 1:
-                traj[k, q, 0], traj[k, q, 1] = x[j, 0], x[j, 1]
+                sl = slot_of[j]
+                traj[k, q, 0], traj[k, q, 1] = hot[PX, sl], hot[PY, sl]
             else:
                 traj[k, q, 0], traj[k, q, 1] = np.nan, np.nan
         if step % check_every == 0:  # centres inside a solid (Simulation._check)
-            m = 0
-            for q in range(n_act):
-                i = active[q]
-                fx = (x[i, 0] - dg_lower[0]) / dg_spacing
-                fy = (x[i, 1] - dg_lower[1]) / dg_spacing
+            for q in range(n_hot):
+                i = hid[q]
+                if status[i] != 1:
+                    continue
+                px, py = hot[PX, q], hot[PY, q]
+                fx = (px - dg_lower[0]) / dg_spacing
+                fy = (py - dg_lower[1]) / dg_spacing
                 gi = min(max(int(np.rint(fx)), 0), dg.shape[0] - 1)
                 gj = min(max(int(np.rint(fy)), 0), dg.shape[1] - 1)
-                ox = x[i, 0] - (dg_lower[0] + gi * dg_spacing)
-                oy = x[i, 1] - (dg_lower[1] + gj * dg_spacing)
+                ox = px - (dg_lower[0] + gi * dg_spacing)
+                oy = py - (dg_lower[1] + gj * dg_spacing)
                 bad = False
                 if dg[gi, gj] - math.sqrt(ox * ox + oy * oy) < 0.5 * diam[i]:
                     for w in range(poly_start.size - 1):
-                        if not (poly_box[w, 0] <= x[i, 0] <= poly_box[w, 1]
-                                and poly_box[w, 2] <= x[i, 1] <= poly_box[w, 3]):
+                        if not (poly_box[w, 0] <= px <= poly_box[w, 1]
+                                and poly_box[w, 2] <= py <= poly_box[w, 3]):
                             continue
-                        if _inside_polygon(x[i, 0], x[i, 1], poly_pts, poly_start[w],
-                                           poly_start[w + 1]):
+                        if _inside_polygon(px, py, poly_pts, poly_start[w], poly_start[w + 1]):
                             bad = True
                             break
                 if bad:
-                    if v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] >= stall2:
+                    if hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q] >= stall2:
                         moving -= 1
+                    _store_slot(hot, q, i, x, v)
                     n_err = _flag(i, ERR_INSIDE, status, in_contact, c_slots, remaining, err,
                                   n_err)
                     if traj_ids.size:
                         for q2 in range(traj_ids.size):
                             if traj_ids[q2] == i:
                                 traj[k, q2, 0], traj[k, q2, 1] = np.nan, np.nan
-                    continue
-                active[m] = i
-                m += 1
-            n_act = m
+                    hot[CON, q] = DEAD
+                    dead[n_dead] = q
+                    n_dead += 1
+        _sort_ints(dead, n_dead)
+        n_hot = _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead)
         time = t1
         step += 1
         done += 1
@@ -1763,14 +2069,87 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         if time >= next_out:
             stop = STOP_OUTPUT
             break
+    # back to the particle arrays, in id order
+    for q in range(n_hot):
+        i = hid[q]
+        _store_slot(hot, q, i, x, v)
+        remaining[i] = 0.0
+    act = np.sort(hid[:n_hot])
+    active[:n_hot] = act
     st_f[0] = time
     st_i[0] = step
     st_i[1] = p_steps
     st_i[2] = nxt
-    st_i[3] = n_act
+    st_i[3] = n_hot
     st_i[4] = n_ev
     st_i[5] = n_err
     return done, stop
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_contact):
+    """Put particle ``i`` into hot slot ``q`` (the hot slots above), clearance unknown."""
+    hid[q] = i
+    slot_of[i] = q
+    hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
+    hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
+    hot[K0, q], hot[K1, q] = drag_k[i, 0], drag_k[i, 1]
+    g = 0 if gas_uniform else i
+    hot[UX, q], hot[UY, q] = gas_u[g, 0], gas_u[g, 1]
+    hot[BUD, q] = -np.inf
+    hot[CON, q] = 1.0 if in_contact[i] else 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _store_slot(hot, q, i, x, v):
+    """Hot slot ``q``'s position and velocity back to particle ``i``."""
+    x[i, 0], x[i, 1] = hot[PX, q], hot[PY, q]
+    v[i, 0], v[i, 1] = hot[VX, q], hot[VY, q]
+
+
+@njit(cache=True, error_model="numpy")
+def _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead):
+    """Remove hot slots ``dead[:n_dead]`` (ascending): each takes the last slot's contents.
+    Returns the new slot count."""
+    for r_ in range(n_dead - 1, -1, -1):
+        q = dead[r_]
+        slot_of[hid[q]] = -1
+        last = n_hot - 1
+        if q != last:
+            for row in range(HOT_ROWS):
+                hot[row, q] = hot[row, last]
+            hid[q] = hid[last]
+            slot_of[hid[q]] = q
+        n_hot -= 1
+    return n_hot
+
+
+@njit(cache=True, error_model="numpy")
+def _sort_ints(a, n):
+    """Sort ``a[:n]`` in place (insertion sort: a handful of slots per step)."""
+    for k in range(1, n):
+        key = a[k]
+        j = k - 1
+        while j >= 0 and a[j] > key:
+            a[j + 1] = a[j]
+            j -= 1
+        a[j + 1] = key
+
+
+@njit(cache=True, error_model="numpy")
+def _fastest(hot, n_hot, stall2):
+    """(largest squared speed, that velocity, slots moving faster than the stall speed)."""
+    s2 = -1.0
+    fvx, fvy = 0.0, 0.0
+    moving = 0
+    for q in range(n_hot):
+        w2 = hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q]
+        if w2 > s2:
+            s2 = w2
+            fvx, fvy = hot[VX, q], hot[VY, q]
+        if w2 >= stall2:
+            moving += 1
+    return s2, fvx, fvy, moving
 
 
 @njit(cache=True, error_model="numpy")
