@@ -176,13 +176,15 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
             bnx, bny = side * lx, side * ly
     # vertices: start and end of every candidate segment
     vv = vx * vx + vy * vy
+    reach = r + math.sqrt(vv) * h  # no vertex farther than this from x0 can be touched
+    reach2 = reach * reach
     for c in range(ncand):
         k = cand[c]
         for end in range(2):
             j = k if end == 0 else end_vertex[k]
             px, py = x0 - vert[j, 0], y0 - vert[j, 1]
             bq = px * vx + py * vy
-            if bq >= 0.0:
+            if bq >= 0.0 or px * px + py * py > reach2:
                 continue
             wn = math.sqrt(px * px + py * py)
             cc = (wn - r) * (wn + r)
@@ -1656,7 +1658,6 @@ def sides_scan(c, nb, lo_x, hi_x, lo_y, hi_y, stall2):
     box, or a non-finite state), 0.0 otherwise; row ``OX`` <- the squared speed of the other
     live slots (-1 for the flagged and dead). Returns (largest of those, how many of them move
     at the stall speed or faster)."""
-    s2 = -1.0
     moving = 0
     for q in range(nb):
         px, py, vx, vy, con = c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[CON, q]
@@ -1667,12 +1668,20 @@ def sides_scan(c, nb, lo_x, hi_x, lo_y, hi_y, stall2):
         flag = live & (((con == 0.0) & outside) | ~finite)
         w2 = vx * vx + vy * vy
         counted = live & ~flag
-        w = w2 if counted else -1.0
-        c[OX, q] = w
+        c[OX, q] = w2 if counted else -1.0
         c[TRAVEL, q] = 1.0 if flag else 0.0
-        s2 = max(s2, w)
         moving += 1 if counted & (w2 >= stall2) else 0
-    return s2, moving
+    return _row_max(c, OX, nb), moving
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _row_max(c, row, nb):
+    """Largest of ``c[row, :nb]`` (-1 if empty); the row holds no NaN (``sides_scan``), so the
+    reduction may be reordered and vectorised."""
+    m = -1.0
+    for q in range(nb):
+        m = max(m, c[row, q])
+    return m
 
 
 # -- whole steps in one call -------------------------------------------------------------------
@@ -1824,6 +1833,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     slow = np.empty(max(cap, 1), dtype=np.int64)
     slow_q = np.empty(max(cap, 1), dtype=np.int64)
     dead = np.empty(max(cap, 1), dtype=np.int64)
+    gbuf = np.empty(max(a.shape[0], 1), dtype=np.int64)  # swept-test candidates (_gather)
+    gstamp = np.full(a.shape[0], -1, dtype=np.int64)
+    query = 0
     m = 0
     for q in range(n_act):
         i = active[q]
@@ -1904,12 +1916,26 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 continue
             i = hid[q]
             if verdict == REFRESH:
-                room = clearance(hot[PX, q], hot[PY, q], 0.5 * diam[i], dg, dg_lower,
-                                 dg_spacing)
+                r_i = 0.5 * diam[i]
+                px, py = hot[PX, q], hot[PY, q]
+                room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
                 if hot[TRAVEL, q] < room:
                     hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
                     hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
                     hot[BUD, q] = room - hot[TRAVEL, q]
+                    hot[FAR, q] = FLOWN
+                    continue
+                # within reach of a wall: the swept test of this flight's chord; only a hit
+                # takes the scalar path (which flies it again, to the touch)
+                query += 1
+                nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, px, py,
+                             hot[OX, q], hot[OY, q], gbuf, gstamp, query)
+                frac, _, _, _, _ = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i, 1.0,
+                                          gbuf, nc, a, tang, length, normal, seg_closed,
+                                          end_vertex, vert, v_in, v_out, v_closed, n_mid)
+                if frac == np.inf:
+                    hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
+                    hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
                     hot[FAR, q] = FLOWN
                     continue
             _store_slot(hot, q, i, x, v)
