@@ -13,7 +13,7 @@ Optionally runs the LAMMPS peer (``../shared/peers/lammps/bench.py``: dilute sph
 two planar walls, dt = t_col/60) in the same sitting, if its venv exists.
 
     taskset -c 0 .venv/bin/python benchmarks/cascade_throughput.py [--parcels 100000]
-        [--numpy-parcels 10000] [--no-peer] [--profile] [--json out.json]
+        [--numpy-parcels 10000] [--no-peer] [--profile] [--no-blades] [--json out.json]
 """
 
 from __future__ import annotations
@@ -34,9 +34,16 @@ from particle_erosion.simulation import Simulation
 PEER = Path(__file__).resolve().parents[2] / "shared" / "peers" / "lammps"
 
 
-def measure(backend: str, parcels: int, profile: bool = False) -> dict:
+FAR_WALL = {"type": "polyline", "name": "far", "points": [[5e-3, -0.1e-3], [5e-3, 0.1e-3]]}
+"""``--no-blades``: the cascade's blades replaced by one wall outside the domain (a case needs a
+wall): the same particles and flight, no wall within reach."""
+
+
+def measure(backend: str, parcels: int, profile: bool = False, blades: bool = True) -> dict:
     cfg, _ = load_run_config("cascade", [f"injection.parcels={parcels}",
                                          "injection.parcel_rate=1e11", "run.trajectories=0"])
+    if not blades:
+        cfg = cfg.model_validate({**cfg.model_dump(), "walls": [FAR_WALL]})
     t0 = time.perf_counter()
     sim = Simulation(cfg, backend=backend)
     setup = time.perf_counter() - t0
@@ -86,10 +93,13 @@ def main() -> None:
     ap.add_argument("--numpy-parcels", type=int, default=10_000)
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--no-blades", action="store_true",
+                    help="blades removed (flight only, no wall within reach)")
     ap.add_argument("--json")
     args = ap.parse_args()
-    rows = [measure("numba", args.parcels, args.profile),
-            measure("numpy", args.numpy_parcels)]
+    blades = not args.no_blades
+    rows = [measure("numba", args.parcels, args.profile, blades),
+            measure("numpy", args.numpy_parcels, blades=blades)]
     print(f"{'backend':<8}{'parcels':>9}{'wall s':>9}{'steps':>8}{'particle-steps':>16}"
           f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}")
     for r in rows:

@@ -149,3 +149,90 @@ def test_sides_scan_flags_the_slots_outside_or_not_finite():
     assert np.all(c[kf.OX, ~counted] == -1.0)
     assert s2 == np.max(c[kf.OX, counted])
     assert moving == np.count_nonzero(w2[counted] >= stall2)
+
+
+def test_settle_slots_never_carries_a_clearance_it_does_not_have():
+    """Slots whose carried clearance ran out, beside a plate (y = 0): far from it (the grid's
+    clearance covers the flight: carried on, less the travel), within reach but flying
+    parallel to it (swept test, no hit: flown, and no clearance carried, whatever it carried
+    before; once it kept its old one, and a later, shorter step let it into the wall), and on
+    a collision course (left to the scalar path, state written back)."""
+    from particle_erosion.geometry.distance_grid import DistanceGrid
+    from particle_erosion.geometry.walls import Wall, WallSet
+
+    walls = WallSet([Wall("plate", np.array([[-1e-3, 0.0], [1e-3, 0.0]]), False)])
+    grid = DistanceGrid(walls, (-1.5e-3, -1.5e-3), (1.5e-3, 1.5e-3), 1e-5)
+    t = kf.wall_tables(walls)
+    cells = kf.CellGrid(walls, grid.lower, grid.upper, 2e-5, 2e-5 * 1.001)
+    r = 20e-6
+    n = 3
+    c = np.zeros((kf.HOT_ROWS, n))
+    c[kf.PX] = [0.0, 0.0, 0.0]
+    c[kf.PY] = [0.5e-3, r + 5e-6, r + 15e-6]  # far; 5 um gap; 15 um gap
+    c[kf.VX] = [50.0, 50.0, 0.0]
+    c[kf.VY] = [0.0, 0.0, -50.0]
+    c[kf.H] = 4e-7  # 20 um of travel
+    c[kf.BUD] = 15e-6  # carried from before: less than the travel
+    kf.flight_hot(c, n, 0.0, 0.0, 0, 0.0)  # vacuum
+    assert np.all(c[kf.FAR] == kf.REFRESH)
+    before = c.copy()
+    hid = np.arange(n, dtype=np.int64)
+    x = np.zeros((n, 2))
+    v = np.zeros((n, 2))
+    remaining = np.zeros(n)
+    diam = np.full(n, 2 * r)
+    gbuf = np.empty(t["a"].shape[0], dtype=np.int64)
+    gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
+    slow = np.empty(n, dtype=np.int64)
+    slow_q = np.empty(n, dtype=np.int64)
+    n_slow, _ = kf.settle_slots(
+        c, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
+        cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
+        t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
+        t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q)
+    assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
+    np.testing.assert_array_equal(x[2], before[[kf.PX, kf.PY], 2])
+    assert remaining[2] == 4e-7
+    # far: flown, carrying the grid's clearance less the travel (a true lower bound)
+    assert c[kf.FAR, 0] == kf.FLOWN
+    assert c[kf.PX, 0] == pytest.approx(20e-6, abs=1e-18)
+    assert 0.0 < c[kf.BUD, 0] <= (0.5e-3 - r) - 20e-6
+    # within reach, no hit: flown, and nothing carried
+    assert c[kf.FAR, 1] == kf.FLOWN and c[kf.PX, 1] == pytest.approx(20e-6, abs=1e-18)
+    assert c[kf.BUD, 1] == -np.inf
+
+
+def test_a_slowing_step_does_not_let_a_particle_through_a_wall():
+    """End to end, with the step cut twelvefold just before a hit: particle 0 flies slowly into
+    a block, within reach of it for several steps, when a fast parcel enters (the step follows
+    the fastest particle). Particle 0 hits the block once, at the target restitution."""
+    from particle_erosion.config import CaseConfig
+    from particle_erosion.simulation import Simulation
+
+    cfg = CaseConfig.model_validate({
+        "domain": {"x": [-1.5e-3, 1.5e-3], "y": [-1.5e-3, 1.5e-3], "left": "outlet",
+                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
+        "gas": {"model": "vacuum"},
+        "particles": {"density": 2650.0, "diameter": {"distribution": "constant",
+                                                      "value": 50e-6}},
+        "injection": {"position": [-1.0e-3, 0.25e-3], "width": 1e-30,
+                      "velocity": [5.0, -1.0], "parcels": 2},
+        "contact": {"restitution": "0.6,0.8"},
+        "run": {"backend": "numba"},
+        "walls": [{"type": "polyline", "name": "block", "closed": True,
+                   "points": [[-0.6e-3, -0.4e-3], [0.6e-3, -0.4e-3], [0.6e-3, 0.0],
+                              [-0.6e-3, 0.0]]}],
+    })
+    sim = Simulation(cfg)
+    # parcel 1: fast, far from the block, injected when parcel 0 is about 3 steps from its hit
+    # (touch at y = r after (0.25 mm - r) / 1 m/s = 0.225 ms)
+    sim.plan.time[:] = [0.0, 0.21e-3]
+    sim.plan.position[1] = [-1.4e-3, 1.4e-3]
+    sim.plan.velocity[1] = [60.0, 0.0]
+    sim.injection_speed = float(np.hypot(5.0, 1.0))  # the step follows parcel 0 until 1 enters
+    sim.run()
+    ev = sim.events.columns()
+    led = sim.ledger()
+    assert led.error == 0, sim.state.errors
+    assert list(ev["particle"]) == [0]
+    assert ev["e_n"][0] == pytest.approx(0.6, abs=1e-6)

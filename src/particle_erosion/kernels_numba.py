@@ -1684,6 +1684,57 @@ def _row_max(c, row, nb):
     return m
 
 
+@njit(cache=True, error_model="numpy")
+def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
+                 cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
+                 end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
+                 slow_q):
+    """After :func:`flight_hot`: each slot whose carried clearance ran out (``REFRESH``) reads
+    the distance grid's and takes its flight if that covers the travel (the clearance less the
+    travel carried on); if not, its chord gets the swept test, and with no hit it takes the
+    flight too, with no clearance carried (``-inf``: the grid is read next step). The slots
+    left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
+    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots).
+    Returns (their number, the swept queries' counter)."""
+    n_slow = 0
+    for q in range(n_hot):
+        verdict = hot[FAR, q]
+        if verdict == FLOWN:
+            continue
+        i = hid[q]
+        if verdict == REFRESH:
+            r_i = 0.5 * diam[i]
+            px, py = hot[PX, q], hot[PY, q]
+            room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
+            if hot[TRAVEL, q] < room:
+                hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
+                hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
+                hot[BUD, q] = room - hot[TRAVEL, q]
+                hot[FAR, q] = FLOWN
+                continue
+            # within reach of a wall: the swept test of this flight's chord; only a hit
+            # takes the scalar path (which flies it again, to the touch)
+            query += 1
+            nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, px, py,
+                         hot[OX, q], hot[OY, q], gbuf, gstamp, query)
+            frac, _, _, _, _ = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i, 1.0,
+                                      gbuf, nc, a, tang, length, normal, seg_closed,
+                                      end_vertex, vert, v_in, v_out, v_closed, n_mid)
+            if frac == np.inf:
+                hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
+                hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
+                hot[BUD, q] = -np.inf  # no clearance known: the grid is read next step
+                hot[FAR, q] = FLOWN
+                continue
+        _store_slot(hot, q, i, x, v)
+        remaining[i] = hot[H, q]
+        hot[BUD, q] = -np.inf
+        slow[n_slow] = i
+        slow_q[n_slow] = q
+        n_slow += 1
+    return n_slow, query
+
+
 # -- whole steps in one call -------------------------------------------------------------------
 STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 """Why :func:`run_steps` returned: its step count done, the run finished, the next step injects
@@ -1909,41 +1960,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             flight_hot(hot, n_hot, gvx, gvy, drag_law, rho_f)
         else:
             hot[FAR, :n_hot] = SLOW
-        n_slow = 0
-        for q in range(n_hot):
-            verdict = hot[FAR, q]
-            if verdict == FLOWN:
-                continue
-            i = hid[q]
-            if verdict == REFRESH:
-                r_i = 0.5 * diam[i]
-                px, py = hot[PX, q], hot[PY, q]
-                room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
-                if hot[TRAVEL, q] < room:
-                    hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
-                    hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
-                    hot[BUD, q] = room - hot[TRAVEL, q]
-                    hot[FAR, q] = FLOWN
-                    continue
-                # within reach of a wall: the swept test of this flight's chord; only a hit
-                # takes the scalar path (which flies it again, to the touch)
-                query += 1
-                nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, px, py,
-                             hot[OX, q], hot[OY, q], gbuf, gstamp, query)
-                frac, _, _, _, _ = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i, 1.0,
-                                          gbuf, nc, a, tang, length, normal, seg_closed,
-                                          end_vertex, vert, v_in, v_out, v_closed, n_mid)
-                if frac == np.inf:
-                    hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
-                    hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
-                    hot[FAR, q] = FLOWN
-                    continue
-            _store_slot(hot, q, i, x, v)
-            remaining[i] = hot[H, q]
-            hot[BUD, q] = -np.inf
-            slow[n_slow] = i
-            slow_q[n_slow] = q
-            n_slow += 1
+        n_slow, query = settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower,
+                                     dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
+                                     cg_items, a, tang, length, normal, seg_closed, end_vertex,
+                                     vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
+                                     slow, slow_q)
         got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
                       in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                       c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
