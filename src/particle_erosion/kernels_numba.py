@@ -1847,6 +1847,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     reason). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at
     each particle at the start of each step (``Simulation._sample_gas``); a particle outside
     it is flagged.
+
+    Within the call the particles in the domain live in hot slots (the section above):
+    :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
+    ``advance`` takes hits and contacts, :func:`sides_scan` ends the step. The particle arrays
+    are written back for the scalar path's particles and, for all, at the end of the call;
+    ``active`` then lists the particles in the domain in id order. The results match the
+    per-step Python path to round-off (the flight's polynomials), not bit for bit.
     """
     n = plan_time.size
     inj_speed, stall, next_out = run_p[0], run_p[1], run_p[2]
