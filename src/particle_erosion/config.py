@@ -306,6 +306,9 @@ class ContactConfig(Strict):
     scheme of Section VIII) and ``verlet`` (velocity Verlet), both sub-stepped at
     ``t_col / steps_per_contact`` inside the flight step."""
     steps_per_contact: Annotated[float, Field(ge=1)] = 30.0
+    """Sub-steps per collision time ``t_col``: of ``paper`` and ``verlet``; of ``exact`` on a
+    vertex (whose normal turns) and under a moving gas or gravity; ``exact`` pieces on a face
+    otherwise last as long as the face stays the contact feature (``contact.face_pieces``)."""
 
     @field_validator("restitution", mode="before")
     @classmethod
