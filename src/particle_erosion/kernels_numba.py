@@ -1537,30 +1537,6 @@ def log_poly(x):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def expm1_neg(x):
-    """``e^-x - 1`` for ``0 <= x <= MAX_DRAG_EXPONENT``: Taylor series to degree 17 (remainder
-    below 1e-20 relative)."""
-    p = -1.0 / 355687428096000.0
-    p = p * x + 1.0 / 20922789888000.0
-    p = p * x - 1.0 / 1307674368000.0
-    p = p * x + 1.0 / 87178291200.0
-    p = p * x - 1.0 / 6227020800.0
-    p = p * x + 1.0 / 479001600.0
-    p = p * x - 1.0 / 39916800.0
-    p = p * x + 1.0 / 3628800.0
-    p = p * x - 1.0 / 362880.0
-    p = p * x + 1.0 / 40320.0
-    p = p * x - 1.0 / 5040.0
-    p = p * x + 1.0 / 720.0
-    p = p * x - 1.0 / 120.0
-    p = p * x + 1.0 / 24.0
-    p = p * x - 1.0 / 6.0
-    p = p * x + 0.5
-    p = p * x - 1.0
-    return p * x
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def phi2_series(x):
     """``(x - 1 + e^-x) / x^2`` (``simulation.phi2``) for ``0 <= x <= MAX_DRAG_EXPONENT``:
     ``sum (-x)^k / (k + 2)!`` to degree 15 (remainder below 1e-20 relative)."""
@@ -1580,6 +1556,13 @@ def phi2_series(x):
     p = p * x + 1.0 / 24.0
     p = p * x - 1.0 / 6.0
     return p * x + 0.5
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def expm1_neg(x):
+    """``e^-x - 1 = x (x phi2(x) - 1)`` for ``0 <= x <= MAX_DRAG_EXPONENT``, from
+    :func:`phi2_series` (no cancellation: ``x phi2(x) <= x / 2 < 1``)."""
+    return x * (x * phi2_series(x) - 1.0)
 
 
 # rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous)
@@ -1616,10 +1599,11 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f):
         f = 1.0 if drag_law == 0 else f
         rate = f * c[K1, q] if drag else 0.0
         rh = rate * hq
-        em = expm1_neg(rh)
+        ph = phi2_series(rh)  # one series for both: expm1(-rh) = rh (rh phi2(rh) - 1)
+        em = rh * (rh * ph - 1.0)
         reach = -em / rate if rate > 0.0 else hq
         dec = 1.0 + em
-        p2 = hq * hq * phi2_series(rh)
+        p2 = hq * hq * ph
         dx = ux * hq + (vx - ux) * reach + gvx * p2
         dy = uy * hq + (vy - uy) * reach + gvy * p2
         ox, oy = px + dx, py + dy
