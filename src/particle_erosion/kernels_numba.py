@@ -1053,8 +1053,6 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     query = 0
     gvx, gvy = grav[0], grav[1]
     has_g = gvx != 0.0 or gvy != 0.0
-    inv_sp = 1.0 / dg_spacing
-    dgx, dgy = dg.shape[0], dg.shape[1]
     for ii in range(idx.size):
         i = idx[ii]
         r = 0.5 * diam[i]
@@ -1099,19 +1097,13 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     y1 += gvy * p2
                 chx, chy = x1 - x[i, 0], y1 - x[i, 1]
                 travel = math.sqrt(chx * chx + chy * chy)
-                fx = (x[i, 0] - dg_lower[0]) * inv_sp
-                fy = (x[i, 1] - dg_lower[1]) * inv_sp
-                gi = min(max(int(math.floor(fx + 0.5)), 0), dgx - 1)
-                gj = min(max(int(math.floor(fy + 0.5)), 0), dgy - 1)
-                ox = x[i, 0] - (dg_lower[0] + gi * dg_spacing)
-                oy = x[i, 1] - (dg_lower[1] + gj * dg_spacing)
-                off = math.sqrt(ox * ox + oy * oy)
+                near = clearance(x[i, 0], x[i, 1], r, dg, dg_lower, dg_spacing) <= travel
                 frac = np.inf
                 seg = -1
                 nx = 0.0
                 ny = 0.0
                 face = -1
-                if dg[gi, gj] - off <= r + travel:
+                if near:
                     query += 1
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
@@ -1625,7 +1617,10 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f):
 @njit(cache=True, inline="always", error_model="numpy")
 def clearance(px, py, r, dg, dg_lower, dg_spacing):
     """Lower bound of the gap between a particle's surface and every wall: the distance grid's
-    node value less the offset from the node, less the radius (``DistanceGrid``)."""
+    value at the nearest node less the offset from the node, less the radius
+    (``DistanceGrid.lower_bound`` less ``r``; a tie between two nodes, at exactly half a
+    spacing, may go to the other one, either being a valid bound). The flight's near-wall test
+    (here and in :func:`advance`) and the inside-solid check's pre-filter."""
     fx = (px - dg_lower[0]) / dg_spacing
     fy = (py - dg_lower[1]) / dg_spacing
     gi = min(max(int(math.floor(fx + 0.5)), 0), dg.shape[0] - 1)
@@ -2070,14 +2065,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 if status[i] != 1:
                     continue
                 px, py = hot[PX, q], hot[PY, q]
-                fx = (px - dg_lower[0]) / dg_spacing
-                fy = (py - dg_lower[1]) / dg_spacing
-                gi = min(max(int(np.rint(fx)), 0), dg.shape[0] - 1)
-                gj = min(max(int(np.rint(fy)), 0), dg.shape[1] - 1)
-                ox = px - (dg_lower[0] + gi * dg_spacing)
-                oy = py - (dg_lower[1] + gj * dg_spacing)
                 bad = False
-                if dg[gi, gj] - math.sqrt(ox * ox + oy * oy) < 0.5 * diam[i]:
+                if clearance(px, py, 0.5 * diam[i], dg, dg_lower, dg_spacing) < 0.0:
                     for w in range(poly_start.size - 1):
                         if not (poly_box[w, 0] <= px <= poly_box[w, 1]
                                 and poly_box[w, 2] <= py <= poly_box[w, 3]):
