@@ -1663,6 +1663,15 @@ def _row_max(c, row, nb):
     return m
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _take_flight(hot, q, carried):
+    """Slot ``q`` takes its flight's result (``OX..OVY``), carrying clearance ``carried``."""
+    hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
+    hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
+    hot[BUD, q] = carried
+    hot[FAR, q] = FLOWN
+
+
 @njit(cache=True, error_model="numpy")
 def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
@@ -1686,10 +1695,7 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
             px, py = hot[PX, q], hot[PY, q]
             room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
             if hot[TRAVEL, q] < room:
-                hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
-                hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
-                hot[BUD, q] = room - hot[TRAVEL, q]
-                hot[FAR, q] = FLOWN
+                _take_flight(hot, q, room - hot[TRAVEL, q])
                 continue
             # within reach of a wall: the swept test of this flight's chord; only a hit
             # takes the scalar path (which flies it again, to the touch)
@@ -1699,11 +1705,8 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
             frac, _, _, _, _ = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i, 1.0,
                                       gbuf, nc, a, tang, length, normal, seg_closed,
                                       end_vertex, vert, v_in, v_out, v_closed, n_mid)
-            if frac == np.inf:
-                hot[PX, q], hot[PY, q] = hot[OX, q], hot[OY, q]
-                hot[VX, q], hot[VY, q] = hot[OVX, q], hot[OVY, q]
-                hot[BUD, q] = -np.inf  # no clearance known: the grid is read next step
-                hot[FAR, q] = FLOWN
+            if frac == np.inf:  # no clearance known: the grid is read next step
+                _take_flight(hot, q, -np.inf)
                 continue
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
