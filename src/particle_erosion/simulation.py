@@ -756,8 +756,8 @@ class Simulation:
 
     def _single_piece(self, idx: np.ndarray) -> None:
         """A piece of particles with one contact: exact, the normal frozen over at most
-        ``t_col / steps_per_contact``; cut short where the surface touches a second feature
-        (which then opens slot 1)."""
+        :meth:`_piece_limit`; cut short where the surface touches a second feature (which then
+        opens slot 1)."""
         p = self.p
         q = self._single_params(idx)
         if np.any(q["w2"] <= 0.0):
