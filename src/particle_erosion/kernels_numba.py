@@ -7,8 +7,10 @@ are those of :mod:`particle_erosion.geometry.query` (one-sided closed walls, ver
 minima, corners of an already touched segment give no new hit) and of
 :mod:`particle_erosion.contact.model` (constants at onset; the tangential Eq. 27 by
 Newton-Raphson, which agrees with Lambert W to round-off). Candidates come from a uniform grid
-of cells listing the segments near them (CSR arrays). Injection, boundaries, the consistency
-check and the events' derived columns stay in NumPy, shared by both paths.
+of cells listing the segments near them (CSR arrays). :func:`advance` is that loop (the
+Python step calls it); :func:`run_steps` runs whole steps in one call (injection, the flight of
+the particles far from walls in vectorised hot slots, ``advance`` for the rest, the domain's
+sides and checks). The events' derived columns stay in NumPy, shared by both paths.
 
 Kernels are compiled once and cached on disk (``cache=True``); every argument is a float64 or
 int64 array or scalar, so there is one signature.
