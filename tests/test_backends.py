@@ -87,6 +87,35 @@ def test_fused_steps_equal_python_steps():
                                rtol=0, atol=1e-12)
 
 
+def test_a_compiled_call_grows_its_event_buffer_instead_of_stopping():
+    """A fused call given an event buffer far too small for its steps' impacts grows it (the
+    impacts of many steps in one call) and records the same events as a normal run; before,
+    a call stopped after any step that left less than 4 rows per particle in the domain."""
+    cfg, _ = load_run_config("cascade", ["injection.parcels=200", "run.trajectories=0",
+                                         "injection.parcel_rate=1e11"])
+    ref = Simulation(cfg, backend="numba")
+    ref.run(max_steps=300)
+    small = Simulation(cfg, backend="numba")
+    small._numba_setup()
+    small._ev = np.zeros((16, small._ev.shape[1]))
+    calls = []
+    fused = small._fused_steps
+
+    def counted(k_max, next_out):
+        calls.append(fused(k_max, next_out))
+        return calls[-1]
+
+    small._fused_steps = counted
+    small.run(max_steps=300)
+    assert small.state.step == ref.state.step == 300
+    assert len(small.events) == len(ref.events) > 100
+    assert small._ev.shape[0] > 16
+    assert len(calls) <= 3 and max(calls) >= 100
+    a, b = small.events.columns(), ref.events.columns()
+    for c in COMPARED:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
 def test_centre_moved_inside_a_blade_is_flagged(backend):
     """A particle put inside a closed wall is flagged at the next inside-solid check."""

@@ -1722,8 +1722,13 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
 # -- whole steps in one call -------------------------------------------------------------------
 STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 """Why :func:`run_steps` returned: its step count done, the run finished, the next step injects
-a parcel close to a wall (done by the Python step), an output time was reached, the event
-buffer is nearly full."""
+a parcel close to a wall (done by the Python step), an output time was reached, the events of
+the call fill half the event buffer it was given."""
+
+EVENTS_PER_PARTICLE = 4
+"""Room kept in the event buffer, per particle taking :func:`advance` in a step, before it is
+called (the buffer grows if it has less; ``advance`` counts every event, and a step that
+still overflows raises)."""
 
 ERR_OVERDAMPED, ERR_PIECES, ERR_NONFINITE, ERR_INSIDE, ERR_GAS = 1, 2, 3, 4, 5
 """Error codes of :func:`run_steps` (reasons in ``simulation``)."""
@@ -1828,7 +1833,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     ``traj[k]``. Every ``run_p[3]``-th step (``DistanceGrid.inside_solid`` of the Python
     check) the particles near a wall whose centre lies inside a closed wall (polygons
     ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop
-    reason). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at
+    reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
+    needed more room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at
     each particle at the start of each step (``Simulation._sample_gas``); a particle outside
     it is flagged.
 
@@ -1904,7 +1910,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         t0 = time
         t1 = t0 + dt
         i1 = np.searchsorted(plan_time, t1)
-        if k > 0 and ev.shape[0] - n_ev < 4 * (n_hot + max(i1 - nxt, 0)) + 64:
+        if k > 0 and n_ev > ev.shape[0] // 2:
             stop = STOP_BUFFER
             break
         clear = True
@@ -1956,6 +1962,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                      cg_items, a, tang, length, normal, seg_closed, end_vertex,
                                      vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
                                      slow, slow_q)
+        if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
+            grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
+                              ev.shape[1]))
+            grown[:n_ev] = ev[:n_ev]
+            ev = grown
         got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
                       in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                       c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
@@ -2115,7 +2126,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     st_i[3] = n_hot
     st_i[4] = n_ev
     st_i[5] = n_err
-    return done, stop
+    return done, stop, ev
 
 
 @njit(cache=True, inline="always", error_model="numpy")

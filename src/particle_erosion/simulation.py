@@ -1398,7 +1398,7 @@ class Simulation:
         exits = np.zeros(4, dtype=np.int64)
         traj = np.empty((k_max, self.trajectory_ids.size, 2))
         law = kn.DRAG_LAW_CODES[self.gas.drag_law]
-        done, stop = kn.run_steps(
+        done, stop, self._ev = kn.run_steps(
             k_max, st_f, st_i, self._act_buf, self._dt_params, run_p,
             self.plan.time, self.plan.position, self.plan.velocity, self._plan_clear,
             self._bounds, self._sides, exits, p.t_inject, p.exit_side, self.trajectory_ids,
