@@ -473,10 +473,12 @@ def test_swept_input_checks():
 
 
 def test_distance_grid_is_a_lower_bound_within_one_spacing():
-    """The broad-phase grid never overestimates the distance to the walls, and is within one
-    spacing of it up to the cap (beyond: the cap)."""
+    """The broad-phase grid never overestimates the distance to the walls, is exact near them
+    (the band where it decides which particles get the narrow phase), within one spacing of it
+    farther up to the cap, and the cap beyond."""
     from particle_erosion.geometry.distance_grid import (
         CAP_SPACINGS,
+        EXACT_BAND_SPACINGS,
         DistanceGrid,
         nearest_distance,
     )
@@ -494,5 +496,8 @@ def test_distance_grid_is_a_lower_bound_within_one_spacing():
     near = exact < CAP_SPACINGS * h
     assert near.any() and (~near).any()
     assert np.all(exact[near] - bound[near] <= h)
+    band = exact < (EXACT_BAND_SPACINGS - 1) * h
+    assert band.sum() > 1000
+    np.testing.assert_allclose(bound[band], exact[band], rtol=1e-11, atol=0)
     assert np.all(bound[~near] >= (CAP_SPACINGS - 1) * h)
     assert np.any(bound == CAP_SPACINGS * h)  # far nodes carry the cap

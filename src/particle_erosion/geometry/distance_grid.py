@@ -6,12 +6,14 @@ distance to every wall. A particle whose bound exceeds its radius plus its trave
 cannot touch anything during that step, and the narrow phase
 (:mod:`particle_erosion.geometry.query`) is skipped for it.
 
-The node values are lower bounds, not exact distances: the walls are sampled every ``h`` (the
-grid spacing) and a k-d tree (:class:`scipy.spatial.cKDTree`) gives the distance ``d_s`` to the
-nearest sample, so the true distance is at least ``d_s - h/2``; nodes farther than
-``cap`` from every sample get ``cap``. That keeps the set-up to seconds on grids of millions of
-nodes (small particles need fine grids), where the exact pass over every segment
-(:func:`nearest_distance`) took minutes.
+The node values are lower bounds: the walls are sampled every ``h`` (the grid spacing) and a
+k-d tree (:class:`scipy.spatial.cKDTree`) gives the distance ``d_s`` to the nearest sample, so
+the true distance is at least ``d_s - h/2``; nodes farther than ``cap`` from every sample get
+``cap``. That keeps the set-up to seconds on grids of millions of nodes (small particles need
+fine grids), where the exact pass over every segment (:func:`nearest_distance`) took minutes.
+Near the walls, where the bound decides which particles get the narrow phase, the nodes get
+the exact distance instead: the segment nearest a node owns a sample within ``d_s + h/2`` of
+it, so the segments of those samples hold it (:data:`EXACT_BAND_SPACINGS`).
 """
 
 from __future__ import annotations
@@ -45,18 +47,69 @@ CAP_SPACINGS = 64
 """Distances are resolved up to this many grid spacings; beyond, the bound is that distance."""
 
 
+EXACT_BAND_SPACINGS = 16
+"""Nodes nearer the walls than this many spacings (by their nearest sample) get the exact
+distance (:func:`distance_lower_bound`)."""
+
+EXACT_SAMPLES = (32, 256)
+"""Nearest wall samples whose segments are searched for a node's exact distance, in turn; a
+node whose last sample found is nearer than ``d_s + h/2`` (the search may have missed its
+nearest segment: many short segments near it) tries the next count, and after the last keeps
+the bound ``d_s - h/2``."""
+
+EXACT_CHUNK = 1 << 20
+"""Node-sample pairs handled at once by the exact pass (a few tens of MB)."""
+
+EXACT_SLACK = 1e-12
+"""Relative amount taken off an exact node distance, so that its rounding never makes it
+exceed the true one."""
+
+
+def _exact_distance(points, d_s, tree, owner, walls, h, k):
+    """Exact distance from each point to the walls, from the segments of its ``k`` nearest
+    samples, and whether those hold its nearest segment (every sample within ``d_s + h/2``
+    was found)."""
+    k = min(k, tree.n)
+    dk, ik = tree.query(points, k=k)
+    dk, ik = dk.reshape(points.shape[0], k), ik.reshape(points.shape[0], k)
+    complete = (dk[:, -1] > d_s + 0.5 * h) | (k == tree.n)
+    seg = owner[ik]
+    a = walls.a[seg]
+    ab = walls.b[seg] - a
+    w = points[:, None, :] - a
+    t = np.clip(np.sum(w * ab, axis=-1) / walls.length[seg] ** 2, 0.0, 1.0)
+    return np.min(np.hypot(*np.moveaxis(w - t[..., None] * ab, -1, 0)), axis=1), complete
+
+
 def distance_lower_bound(points: np.ndarray, walls: WallSet, h: float, cap: float
                          ) -> np.ndarray:
-    """A lower bound (m) on the distance from each point to the walls, exact to within ``h``
-    up to ``cap`` and equal to ``cap`` beyond (see the module docstring)."""
+    """A lower bound (m) on the distance from each point to the walls: exact (to
+    :data:`EXACT_SLACK`) within :data:`EXACT_BAND_SPACINGS` spacings of them, within ``h/2``
+    of it farther up to ``cap``, and ``cap`` beyond (see the module docstring)."""
     pieces = []
-    for a, b, length in zip(walls.a, walls.b, walls.length, strict=True):
+    owners = []
+    for k, (a, b, length) in enumerate(zip(walls.a, walls.b, walls.length, strict=True)):
         n = max(2, math.ceil(length / h) + 1)
         t = np.linspace(0.0, 1.0, n)[:, None]
         pieces.append(a + t * (b - a))
+        owners.append(np.full(n, k))
     samples = np.concatenate(pieces)  # gaps of at most h along every segment
-    d, _ = cKDTree(samples).query(points, distance_upper_bound=cap + h)
-    return np.where(np.isfinite(d), np.maximum(d - 0.5 * h, 0.0), cap)
+    owner = np.concatenate(owners)
+    tree = cKDTree(samples)
+    d, _ = tree.query(points, distance_upper_bound=cap + h)
+    out = np.where(np.isfinite(d), np.maximum(d - 0.5 * h, 0.0), cap)
+    todo = np.flatnonzero(d < EXACT_BAND_SPACINGS * h)
+    for k in EXACT_SAMPLES:
+        left = []
+        for lo in range(0, todo.size, EXACT_CHUNK // k):  # bounded memory: (chunk, k, 2)
+            part = todo[lo:lo + EXACT_CHUNK // k]
+            exact, complete = _exact_distance(points[part], d[part], tree, owner, walls, h, k)
+            done = part[complete]
+            out[done] = np.maximum(np.minimum(exact[complete] * (1.0 - EXACT_SLACK), cap),
+                                   out[done])
+            left.append(part[~complete])
+        todo = np.concatenate(left) if left else todo
+    return out
 
 
 class DistanceGrid:
@@ -74,8 +127,9 @@ class DistanceGrid:
     Attributes
     ----------
     distance : ndarray
-        At each node a lower bound of the distance to the walls (m), within one spacing of it
-        up to :data:`CAP_SPACINGS` spacings.
+        At each node a lower bound of the distance to the walls (m): exact near them
+        (:data:`EXACT_BAND_SPACINGS`), within half a spacing of it farther up to
+        :data:`CAP_SPACINGS` spacings.
     """
 
     def __init__(self, walls: WallSet, lower, upper, spacing: float) -> None:
