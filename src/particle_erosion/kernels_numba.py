@@ -129,7 +129,7 @@ def _attribute(nx, ny, s_in, s_out, normal):
     return s_out if d_out >= d_in else s_in
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
     ix0 = int(math.floor((min(x0, x1) - cg_lower[0]) / cg_cell))
     ix1 = int(math.floor((max(x0, x1) - cg_lower[0]) / cg_cell))
@@ -138,7 +138,7 @@ def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
     return (max(ix0, 0), min(ix1, nx - 1), max(iy0, 0), min(iy1, ny - 1))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_closed, end_vertex,
            vert, v_in, v_out, v_closed, n_mid):
     """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny,
@@ -354,7 +354,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         cf[i, s, 16] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, stamp, query):
     """Candidate segments of the cells covering the box of ``(x0, y0)-(x1, y1)``, each once
     (``stamp[k] == query`` marks a segment already taken by this query)."""
