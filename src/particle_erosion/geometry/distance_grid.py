@@ -47,7 +47,7 @@ CAP_SPACINGS = 64
 """Distances are resolved up to this many grid spacings; beyond, the bound is that distance."""
 
 
-EXACT_BAND_SPACINGS = 16
+EXACT_BAND_SPACINGS = 8
 """Nodes nearer the walls than this many spacings (by their nearest sample) get the exact
 distance (:func:`distance_lower_bound`)."""
 
