@@ -75,15 +75,22 @@ def _hot_slots(n, rng, law_rh_large=0):
     return c, d
 
 
-@pytest.mark.parametrize("law", [0, 1])
-def test_flight_hot_against_the_closed_form(law):
+@pytest.mark.parametrize(("law", "straight"), [(0, False), (1, False), (1, True)])
+def test_flight_hot_against_the_closed_form(law, straight):
+    """Both loops of ``flight_hot``: the general one (gravity, a moving gas), and the straight
+    one (neither), which carries ``ln Re`` instead of taking its logarithm."""
     rng = np.random.default_rng(3)
     n = 701
     c, _ = _hot_slots(n, rng)
     c[kf.H, :20] = 1.0  # drag exponents beyond the polynomials' range
-    before = c.copy()
     grav = (0.0, -9.81)
-    kf.flight_hot(c, n, grav[0], grav[1], law, 1.225)
+    if straight:
+        grav = (0.0, 0.0)
+        c[kf.UX], c[kf.UY] = 0.0, 0.0
+        for q in range(n):
+            kf.set_log_re(c, q)
+    before = c.copy()
+    kf.flight_hot(c, n, grav[0], grav[1], law, 1.225, straight)
     x0 = before[[kf.PX, kf.PY]].T
     v0 = before[[kf.VX, kf.VY]].T
     u = before[[kf.UX, kf.UY]].T
@@ -108,6 +115,9 @@ def test_flight_hot_against_the_closed_form(law):
         np.testing.assert_array_equal(c[row, ~flown], before[row, ~flown])
     np.testing.assert_allclose(c[[kf.OX, kf.OY]].T[refresh], x1[refresh], rtol=0, atol=1e-16)
     np.testing.assert_allclose(c[kf.TRAVEL, refresh], travel[refresh], rtol=1e-12, atol=1e-18)
+    if straight:  # the carried ln Re is that of the new velocity (the slip decays as e^-rh)
+        re1 = np.hypot(*v1.T) * before[kf.K0]
+        np.testing.assert_allclose(c[kf.LRE, flown], np.log(re1[flown]), rtol=0, atol=1e-13)
 
 
 def test_clearance_is_the_distance_grid_bound_less_the_radius():
@@ -173,7 +183,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     c[kf.VY] = [0.0, 0.0, -50.0]
     c[kf.H] = 4e-7  # 20 um of travel
     c[kf.BUD] = 15e-6  # carried from before: less than the travel
-    kf.flight_hot(c, n, 0.0, 0.0, 0, 0.0)  # vacuum
+    kf.flight_hot(c, n, 0.0, 0.0, 0, 0.0, False)  # vacuum
     assert np.all(c[kf.FAR] == kf.REFRESH)
     before = c.copy()
     hid = np.arange(n, dtype=np.int64)

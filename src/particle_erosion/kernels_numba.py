@@ -1560,11 +1560,12 @@ def expm1_neg(x):
 
 
 # rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous)
-(PX, PY, VX, VY, K0, K1, UX, UY, H, BUD, CON, OX, OY, OVX, OVY, TRAVEL, FAR) = range(17)
-HOT_ROWS = 17
+(PX, PY, VX, VY, K0, K1, UX, UY, H, BUD, CON, OX, OY, OVX, OVY, TRAVEL, FAR, LRE) = range(18)
+HOT_ROWS = 18
 """Rows of the hot state: position, velocity, drag factors (``Re`` per slip speed, Stokes
-rate), gas velocity, time to fly this step, carried clearance, in contact (1.0), and the
-flight's results (end position and velocity, travel, verdict)."""
+rate), gas velocity, time to fly this step, carried clearance, in contact (1.0), the flight's
+results (end position and velocity, travel, verdict), and ``ln Re`` carried on straight
+flights (:func:`flight_hot`)."""
 
 DEAD = 2.0
 """Row ``CON`` of a slot whose particle left the domain or was flagged within the step (the
@@ -1576,44 +1577,86 @@ does not cover the travel (the grid is to be read again); left to the scalar pat
 or the drag exponent beyond :data:`MAX_DRAG_EXPONENT`)."""
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
+    """The closed-form flight of one slot over ``hq`` (:func:`flight_hot`), with ``Re`` and
+    ``ln Re`` given (scalars only, so that the loops calling it stay vectorised): (end
+    position, end velocity, travel, ``rate h``)."""
+    low = 1.0 + SN_COEFFICIENT * exp_poly(SN_EXPONENT * lre)
+    f = low if re < SN_RE_LIMIT else (0.44 / 24.0) * re
+    f = 1.0 if drag_law == 0 else f
+    rate = f * k1 if drag else 0.0
+    rh = rate * hq
+    ph = phi2_series(rh)  # one series for both: expm1(-rh) = rh (rh phi2(rh) - 1)
+    em = rh * (rh * ph - 1.0)
+    reach = hq * (1.0 - rh * ph)  # -expm1(-rh) / rate, with no division
+    dec = 1.0 + em
+    p2 = hq * hq * ph
+    dx = ux * hq + (vx - ux) * reach + gvx * p2
+    dy = uy * hq + (vy - uy) * reach + gvy * p2
+    ovx = ux + (vx - ux) * dec + gvx * reach
+    ovy = uy + (vy - uy) * dec + gvy * reach
+    return px + dx, py + dy, ovx, ovy, math.sqrt(dx * dx + dy * dy), rh
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def flight_hot(c, nb, gvx, gvy, drag_law, rho_f):
+def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
     """The closed-form flight of the hot slots ``0..nb-1`` (no branches, no calls: LLVM
     vectorises it). Where the carried clearance ``BUD`` covers the travel, the slot takes the
     result at once (``FAR = FLOWN``, clearance less the travel); the others keep their state
-    (``FAR = REFRESH`` or ``SLOW``) with the result in ``OX..TRAVEL``."""
+    (``FAR = REFRESH`` or ``SLOW``) with the result in ``OX..TRAVEL``.
+
+    With ``straight`` (no gravity, and a gas at rest or none: rows ``UX``, ``UY`` are not read)
+    the slip speed of a flight decays exactly as ``e^-(rate h)``, so ``ln Re`` is carried in row
+    ``LRE`` (``ln Re - rate h`` after the flight, in every slot: one the scalar path then moves
+    gets it anew, :func:`set_log_re`) and ``Re^0.687`` takes no logarithm; else ``LRE`` is not
+    used. (LLVM vectorises a loop only up to a number of run-time overlap checks between its
+    rows: the straight loop reads no gas rows to stay under it.)"""
     drag = rho_f > 0.0
-    for q in range(nb):
-        px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
-        ux, uy, hq = c[UX, q], c[UY, q], c[H, q]
-        sx, sy = ux - vx, uy - vy
-        re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
-        low = 1.0 + SN_COEFFICIENT * exp_poly(SN_EXPONENT * log_poly(max(re, 1e-300)))
-        f = low if re < SN_RE_LIMIT else (0.44 / 24.0) * re
-        f = 1.0 if drag_law == 0 else f
-        rate = f * c[K1, q] if drag else 0.0
-        rh = rate * hq
-        ph = phi2_series(rh)  # one series for both: expm1(-rh) = rh (rh phi2(rh) - 1)
-        em = rh * (rh * ph - 1.0)
-        reach = hq * (1.0 - rh * ph)  # -expm1(-rh) / rate, with no division
-        dec = 1.0 + em
-        p2 = hq * hq * ph
-        dx = ux * hq + (vx - ux) * reach + gvx * p2
-        dy = uy * hq + (vy - uy) * reach + gvy * p2
-        ox, oy = px + dx, py + dy
-        ovx = ux + (vx - ux) * dec + gvx * reach
-        ovy = uy + (vy - uy) * dec + gvy * reach
-        travel = math.sqrt(dx * dx + dy * dy)
-        bud = c[BUD, q]
-        able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
-        far = able & (travel < bud)
-        c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
-        c[PX, q] = ox if far else px
-        c[PY, q] = oy if far else py
-        c[VX, q] = ovx if far else vx
-        c[VY, q] = ovy if far else vy
-        c[BUD, q] = bud - travel if far else bud
-        c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+    if straight:  # the loop twice: a test inside would stop LLVM vectorising it
+        for q in range(nb):  # no gas velocity, no gravity (fewer rows read: vectorised)
+            px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
+            re = math.sqrt(vx * vx + vy * vy) * c[K0, q]
+            lre = c[LRE, q]
+            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, 0.0, 0.0, c[H, q], c[K1, q],
+                                                   re, lre, 0.0, 0.0, drag_law, drag)
+            c[LRE, q] = lre - rh
+            bud = c[BUD, q]
+            able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
+            far = able & (travel < bud)
+            c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
+            c[PX, q] = ox if far else px
+            c[PY, q] = oy if far else py
+            c[VX, q] = ovx if far else vx
+            c[VY, q] = ovy if far else vy
+            c[BUD, q] = bud - travel if far else bud
+            c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+    else:
+        for q in range(nb):
+            px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
+            ux, uy = c[UX, q], c[UY, q]
+            sx, sy = ux - vx, uy - vy
+            re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
+            lre = log_poly(max(re, 1e-300))
+            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy, c[H, q], c[K1, q],
+                                                   re, lre, gvx, gvy, drag_law, drag)
+            bud = c[BUD, q]
+            able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
+            far = able & (travel < bud)
+            c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
+            c[PX, q] = ox if far else px
+            c[PY, q] = oy if far else py
+            c[VX, q] = ovx if far else vx
+            c[VY, q] = ovy if far else vy
+            c[BUD, q] = bud - travel if far else bud
+            c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def set_log_re(c, q):
+    """Row ``LRE`` of slot ``q`` from its state: ``ln Re`` of its slip (libm)."""
+    sx, sy = c[UX, q] - c[VX, q], c[UY, q] - c[VY, q]
+    c[LRE, q] = math.log(max(math.sqrt(sx * sx + sy * sy) * c[K0, q], 1e-300))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -1821,7 +1864,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
               tang,
               normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
               dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
-              max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f):
+              max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re):
     """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, uniform gas): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
@@ -1836,7 +1879,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
     needed more room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at
     each particle at the start of each step (``Simulation._sample_gas``); a particle outside
-    it is flagged.
+    it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with)
+    carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's
+    calls end does not change its results.
 
     Within the call the particles in the domain live in hot slots (the section above):
     :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
@@ -1860,6 +1905,10 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     stop = STOP_STEPS
     done = 0
     fast_flight = rho_f == 0.0 or drag_law <= 1
+    # straight flights (no gravity; a gas at rest, or none): ln Re carried (flight_hot)
+    straight = (grav[0] == 0.0 and grav[1] == 0.0 and not gas_grid
+                and (rho_f == 0.0 or (gas_uniform != 0 and gas_u[0, 0] == 0.0
+                                      and gas_u[0, 1] == 0.0)))
     gvx, gvy = grav[0], grav[1]
     poly_box = np.empty((max(poly_start.size - 1, 0), 4))  # x and y ranges of each polygon
     for w in range(poly_start.size - 1):
@@ -1889,7 +1938,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         i = active[q]
         if status[i] != 1:
             continue
-        _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact)
+        _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact,
+                   log_re)
         m += 1
     n_hot = m
     s2, fvx, fvy, moving = _fastest(hot, n_hot, stall2)
@@ -1930,7 +1980,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             t_inject[j] = plan_time[j]
             remaining[j] = t1 - max(plan_time[j], t0)
             _load_slot(hot, hid, slot_of, n_hot, j, x, v, drag_k, gas_u, gas_uniform,
-                       in_contact)
+                       in_contact, log_re)
             hot[H, n_hot] = remaining[j]
             n_hot += 1
         nxt = max(nxt, i1)
@@ -1954,7 +2004,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # whose clearance covers the flight fly in one vectorised pass; where it does not, the
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
         if fast_flight:
-            flight_hot(hot, n_hot, gvx, gvy, drag_law, rho_f)
+            flight_hot(hot, n_hot, gvx, gvy, drag_law, rho_f, straight)
         else:
             hot[FAR, :n_hot] = SLOW
         n_slow, query = settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower,
@@ -1999,6 +2049,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
             hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
             hot[CON, q] = 1.0 if in_contact[i] else 0.0
+            set_log_re(hot, q)
         # the domain's sides (Domain.apply), the non-finite check, and what the next step
         # needs (the fastest, who still moves): a vectorised scan, then the few slots outside
         # the domain's box or not finite one by one
@@ -2117,6 +2168,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         i = hid[q]
         _store_slot(hot, q, i, x, v)
         remaining[i] = 0.0
+        log_re[i, 0], log_re[i, 1], log_re[i, 2] = hot[LRE, q], hot[VX, q], hot[VY, q]
     if 16 * n_hot >= slot_of.size:  # most particles in the domain: one pass over the ids
         m = 0
         for i in range(slot_of.size):
@@ -2136,8 +2188,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_contact):
-    """Put particle ``i`` into hot slot ``q`` (the hot slots above), clearance unknown."""
+def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_contact, log_re):
+    """Put particle ``i`` into hot slot ``q`` (the hot slots above), clearance unknown; its
+    ``ln Re`` from ``log_re`` if it was kept there with the same velocity, else anew."""
     hid[q] = i
     slot_of[i] = q
     hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
@@ -2147,6 +2200,10 @@ def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_con
     hot[UX, q], hot[UY, q] = gas_u[g, 0], gas_u[g, 1]
     hot[BUD, q] = -np.inf
     hot[CON, q] = 1.0 if in_contact[i] else 0.0
+    if log_re[i, 1] == v[i, 0] and log_re[i, 2] == v[i, 1]:
+        hot[LRE, q] = log_re[i, 0]
+    else:
+        set_log_re(hot, q)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -1206,6 +1206,7 @@ class Simulation:
         self._drag_k = np.column_stack([g.density * d / g.viscosity,
                                         18.0 * g.viscosity / (self.plan.density * d * d)])
         self._act_buf = np.zeros(n, dtype=np.int64)
+        self._log_re = np.full((n, 3), np.nan)  # run_steps' ln Re, kept between its calls
         self._err = np.zeros((n + 1, 2), dtype=np.int64)
         self._plan_clear = (self.grid.lower_bound(self.plan.position)
                             >= self.p.radius).astype(np.int64)
@@ -1414,7 +1415,7 @@ class Simulation:
             t["v_out"], t["v_closed"], t["n_mid"], self.grid.distance, self.grid.lower,
             self.grid.spacing, c.lower, c.cell, c.nx, c.ny, c.start, c.items, self._ev,
             MAX_PIECES_PER_STEP, self._poly_pts, self._poly_start, *self._gas_grid_args(),
-            p.eps_f)
+            p.eps_f, self._log_re)
         self.state.time, self.dt = float(st_f[0]), float(st_f[1])
         self.state.step, self.state.particle_steps = int(st_i[0]), int(st_i[1])
         self._next_inject = int(st_i[2])
