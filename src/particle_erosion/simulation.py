@@ -1199,7 +1199,7 @@ class Simulation:
             float(m.max_overlap_fraction or 0.0),
             float(m.collision_time or 0.0), 1 if m.overlap_rule == "general" else 0)
         self._wall_of = np.asarray(self.walls.primary.wall_index, dtype=np.int64)
-        self._ev = np.zeros((4 * self.p.n + 128, kn.EVENT_FIELDS))
+        self._ev = np.zeros((kn.EVENTS_PER_PARTICLE * self.p.n + 128, kn.EVENT_FIELDS))
         n = self.p.n
         g = self.gas
         d = self.p.diameter

@@ -27,15 +27,20 @@ from scipy.spatial import cKDTree
 from particle_erosion.geometry.walls import WallSet
 
 
+def _segment_distance(wx, wy, dx, dy, length):
+    """Distance from points at ``(wx, wy)`` from a segment's start to the segment along
+    ``(dx, dy)`` of that ``length`` (arrays that broadcast)."""
+    t = np.clip((wx * dx + wy * dy) / (length * length), 0.0, 1.0)
+    return np.hypot(wx - t * dx, wy - t * dy)
+
+
 def nearest_distance(points: np.ndarray, walls: WallSet) -> np.ndarray:
     """Distance (m) from each point to the nearest segment (one pass per segment, so memory
     stays O(points))."""
     best = np.full(points.shape[0], np.inf)
     px, py = points[:, 0], points[:, 1]
     for a, d, length in zip(walls.a, walls.b - walls.a, walls.length, strict=True):
-        wx, wy = px - a[0], py - a[1]
-        t = np.clip((wx * d[0] + wy * d[1]) / (length * length), 0.0, 1.0)
-        np.minimum(best, np.hypot(wx - t * d[0], wy - t * d[1]), out=best)
+        np.minimum(best, _segment_distance(px - a[0], py - a[1], d[0], d[1], length), out=best)
     return best
 
 
@@ -76,9 +81,9 @@ def _exact_distance(points, d_s, tree, owner, walls, h, k):
     seg = owner[ik]
     a = walls.a[seg]
     ab = walls.b[seg] - a
-    w = points[:, None, :] - a
-    t = np.clip(np.sum(w * ab, axis=-1) / walls.length[seg] ** 2, 0.0, 1.0)
-    return np.min(np.hypot(*np.moveaxis(w - t[..., None] * ab, -1, 0)), axis=1), complete
+    dist = _segment_distance(points[:, 0, None] - a[..., 0], points[:, 1, None] - a[..., 1],
+                             ab[..., 0], ab[..., 1], walls.length[seg])
+    return np.min(dist, axis=1), complete
 
 
 def distance_lower_bound(points: np.ndarray, walls: WallSet, h: float, cap: float
