@@ -1599,6 +1599,17 @@ def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
     return px + dx, py + dy, ovx, ovy, math.sqrt(dx * dx + dy * dy), rh
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, bud, con):
+    """A slot's state after :func:`_flight` (scalars only, as it): the flight's end where the
+    carried clearance ``bud`` covers the travel, else the start; (position, velocity,
+    clearance, verdict)."""
+    able = (rh <= MAX_DRAG_EXPONENT) & (con == 0.0)
+    far = able & (travel < bud)
+    return (ox if far else px, oy if far else py, ovx if far else vx, ovy if far else vy,
+            bud - travel if far else bud, FLOWN if far else (REFRESH if able else SLOW))
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
     """The closed-form flight of the hot slots ``0..nb-1`` (no branches, no calls: LLVM
@@ -1621,16 +1632,10 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
             ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, 0.0, 0.0, c[H, q], c[K1, q],
                                                    re, lre, 0.0, 0.0, drag_law, drag)
             c[LRE, q] = lre - rh
-            bud = c[BUD, q]
-            able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
-            far = able & (travel < bud)
             c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
-            c[PX, q] = ox if far else px
-            c[PY, q] = oy if far else py
-            c[VX, q] = ovx if far else vx
-            c[VY, q] = ovy if far else vy
-            c[BUD, q] = bud - travel if far else bud
-            c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+            (c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[BUD, q],
+             c[FAR, q]) = _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, c[BUD, q],
+                                   c[CON, q])
     else:
         for q in range(nb):
             px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
@@ -1640,16 +1645,10 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
             lre = log_poly(max(re, 1e-300))
             ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy, c[H, q], c[K1, q],
                                                    re, lre, gvx, gvy, drag_law, drag)
-            bud = c[BUD, q]
-            able = (rh <= MAX_DRAG_EXPONENT) & (c[CON, q] == 0.0)
-            far = able & (travel < bud)
             c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
-            c[PX, q] = ox if far else px
-            c[PY, q] = oy if far else py
-            c[VX, q] = ovx if far else vx
-            c[VY, q] = ovy if far else vy
-            c[BUD, q] = bud - travel if far else bud
-            c[FAR, q] = FLOWN if far else (REFRESH if able else SLOW)
+            (c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[BUD, q],
+             c[FAR, q]) = _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, c[BUD, q],
+                                   c[CON, q])
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -2049,7 +2048,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
             hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
             hot[CON, q] = 1.0 if in_contact[i] else 0.0
-            set_log_re(hot, q)
+            if straight:
+                set_log_re(hot, q)
         # the domain's sides (Domain.apply), the non-finite check, and what the next step
         # needs (the fastest, who still moves): a vectorised scan, then the few slots outside
         # the domain's box or not finite one by one
