@@ -83,6 +83,10 @@ class ParticleArrays:
     the accumulated works, the largest and the current overlap, and the segment of the face the
     contact presses on, ``-1`` for a vertex or not yet known: ``contact.face_pieces``) as views
     ``c_<name>`` of ``cf``.
+
+    The per-slot arrays are views of two blocks, one of floats and one of integers, each with
+    one row per particle: the scalar path of a contact reads a few adjacent cache lines of its
+    particle instead of one line in each of nine arrays of 10^5 rows (``benchmarks/README.md``).
     """
 
     CONSTANT_FIELDS = ("e_n", "e_t", "t_col", "k_n", "eta_n", "k_t", "eta_t", "psi_n",
@@ -106,21 +110,27 @@ class ParticleArrays:
         self.exit_side = np.full(n, -1, dtype=np.int8)
         self.in_contact = np.zeros(n, dtype=bool)
         self.c_slots = np.zeros(n, dtype=np.int64)
-        self.c_element = np.full((n, k), -1, dtype=np.int64)
-        self.c_wall = np.full((n, k), -1, dtype=np.int64)
-        self.c_normal = np.zeros((n, k, 2))
-        self.c_stretch = np.zeros((n, k, 2))
-        self.c_v_in = np.zeros((n, k, 2))
-        self.c_n_in = np.zeros((n, k, 2))
-        self.c_x_in = np.zeros((n, k, 2))
-        self.c_steps = np.zeros((n, k), dtype=np.int64)
+        # one row per particle holding every slot's contact state (views below): a contact
+        # touches a few adjacent cache lines instead of one line in each of nine arrays
+        ints = np.zeros((n, k, 3), dtype=np.int64)
+        ints[:, :, :2] = -1
+        self.c_element = ints[:, :, 0]
+        self.c_wall = ints[:, :, 1]
+        self.c_steps = ints[:, :, 2]
+        nc = len(self.CONSTANT_FIELDS)
+        block = np.zeros((n, k, nc + 10))
+        self.c_normal = block[:, :, nc:nc + 2]
+        self.c_stretch = block[:, :, nc + 2:nc + 4]
+        self.c_v_in = block[:, :, nc + 4:nc + 6]
+        self.c_n_in = block[:, :, nc + 6:nc + 8]
+        self.c_x_in = block[:, :, nc + 8:nc + 10]
         self.impacts = np.zeros(n, dtype=np.int64)
         self.u_gas = np.zeros((n, 2))
         """Gas velocity at the particle (m/s), sampled from the carrier at the start of each
         step and frozen over it."""
         self.eps_f = np.ones(n)
         """Gas volume fraction at the particle, sampled with ``u_gas``."""
-        self.cf = np.zeros((n, k, len(self.CONSTANT_FIELDS)))
+        self.cf = block[:, :, :nc]
         """Per-contact floats, ``cf[i, slot, j]`` for the name ``CONSTANT_FIELDS[j]``
         (``c_<name>`` are (n, K_SLOTS) views)."""
         for j, f in enumerate(self.CONSTANT_FIELDS):
