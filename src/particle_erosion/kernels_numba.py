@@ -1481,24 +1481,26 @@ def _as_float(typingctx, x):
 @njit(cache=True, inline="always", error_model="numpy")
 def exp_poly(x):
     """``e^x`` for ``EXP_MIN <= x <= 700``: ``2^k e^r`` with ``|r| <= ln 2 / 2`` and the
-    Taylor series of ``e^r`` to degree 13 (remainder below 1e-17)."""
+    Taylor series of ``e^r`` to degree 13 (remainder below 1e-17), by Estrin's scheme (pairs,
+    then powers ``r^2``, ``r^4``, ``r^8``: a chain of four multiply-adds instead of Horner's
+    thirteen, so the vectorised loop waits less on each slot)."""
     x = max(x, EXP_MIN)
     k = math.floor(x * INV_LN2 + 0.5)
     r = (x - k * LN2_HI) - k * LN2_LO
-    p = 1.0 / 6227020800.0
-    p = p * r + 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
+    r2 = r * r
+    r4 = r2 * r2
+    r8 = r4 * r4
+    a0 = 1.0 + r
+    a1 = 0.5 + r * (1.0 / 6.0)
+    a2 = 1.0 / 24.0 + r * (1.0 / 120.0)
+    a3 = 1.0 / 720.0 + r * (1.0 / 5040.0)
+    a4 = 1.0 / 40320.0 + r * (1.0 / 362880.0)
+    a5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0)
+    a6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+    b0 = a0 + r2 * a1
+    b1 = a2 + r2 * a3
+    b2 = a4 + r2 * a5
+    p = (b0 + r4 * b1) + r8 * (b2 + r4 * a6)
     return p * _as_float((np.int64(k) + 1023) << 52)
 
 
@@ -1533,23 +1535,24 @@ def log_poly(x):
 @njit(cache=True, inline="always", error_model="numpy")
 def phi2_series(x):
     """``(x - 1 + e^-x) / x^2`` (``simulation.phi2``) for ``0 <= x <= MAX_DRAG_EXPONENT``:
-    ``sum (-x)^k / (k + 2)!`` to degree 15 (remainder below 1e-20 relative)."""
-    p = -1.0 / 355687428096000.0
-    p = p * x + 1.0 / 20922789888000.0
-    p = p * x - 1.0 / 1307674368000.0
-    p = p * x + 1.0 / 87178291200.0
-    p = p * x - 1.0 / 6227020800.0
-    p = p * x + 1.0 / 479001600.0
-    p = p * x - 1.0 / 39916800.0
-    p = p * x + 1.0 / 3628800.0
-    p = p * x - 1.0 / 362880.0
-    p = p * x + 1.0 / 40320.0
-    p = p * x - 1.0 / 5040.0
-    p = p * x + 1.0 / 720.0
-    p = p * x - 1.0 / 120.0
-    p = p * x + 1.0 / 24.0
-    p = p * x - 1.0 / 6.0
-    return p * x + 0.5
+    ``sum (-x)^k / (k + 2)!`` to degree 15 (remainder below 1e-20 relative), by Estrin's
+    scheme as :func:`exp_poly`."""
+    x2 = x * x
+    x4 = x2 * x2
+    x8 = x4 * x4
+    a0 = 0.5 - x * (1.0 / 6.0)
+    a1 = 1.0 / 24.0 - x * (1.0 / 120.0)
+    a2 = 1.0 / 720.0 - x * (1.0 / 5040.0)
+    a3 = 1.0 / 40320.0 - x * (1.0 / 362880.0)
+    a4 = 1.0 / 3628800.0 - x * (1.0 / 39916800.0)
+    a5 = 1.0 / 479001600.0 - x * (1.0 / 6227020800.0)
+    a6 = 1.0 / 87178291200.0 - x * (1.0 / 1307674368000.0)
+    a7 = 1.0 / 20922789888000.0 - x * (1.0 / 355687428096000.0)
+    b0 = a0 + x2 * a1
+    b1 = a2 + x2 * a3
+    b2 = a4 + x2 * a5
+    b3 = a6 + x2 * a7
+    return (b0 + x4 * b1) + x8 * (b2 + x4 * b3)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
