@@ -169,6 +169,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     a collision course (left to the scalar path, state written back)."""
     from particle_erosion.geometry.distance_grid import DistanceGrid
     from particle_erosion.geometry.walls import Wall, WallSet
+    from particle_erosion.particles import ParticleArrays
 
     walls = WallSet([Wall("plate", np.array([[-1e-3, 0.0], [1e-3, 0.0]]), False)])
     grid = DistanceGrid(walls, (-1.5e-3, -1.5e-3), (1.5e-3, 1.5e-3), 1e-5)
@@ -191,6 +192,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     v = np.zeros((n, 2))
     remaining = np.zeros(n)
     diam = np.full(n, 2 * r)
+    p = ParticleArrays(n, diam, 2650.0)  # the contact state settle_slots prefetches
     gbuf = np.empty(t["a"].shape[0], dtype=np.int64)
     gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
     slow = np.empty(n, dtype=np.int64)
@@ -199,7 +201,8 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
         c, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
         cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
         t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
-        t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q)
+        t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,
+        np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element)
     assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
     np.testing.assert_array_equal(x[2], before[[kf.PX, kf.PY], 2])
     assert remaining[2] == 4e-7
@@ -246,3 +249,83 @@ def test_a_slowing_step_does_not_let_a_particle_through_a_wall():
     assert led.error == 0, sim.state.errors
     assert list(ev["particle"]) == [0]
     assert ev["e_n"][0] == pytest.approx(0.6, abs=1e-6)
+
+
+def test_wall_tables_are_rows_per_segment_with_the_walls_values():
+    """``wall_tables``: every array is a view of one float or one integer block with a row per
+    segment and vertex (a candidate's tests read adjacent cache lines), holding the same values
+    as the ``WallSet`` (an open polyline: more vertices than segments)."""
+    from particle_erosion.geometry.walls import Wall, WallSet
+
+    walls = WallSet([Wall("line", np.array([[0.0, 0.0], [1e-3, 0.0], [2e-3, 1e-3]]), False),
+                     Wall("box", np.array([[0.0, 1e-3], [1e-3, 1e-3], [1e-3, 2e-3],
+                                           [0.0, 2e-3]]), True)])
+    t = kf.wall_tables(walls)
+    assert walls.n_vertices > walls.n_segments
+    floats = {k: v for k, v in t.items() if v.dtype == np.float64}
+    ints = {k: v for k, v in t.items() if v.dtype == np.int64}
+    assert len(floats) + len(ints) == len(t)
+    for group, width in ((floats, kf.WALL_ROW_FLOATS), (ints, kf.WALL_ROW_INTS)):
+        base = next(iter(group.values())).base
+        assert base.shape[1] == width and base.flags.c_contiguous
+        assert all(v.base is base for v in group.values())
+    np.testing.assert_array_equal(t["a"], walls.a)
+    np.testing.assert_array_equal(t["b"], walls.b)
+    np.testing.assert_array_equal(t["tang"], walls.tangent)
+    np.testing.assert_array_equal(t["normal"], walls.normal)
+    np.testing.assert_array_equal(t["length"], walls.length)
+    np.testing.assert_array_equal(t["vert"], walls.vertices)
+    np.testing.assert_array_equal(t["v_in"], walls.vertex_in)
+    np.testing.assert_array_equal(t["v_out"], walls.vertex_out)
+    np.testing.assert_array_equal(t["seg_closed"], walls.closed[walls.wall_index])
+    assert t["a"].shape[0] == walls.n_segments and t["vert"].shape[0] == walls.n_vertices
+
+
+def test_prefetch_is_emitted_and_changes_nothing():
+    """``_prefetch`` compiles to a prefetch instruction on arrays of any layout and leaves every
+    value as it was."""
+    import numba
+
+    from particle_erosion.particles import ParticleArrays
+
+    @numba.njit
+    def touch(cf, mass, flags, n):
+        s = 0.0
+        for i in range(n):
+            kf._prefetch(cf, i, 0)
+            kf._prefetch(cf, i, 200)
+            kf._prefetch(mass, i, 0)
+            kf._prefetch(flags, i, 0)
+            s += cf[i, 0, 1] + mass[i]
+        return s
+
+    p = ParticleArrays(8, np.full(8, 40e-6), 2650.0)
+    p.cf[:, 0, 1] = np.arange(8.0)
+    before = (p.cf.base.copy(), p.mass.copy(), p.in_contact.copy())
+    assert touch(p.cf, p.mass, p.in_contact, 8) == pytest.approx(28.0 + p.mass.sum())
+    np.testing.assert_array_equal(p.cf.base, before[0])
+    np.testing.assert_array_equal(p.mass, before[1])
+    np.testing.assert_array_equal(p.in_contact, before[2])
+    asm = "".join(touch.inspect_asm().values())
+    assert "prefetch" in asm
+
+
+def test_interp_is_numpy_s():
+    """``_interp`` (the table restitution's, allocating nothing) gives ``np.interp``'s values
+    bit for bit: between nodes, on them, at and beyond both ends, and NaN."""
+    rng = np.random.default_rng(1)
+    xp = np.sort(rng.uniform(0.0, 90.0, 7))
+    fp = rng.uniform(0.2, 1.0, 7)
+    xs = np.concatenate([rng.uniform(-10.0, 100.0, 2000), xp, [-1e300, 1e300, np.nan]])
+    got = np.array([kf._interp(x, xp, fp) for x in xs])
+    np.testing.assert_array_equal(got, np.interp(xs, xp, fp))
+    one = np.array([3.0])
+    assert kf._interp(-5.0, one, np.array([0.7])) == 0.7 == np.interp(-5.0, one, [0.7])
+
+
+def test_the_scalar_path_helpers_are_compiled_without_reference_counting():
+    """The per-piece helpers take ``NO_REFCOUNT``: none allocates, and a call does not pay two
+    atomic operations per array argument."""
+    for f in (kf._swept, kf._features, kf._gather, kf._match, kf._reevaluate, kf._open_slot,
+              kf._set_constants, kf._end_slots, kf._face_time, kf.settle_slots, kf._interp):
+        assert f.targetoptions.get("_nrt") is False, f.__name__

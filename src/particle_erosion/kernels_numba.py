@@ -23,6 +23,7 @@ import math
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from particle_erosion.contact.model import HOLD_FACTOR
@@ -62,6 +63,13 @@ class CellGrid:
         self.start[1:] = np.cumsum([len(c) for c in lists])
         self.items = np.array([k for c in lists for k in c], dtype=np.int64)
 
+
+NO_REFCOUNT = {"_nrt": False}
+"""Option of the helpers that only read and write arrays their caller holds, making and
+returning none: compiled without Numba's reference counting (``_nrt``, the flag Numba's own
+string helpers use), a call does not pay two atomic operations per array argument (for
+``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). A helper that allocates keeps it
+(``advance``, ``run_steps``, ``_pair_system``, ``_onset_constants``' ``np.interp``)."""
 
 DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
 """Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
@@ -106,30 +114,44 @@ def wall_tables(walls: WallSet) -> dict[str, np.ndarray]:
     n_in = np.where((v_in >= 0)[:, None], walls.normal[np.where(v_in >= 0, v_in, 0)], 0.0)
     n_out = np.where((v_out >= 0)[:, None], walls.normal[np.where(v_out >= 0, v_out, 0)], 0.0)
     seg_closed = walls.closed[walls.wall_index].astype(np.int64)
-    return {
-        "a": np.ascontiguousarray(walls.a, dtype=float),
-        "b": np.ascontiguousarray(walls.b, dtype=float),
-        "tang": np.ascontiguousarray(walls.tangent, dtype=float),
-        "normal": np.ascontiguousarray(walls.normal, dtype=float),
-        "length": np.ascontiguousarray(walls.length, dtype=float),
-        "seg_closed": seg_closed,
-        "end_vertex": end_vertex,
-        "vert": np.ascontiguousarray(walls.vertices, dtype=float),
-        "v_in": np.asarray(v_in, dtype=np.int64),
-        "v_out": np.asarray(v_out, dtype=np.int64),
-        "v_closed": walls.closed[walls.wall_index[any_seg]].astype(np.int64),
-        "n_mid": np.ascontiguousarray(n_in + n_out, dtype=float),
-    }
+    n_vert = walls.n_vertices
+    rows = max(n_seg, n_vert, 1)
+    # one row per segment (and per vertex: vertex k starts segment k), floats and integers:
+    # a candidate's tests read one or two adjacent cache lines, not one in each of 12 arrays
+    fl = np.zeros((rows, WALL_ROW_FLOATS))
+    it = np.zeros((rows, WALL_ROW_INTS), dtype=np.int64)
+    cols = {"a": (fl, 0, 2, n_seg, walls.a), "b": (fl, 2, 4, n_seg, walls.b),
+            "tang": (fl, 4, 6, n_seg, walls.tangent), "normal": (fl, 6, 8, n_seg, walls.normal),
+            "length": (fl, 8, None, n_seg, walls.length),
+            "vert": (fl, 9, 11, n_vert, walls.vertices),
+            "n_mid": (fl, 11, 13, n_vert, n_in + n_out),
+            "seg_closed": (it, 0, None, n_seg, seg_closed),
+            "end_vertex": (it, 1, None, n_seg, end_vertex),
+            "v_in": (it, 2, None, n_vert, v_in), "v_out": (it, 3, None, n_vert, v_out),
+            "v_closed": (it, 4, None, n_vert, walls.closed[walls.wall_index[any_seg]])}
+    out = {}
+    for name, (block, lo, hi, n, values) in cols.items():
+        view = block[:n, lo] if hi is None else block[:n, lo:hi]
+        view[...] = values
+        out[name] = view
+    return out
 
 
-@njit(cache=True, error_model="numpy")
+WALL_ROW_FLOATS = 16
+"""Floats of one row of :func:`wall_tables`: a, b, tangent, normal, length (segment), vertex
+and the sum of its segments' normals, three unused (a row of 128 bytes, two cache lines)."""
+WALL_ROW_INTS = 8
+"""Integers of one row of :func:`wall_tables` (five used: 64 bytes, one cache line)."""
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _attribute(nx, ny, s_in, s_out, normal):
     d_in = -np.inf if s_in < 0 else nx * normal[s_in, 0] + ny * normal[s_in, 1]
     d_out = -np.inf if s_out < 0 else nx * normal[s_out, 0] + ny * normal[s_out, 1]
     return s_out if d_out >= d_in else s_in
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
     ix0 = int(math.floor((min(x0, x1) - cg_lower[0]) / cg_cell))
     ix1 = int(math.floor((max(x0, x1) - cg_lower[0]) / cg_cell))
@@ -138,7 +160,7 @@ def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
     return (max(ix0, 0), min(ix1, nx - 1), max(iy0, 0), min(iy1, ny - 1))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_closed, end_vertex,
            vert, v_in, v_out, v_closed, n_mid):
     """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny,
@@ -225,7 +247,7 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
     return best, bseg, bnx, bny, bface
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_vertex, vert,
               v_in, v_out, v_closed, n_mid, fb):
     """Every contact feature closer than ``r`` (the rules of ``contact_features``, without its
@@ -290,13 +312,13 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
     return nf
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _before(fb, f, g):
     """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment)."""
     return fb[f, 5] < fb[g, 5] or (fb[f, 5] == fb[g, 5] and fb[f, 6] < fb[g, 6])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, fcont):
     """Each feature's slot of closest normal among those with ``roles > 0`` (``fbest``) and
     whether it continues that slot (``fcont``): ``_classify`` of the NumPy path."""
@@ -322,7 +344,7 @@ def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, 
         fcont[f] = 1 if r - dist0 > touch_tol * r else 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
     """Each kept slot (``roles == 1``) takes the deepest feature continuing it: new normal,
     overlap and the stretch turned into the new tangent; ``lost[s] = 1`` where none does."""
@@ -354,7 +376,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         cf[i, s, 16] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, stamp, query):
     """Candidate segments of the cells covering the box of ``(x0, y0)-(x1, y1)``, each once
     (``stamp[k] == query`` marks a segment already taken by this query)."""
@@ -414,7 +436,38 @@ def _drag_rate(speed, d, rho_p, rho_f, mu, law, eps):
     return _drag_factor(re, eps, law) * 18.0 * mu / (rho_p * d * d)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _interp(x, xp, fp):
+    """``np.interp(x, xp, fp)`` for a scalar ``x`` and increasing ``xp``, with NumPy's
+    arithmetic (``compiled_base.c``: the end values outside, ``fp[j]`` on a node, else
+    ``slope (x - xp[j]) + fp[j]``), allocating nothing (Numba's makes a result array)."""
+    n = xp.shape[0]
+    if n == 1 or x != x:
+        return fp[0] if n == 1 else x
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n  # the largest j with xp[j] <= x, as NumPy's binary search
+    while lo < hi:
+        mid = lo + (hi - lo) // 2
+        if x >= xp[mid]:
+            lo = mid + 1
+        else:
+            hi = mid
+    j = lo - 1
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    y = slope * (x - xp[j]) + fp[j]
+    if y != y:  # NumPy: try from the other end, then a flat interval's value
+        y = slope * (x - xp[j + 1]) + fp[j + 1]
+        if y != y and fp[j] == fp[j + 1]:
+            y = fp[j]
+    return y
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
                      t_col_fixed, rule):
     beta = math.atan2(v0n, v0t)
@@ -426,8 +479,8 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
             e_t = e_t * beta + rest_tab[2, k]
     elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
         deg = beta * (180.0 / math.pi)
-        e_n = np.interp(deg, rest_tab[0], rest_tab[1])
-        e_t = np.interp(deg, rest_tab[0], rest_tab[2])
+        e_n = _interp(deg, rest_tab[0], rest_tab[1])
+        e_t = _interp(deg, rest_tab[0], rest_tab[2])
     else:
         e_n, e_t = rest_tab[1, 0], rest_tab[2, 0]
     lg = math.log(e_n)
@@ -667,7 +720,7 @@ def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_
             gram[p, q] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, rest_kind,
                    rest_tab, overlap_frac, t_col_fixed, rule, hold):
     """``Simulation._set_constants`` (from the speed where ``floor_frac > 0``; the normal
@@ -690,7 +743,7 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, re
         t_col_fixed, rule)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_contact,
                c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps,
                cf, element_of, wall_of, closure, rest_kind, rest_tab, overlap_frac,
@@ -719,7 +772,7 @@ def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_
     cf[i, s, 16] = -1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _half_turn_tan(k, q, tang):
     """``face_pieces.half_turn_tangent`` of segments ``k`` and ``q``."""
     cos = tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1]
@@ -728,7 +781,7 @@ def _half_turn_tan(k, q, tang):
     return sin / den if den > 0.0 else np.inf
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_vertex,
                v_in):
     """``face_pieces.face_piece_time(*face_rooms(...), ...)`` for the centre ``(px, py)`` on
@@ -789,7 +842,7 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
     return min(t_ahead, t_rev + max(room_behind, 0.0) / v_max)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_normal,
                c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf, ev, n_ev):
     """Write the events of particle ``i``'s slots with ``ended[s] == 1`` and close them; a
@@ -834,7 +887,7 @@ def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_nor
     return n_ev
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _best_new(fb, nf, fcont, r, touch_tol, need_over):
     """The deepest feature that continues no slot (``fcont == 0``), with an overlap above
     ``touch_tol r`` where ``need_over``; ties: ``contact_features`` order. -1 if none."""
@@ -847,7 +900,7 @@ def _best_new(fb, nf, fcont, r, touch_tol, need_over):
     return bf
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x, v, mass,
              diam, c_slots, c_steps, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, cf, nrm,
              act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
@@ -1478,6 +1531,30 @@ def _as_float(typingctx, x):
     return sig, codegen
 
 
+@intrinsic
+def _prefetch(typingctx, arr, i, offset):
+    """Hint the CPU to bring the cache line at byte ``offset`` of row ``i`` of ``arr`` in
+    (``llvm.prefetch``, for reading, kept in every cache level): no effect on results."""
+    if not isinstance(arr, types.Array):
+        return None
+    sig = types.void(arr, types.int64, types.int64)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        stride = cgutils.unpack_tuple(builder, ary.strides, aryty.ndim)[0]
+        base = builder.ptrtoint(ary.data, ir.IntType(64))
+        addr = builder.add(base, builder.add(builder.mul(args[1], stride), args[2]))
+        ptr_t = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = builder.module.declare_intrinsic(
+            "llvm.prefetch", [ptr_t], ir.FunctionType(ir.VoidType(), [ptr_t, i32, i32, i32]))
+        builder.call(fn, [builder.inttoptr(addr, ptr_t), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def exp_poly(x):
     """``e^x`` for ``EXP_MIN <= x <= 700``: ``2^k e^r`` with ``|r| <= ln 2 / 2`` and the
@@ -1719,18 +1796,40 @@ def _take_flight(hot, q, carried):
     hot[FAR, q] = FLOWN
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
+def _prefetch_particle(i, mass, drag_k, in_contact, c_slots, cf, c_element):
+    """Prefetch what ``advance`` reads first of particle ``i`` that the hot slots do not hold:
+    its mass, drag factors, contact flags, and slot 0 of its contact rows (``cf`` and the
+    vectors after it, up to ``c_x_in``: ``ParticleArrays``). The scalar path's particles are
+    scattered over arrays of every particle ever injected; issued for all of a step's at once,
+    their cache misses overlap instead of each stalling ``advance`` in turn."""
+    _prefetch(mass, i, 0)
+    _prefetch(drag_k, i, 0)
+    _prefetch(in_contact, i, 0)
+    _prefetch(c_slots, i, 0)
+    _prefetch(c_element, i, 0)
+    for off in range(0, SLOT_ROW_BYTES, 64):
+        _prefetch(cf, i, off)
+    _prefetch(cf, i, SLOT_ROW_BYTES - 1)
+
+
+SLOT_ROW_BYTES = 8 * 27
+"""Bytes of one contact slot in ``ParticleArrays``' float block (17 constants, 5 vectors)."""
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
-                 slow_q):
+                 slow_q, mass, drag_k, in_contact, c_slots, cf, c_element):
     """After :func:`flight_hot`: each slot whose carried clearance ran out (``REFRESH``) reads
     the distance grid's and takes its flight if that covers the travel (the clearance less the
     travel carried on); if not, its chord gets the swept test, and with no hit it takes the
     flight too, with no clearance carried (``-inf``: the grid is read next step). The slots
     left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
-    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots).
-    Returns (their number, the swept queries' counter)."""
+    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), and
+    their contact state is prefetched (:func:`_prefetch_particle`). Returns (their number,
+    the swept queries' counter)."""
     n_slow = 0
     for q in range(n_hot):
         verdict = hot[FAR, q]
@@ -1758,6 +1857,7 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
         hot[BUD, q] = -np.inf
+        _prefetch_particle(i, mass, drag_k, in_contact, c_slots, cf, c_element)
         slow[n_slow] = i
         slow_q[n_slow] = q
         n_slow += 1
@@ -1781,7 +1881,7 @@ ERR_OVERDAMPED, ERR_PIECES, ERR_NONFINITE, ERR_INSIDE, ERR_GAS = 1, 2, 3, 4, 5
 SIDE_INLET, SIDE_OUTLET, SIDE_SYMMETRY, SIDE_PERIODIC, SIDE_WALL = 0, 1, 2, 3, 4
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
     status[i] = 4
     in_contact[i] = False
@@ -1793,7 +1893,7 @@ def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
     return n_err + 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
     """``gas.field._axis`` for one coordinate: (lower node, upper node, upper weight)."""
     f = (coord - origin) / step - offset
@@ -1808,13 +1908,13 @@ def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
     return i0, min(i0 + 1, n_nodes - 1), w
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _bilinear(arr, i0, i1, wx, j0, j1, wy):
     return ((1.0 - wx) * ((1.0 - wy) * arr[i0, j0] + wy * arr[i0, j1])
             + wx * ((1.0 - wy) * arr[i1, j0] + wy * arr[i1, j1]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def sample_grid(px, py, gp, gu, gv, ge):
     """``GridCarrier.sample`` at one point: (u, v, eps_f), NaN outside. ``gp`` = (x0, y0,
     dx, dy, nx, ny, periodic x, periodic y, x0 + lx, y0 + ly)."""
@@ -2013,7 +2113,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                      dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
                                      cg_items, a, tang, length, normal, seg_closed, end_vertex,
                                      vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
-                                     slow, slow_q)
+                                     slow, slow_q, mass, drag_k, in_contact, c_slots, cf,
+                                     c_element)
         if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
             grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
                               ev.shape[1]))
@@ -2216,7 +2317,7 @@ def _store_slot(hot, q, i, x, v):
     v[i, 0], v[i, 1] = hot[VX, q], hot[VY, q]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead):
     """Remove hot slots ``dead[:n_dead]`` (ascending): each takes the last slot's contents.
     Returns the new slot count."""
@@ -2233,7 +2334,7 @@ def _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead):
     return n_hot
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _sort_ints(a, n):
     """Sort ``a[:n]`` in place (insertion sort: a handful of slots per step)."""
     for k in range(1, n):
@@ -2245,7 +2346,7 @@ def _sort_ints(a, n):
         a[j + 1] = key
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _fastest(hot, n_hot, stall2):
     """(largest squared speed, that velocity, slots moving faster than the stall speed)."""
     s2 = -1.0
@@ -2261,7 +2362,7 @@ def _fastest(hot, n_hot, stall2):
     return s2, fvx, fvy, moving
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _inside_polygon(px, py, pts, lo, hi):
     """Even-odd ray casting: whether ``(px, py)`` lies inside the polygon ``pts[lo:hi]``
     (implicitly closed)."""
