@@ -197,13 +197,19 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
     slow = np.empty(n, dtype=np.int64)
     slow_q = np.empty(n, dtype=np.int64)
+    known = np.full((n, kf.KNOWN_FIELDS), np.nan)
     n_slow, _ = kf.settle_slots(
         c, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
         cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
         t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
         t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,
-        np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element)
+        np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known)
     assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
+    # its hit, for advance: three quarters of the chord (its 15 um gap of 20 um), on the
+    # plate's face, whose normal faces the particle
+    frac, seg, nx, ny, face = known[0]
+    assert frac == pytest.approx(0.75, rel=1e-12) and seg == 0 and face == 0
+    assert (nx, ny) == pytest.approx((0.0, 1.0), abs=1e-15)
     np.testing.assert_array_equal(x[2], before[[kf.PX, kf.PY], 2])
     assert remaining[2] == 4e-7
     # far: flown, carrying the grid's clearance less the travel (a true lower bound)

@@ -1064,7 +1064,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, steps_per_contact, integ,
             rules, a, b, tang, normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed,
             n_mid, dg, dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-            ev, max_pieces):
+            ev, max_pieces, known):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
     The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``);
@@ -1077,7 +1077,10 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     (rows of :data:`EVENT_FIELDS`); returns the number of events, or -1 - i if particle ``i``
     needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``,
     ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate; ``gas_uniform``: every
-    row of ``gas_u`` is the same (only row 0 is read).
+    row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
+    :data:`KNOWN_FIELDS`, as many as ``idx`` or none) is the swept test's hit
+    :func:`settle_slots` found on particle ``idx[ii]``'s flight this step (``frac < 0``:
+    none): its first flight takes it instead of testing the same chord again.
     """
     cos_same, touch_tol = rules[0], rules[1]
     bisections = int(rules[2])
@@ -1123,6 +1126,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             if not in_contact[i]:
                 # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
                 # level differences from the NumPy reference)
+                hit_known = pieces == 1 and ii < known.shape[0] and known[ii, 0] >= 0.0
                 if rho_f > 0.0:
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
                     re = math.sqrt(sx * sx + sy * sy) * drag_k[i, 0]
@@ -1158,7 +1162,11 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 nx = 0.0
                 ny = 0.0
                 face = -1
-                if near:
+                if hit_known:  # settle_slots' swept test of this chord (to round-off)
+                    frac, seg = known[ii, 0], int(known[ii, 1])
+                    nx, ny = known[ii, 2], known[ii, 3]
+                    face = int(known[ii, 4])
+                elif near:
                     query += 1
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
@@ -1821,15 +1829,16 @@ SLOT_ROW_BYTES = 8 * 27
 def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
-                 slow_q, mass, drag_k, in_contact, c_slots, cf, c_element):
+                 slow_q, mass, drag_k, in_contact, c_slots, cf, c_element, known):
     """After :func:`flight_hot`: each slot whose carried clearance ran out (``REFRESH``) reads
     the distance grid's and takes its flight if that covers the travel (the clearance less the
     travel carried on); if not, its chord gets the swept test, and with no hit it takes the
     flight too, with no clearance carried (``-inf``: the grid is read next step). The slots
     left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
-    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), and
-    their contact state is prefetched (:func:`_prefetch_particle`). Returns (their number,
-    the swept queries' counter)."""
+    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with
+    the hit of those the swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for
+    the others), and their contact state is prefetched (:func:`_prefetch_particle`). Returns
+    (their number, the swept queries' counter)."""
     n_slow = 0
     for q in range(n_hot):
         verdict = hot[FAR, q]
@@ -1844,16 +1853,21 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
                 _take_flight(hot, q, room - hot[TRAVEL, q])
                 continue
             # within reach of a wall: the swept test of this flight's chord; only a hit
-            # takes the scalar path (which flies it again, to the touch)
+            # takes the scalar path (which flies its libm flight to this touch: known)
             query += 1
             nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, px, py,
                          hot[OX, q], hot[OY, q], gbuf, gstamp, query)
-            frac, _, _, _, _ = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i, 1.0,
-                                      gbuf, nc, a, tang, length, normal, seg_closed,
-                                      end_vertex, vert, v_in, v_out, v_closed, n_mid)
+            frac, seg, hnx, hny, face = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i,
+                                               1.0, gbuf, nc, a, tang, length, normal,
+                                               seg_closed, end_vertex, vert, v_in, v_out,
+                                               v_closed, n_mid)
             if frac == np.inf:  # no clearance known: the grid is read next step
                 _take_flight(hot, q, -np.inf)
                 continue
+            known[n_slow, 0], known[n_slow, 1], known[n_slow, 2] = frac, seg, hnx
+            known[n_slow, 3], known[n_slow, 4] = hny, face
+        else:
+            known[n_slow, 0] = -1.0
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
         hot[BUD, q] = -np.inf
@@ -1869,6 +1883,10 @@ STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 """Why :func:`run_steps` returned: its step count done, the run finished, the next step injects
 a parcel close to a wall (done by the Python step), an output time was reached, the events of
 the call fill half the event buffer it was given."""
+
+KNOWN_FIELDS = 5
+"""Columns of a hit found by :func:`settle_slots` for ``advance`` (``known``): the fraction
+of the flight's chord, the segment, the contact normal, the face (``_swept``'s results)."""
 
 EVENTS_PER_PARTICLE = 4
 """Room kept in the event buffer, per particle taking :func:`advance` in a step, before it is
@@ -2032,6 +2050,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     slow = np.empty(max(cap, 1), dtype=np.int64)
     slow_q = np.empty(max(cap, 1), dtype=np.int64)
     dead = np.empty(max(cap, 1), dtype=np.int64)
+    known = np.empty((max(cap, 1), KNOWN_FIELDS))  # settle_slots' hits, for advance
     gbuf = np.empty(max(a.shape[0], 1), dtype=np.int64)  # swept-test candidates (_gather)
     gstamp = np.full(a.shape[0], -1, dtype=np.int64)
     query = 0
@@ -2114,7 +2133,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                      cg_items, a, tang, length, normal, seg_closed, end_vertex,
                                      vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
                                      slow, slow_q, mass, drag_k, in_contact, c_slots, cf,
-                                     c_element)
+                                     c_element, known)
         if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
             grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
                               ev.shape[1]))
@@ -2129,7 +2148,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                       rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
                       seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
                       dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                      ev[n_ev:], max_pieces)
+                      ev[n_ev:], max_pieces, known)
         ok = got >= 0
         if not ok:
             n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,

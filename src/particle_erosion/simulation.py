@@ -1252,7 +1252,8 @@ class Simulation:
                 t["end_vertex"],
                 t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
                 self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
-                c.ny, c.start, c.items, self._ev, MAX_PIECES_PER_STEP)
+                c.ny, c.start, c.items, self._ev, MAX_PIECES_PER_STEP,
+                np.empty((0, self._kn.KNOWN_FIELDS)))
             if n_ev > self._ev.shape[0]:  # buffer too small: the step is redone larger
                 raise RuntimeError("event buffer overflow")  # pragma: no cover
             break
