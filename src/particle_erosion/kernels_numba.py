@@ -162,9 +162,11 @@ def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_closed, end_vertex,
-           vert, v_in, v_out, v_closed, n_mid):
+           vert, v_in, v_out, v_closed, n_mid, stamp, query):
     """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny,
-    face), ``face`` the segment of a face hit, -1 for a vertex (or no hit)."""
+    face), ``face`` the segment of a face hit, -1 for a vertex (or no hit). ``cand[:ncand]``
+    from :func:`_gather` with ``stamp``, ``query``: a vertex shared by two candidates is tested
+    once, as the start of the second (vertex ``k`` starts segment ``k``)."""
     best = np.inf
     bseg = -1
     bface = -1
@@ -206,6 +208,8 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
         k = cand[c]
         for end in range(2):
             j = k if end == 0 else end_vertex[k]
+            if end == 1 and v_out[j] >= 0 and stamp[v_out[j]] == query:
+                continue  # the start of a candidate: tested with it
             px, py = x0 - vert[j, 0], y0 - vert[j, 1]
             bq = px * vx + py * vy
             if bq >= 0.0 or px * px + py * py > reach2:
@@ -1172,7 +1176,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
                     frac, seg, nx, ny, face = _swept(x[i, 0], x[i, 1], chx, chy, r, 1.0, buf, nc, a,
                                                tang, length, normal, seg_closed, end_vertex,
-                                               vert, v_in, v_out, v_closed, n_mid)
+                                               vert, v_in, v_out, v_closed, n_mid, stamp, query)
                 if frac == np.inf:
                     x[i, 0], x[i, 1] = x1, y1
                     v[i, 0] = ux + (v[i, 0] - ux) * dec
@@ -1860,7 +1864,7 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
             frac, seg, hnx, hny, face = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i,
                                                1.0, gbuf, nc, a, tang, length, normal,
                                                seg_closed, end_vertex, vert, v_in, v_out,
-                                               v_closed, n_mid)
+                                               v_closed, n_mid, gstamp, query)
             if frac == np.inf:  # no clearance known: the grid is read next step
                 _take_flight(hot, q, -np.inf)
                 continue
