@@ -203,7 +203,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
         cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
         t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
         t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,
-        np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known)
+        p.status, np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known)
     assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
     # its hit, for advance: three quarters of the chord (its 15 um gap of 20 um), on the
     # plate's face, whose normal faces the particle

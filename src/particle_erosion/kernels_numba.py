@@ -1809,10 +1809,11 @@ def _take_flight(hot, q, carried):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _prefetch_particle(i, mass, drag_k, in_contact, c_slots, cf, c_element):
+def _prefetch_particle(i, mass, diam, status, drag_k, in_contact, c_slots, cf, c_element):
     """Prefetch what ``advance`` reads first of particle ``i`` that the hot slots do not hold:
-    its mass, drag factors, contact flags, and slot 0 of its contact rows (``cf`` and the
-    vectors after it, up to ``c_x_in``: ``ParticleArrays``). The scalar path's particles are
+    its mass, diameter, status, drag factors, contact flags, and slot 0 of its contact rows
+    (``cf`` and the vectors after it, up to ``c_x_in``; the element, wall and pieces:
+    ``ParticleArrays``). The scalar path's particles are
     scattered over arrays of every particle ever injected; issued for all of a step's at once,
     their cache misses overlap instead of each stalling ``advance`` in turn."""
     _prefetch(mass, i, 0)
@@ -1820,6 +1821,9 @@ def _prefetch_particle(i, mass, drag_k, in_contact, c_slots, cf, c_element):
     _prefetch(in_contact, i, 0)
     _prefetch(c_slots, i, 0)
     _prefetch(c_element, i, 0)
+    _prefetch(c_element, i, 23)  # to c_steps of slot 0 (a row of 48 bytes may cross a line)
+    _prefetch(diam, i, 0)
+    _prefetch(status, i, 0)
     for off in range(0, SLOT_ROW_BYTES, 64):
         _prefetch(cf, i, off)
     _prefetch(cf, i, SLOT_ROW_BYTES - 1)
@@ -1833,7 +1837,7 @@ SLOT_ROW_BYTES = 8 * 27
 def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
-                 slow_q, mass, drag_k, in_contact, c_slots, cf, c_element, known):
+                 slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known):
     """After :func:`flight_hot`: each slot whose carried clearance ran out (``REFRESH``) reads
     the distance grid's and takes its flight if that covers the travel (the clearance less the
     travel carried on); if not, its chord gets the swept test, and with no hit it takes the
@@ -1875,7 +1879,7 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
         hot[BUD, q] = -np.inf
-        _prefetch_particle(i, mass, drag_k, in_contact, c_slots, cf, c_element)
+        _prefetch_particle(i, mass, diam, status, drag_k, in_contact, c_slots, cf, c_element)
         slow[n_slow] = i
         slow_q[n_slow] = q
         n_slow += 1
@@ -2136,8 +2140,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                      dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
                                      cg_items, a, tang, length, normal, seg_closed, end_vertex,
                                      vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
-                                     slow, slow_q, mass, drag_k, in_contact, c_slots, cf,
-                                     c_element, known)
+                                     slow, slow_q, mass, status, drag_k, in_contact, c_slots,
+                                     cf, c_element, known)
         if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
             grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
                               ev.shape[1]))
