@@ -4,10 +4,12 @@ Runs the built-in ``cascade`` case (NACA 6405 rotor-stator, 40 um quartz at 76.2
 stagnant air) with N parcels released at once (``injection.parcel_rate = 1e11``: all enter
 within a few steps), for the Numba fast path and the NumPy reference, and prints wall time,
 time steps, particle-steps (the sum over steps of the particles in the domain), impacts, and
-the two rates. The Numba kernels are compiled (or loaded from the cache) by one warm-up step
-(``run(max_steps=1)``, the path the timed run takes) that is not timed. One process; pin it
-with ``taskset -c 0`` to measure one core. ``--profile`` prints where the Numba run's time
-goes on the Python side (cProfile; the compiled call is one line of it).
+the two rates, with the contact pieces per impact (the events' ``steps``: each piece is one
+pass of the scalar path's contact code). The Numba kernels are compiled (or loaded from the
+cache) by one warm-up step (``run(max_steps=1)``, the path the timed run takes) that is not
+timed. One process; pin it with ``taskset -c 0`` to measure one core. ``--profile`` prints
+where the Numba run's time goes on the Python side (cProfile; the compiled call is one line
+of it).
 
 Optionally runs the LAMMPS peer (``../shared/peers/lammps/bench.py``: dilute spheres between
 two planar walls, dt = t_col/60) in the same sitting, if its venv exists.
@@ -66,10 +68,12 @@ def measure(backend: str, parcels: int, profile: bool = False, blades: bool = Tr
         print("\n".join(out.getvalue().splitlines()[4:22]))
     psteps = st.particle_steps - ps0
     impacts = len(sim.events) - ev0
+    pieces = sim.events.columns()["steps"][ev0:]
     return {"backend": backend, "parcels": parcels, "setup_s": setup, "warmup_s": warm,
             "wall_s": wall, "steps": st.step, "particle_steps": psteps, "impacts": impacts,
             "particle_steps_per_s": psteps / wall, "impacts_per_s": impacts / wall,
             "particle_steps_per_impact": psteps / max(impacts, 1),
+            "contact_pieces_per_impact": float(pieces.mean()) if impacts else 0.0,
             "ledger_balanced": sim.ledger().balanced, "errors": len(st.errors)}
 
 
@@ -101,12 +105,14 @@ def main() -> None:
     rows = [measure("numba", args.parcels, args.profile, blades),
             measure("numpy", args.numpy_parcels, blades=blades)]
     print(f"{'backend':<8}{'parcels':>9}{'wall s':>9}{'steps':>8}{'particle-steps':>16}"
-          f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}")
+          f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}"
+          f"{'pieces/impact':>15}")
     for r in rows:
         print(f"{r['backend']:<8}{r['parcels']:>9}{r['wall_s']:>9.2f}{r['steps']:>8}"
               f"{r['particle_steps']:>16}{r['impacts']:>9}"
               f"{r['particle_steps_per_s'] / 1e6:>11.3f}{r['impacts_per_s']:>11.0f}"
-              f"{r['particle_steps_per_impact']:>15.1f}")
+              f"{r['particle_steps_per_impact']:>15.1f}"
+              f"{r['contact_pieces_per_impact']:>15.2f}")
     speedup = rows[0]["particle_steps_per_s"] / rows[1]["particle_steps_per_s"]
     print(f"# numba / numpy particle-steps per second: {speedup:.1f}x")
     peer_row = None if args.no_peer else peer(args.parcels)
@@ -114,6 +120,9 @@ def main() -> None:
         print("# LAMMPS peer skipped (set up ../shared/peers/lammps/setup_venv.sh, or --no-peer)")
     else:
         print(f"# LAMMPS (two planar walls, dt = t_col/60, same sitting): {peer_row}")
+        if "particle_steps_per_s" in peer_row:
+            ratio = rows[0]["particle_steps_per_s"] / peer_row["particle_steps_per_s"]
+            print(f"# numba / LAMMPS particle-steps per second: {ratio:.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps({"ours": rows, "lammps": peer_row}, indent=2))
 
