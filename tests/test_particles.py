@@ -25,6 +25,10 @@ def test_each_particle_s_contact_state_is_one_row():
     # every float of a slot sits in its particle's row, and nowhere else
     fields = p.cf.shape[2] + sum(a.shape[2] for a in floats[1:])
     assert fields == p.cf.base.shape[2]
+    # the compiled path prefetches one slot's row of this block
+    from particle_erosion import kernels_numba as kn
+
+    assert kn.SLOT_ROW_BYTES == p.cf.base.strides[1] == 8 * fields
 
 
 def test_views_start_as_no_contact_and_write_through():

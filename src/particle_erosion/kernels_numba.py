@@ -69,7 +69,9 @@ NO_REFCOUNT = {"_nrt": False}
 returning none: compiled without Numba's reference counting (``_nrt``, the flag Numba's own
 string helpers use), a call does not pay two atomic operations per array argument (for
 ``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). A helper that allocates keeps it
-(``advance``, ``run_steps``, ``_pair_system``, ``_onset_constants``' ``np.interp``)."""
+(``advance``, ``run_steps``, ``_pair_system``, the matrix exponential of two contacts,
+``_expm``, and its callers), and so does every function these call: Numba compiles a callee
+with its caller's option."""
 
 DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
 """Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
@@ -1813,9 +1815,9 @@ def _prefetch_particle(i, mass, diam, status, drag_k, in_contact, c_slots, cf, c
     """Prefetch what ``advance`` reads first of particle ``i`` that the hot slots do not hold:
     its mass, diameter, status, drag factors, contact flags, and slot 0 of its contact rows
     (``cf`` and the vectors after it, up to ``c_x_in``; the element, wall and pieces:
-    ``ParticleArrays``). The scalar path's particles are
-    scattered over arrays of every particle ever injected; issued for all of a step's at once,
-    their cache misses overlap instead of each stalling ``advance`` in turn."""
+    ``ParticleArrays``). The scalar path's particles are scattered over arrays of every
+    particle ever injected; issued for all of a step's at once, their cache misses overlap
+    instead of each stalling ``advance`` in turn."""
     _prefetch(mass, i, 0)
     _prefetch(drag_k, i, 0)
     _prefetch(in_contact, i, 0)
