@@ -157,3 +157,26 @@ def test_ctrl_c_waits_for_the_end_of_a_compiled_call():
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+def test_a_restitution_table_gives_the_same_targets_in_both_paths():
+    """A user's restitution table (inline): the compiled onset (``kernels_numba._interp``)
+    takes the targets NumPy's ``np.interp`` gives at each recorded impact angle, and both
+    paths record the same impacts."""
+    table = {"angle_deg": [0.0, 20.0, 45.0, 90.0], "e_n": [0.95, 0.8, 0.6, 0.5],
+             "e_t": [0.99, 0.9, 0.8, 0.7]}
+    spec = ("contact.restitution={angle_deg=[0.0, 20.0, 45.0, 90.0], "
+            "e_n=[0.95, 0.8, 0.6, 0.5], e_t=[0.99, 0.9, 0.8, 0.7]}")
+    cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0", spec])
+    ev = {}
+    for backend in ("numpy", "numba"):
+        sim = Simulation(cfg, backend=backend)
+        sim.run()
+        ev[backend] = sim.events.columns()
+    assert len(ev["numpy"]["particle"]) == len(ev["numba"]["particle"]) > 50
+    for cols in ev.values():
+        deg = np.degrees(cols["angle"])
+        for name in ("e_n", "e_t"):
+            want = np.interp(deg, table["angle_deg"], table[name])
+            np.testing.assert_allclose(cols[f"{name}_target"], want, rtol=0, atol=1e-12)
+    assert np.ptp(ev["numba"]["e_n_target"]) > 0.05  # the impacts span the table
