@@ -116,6 +116,30 @@ def test_a_compiled_call_grows_its_event_buffer_instead_of_stopping():
         np.testing.assert_array_equal(a[c], b[c], err_msg=c)
 
 
+def test_blocks_of_slots_change_no_result(monkeypatch):
+    """A compiled step takes its slots through the phases in blocks (``HOT_BLOCK``): blocks of
+    7 slots (dozens per step) and one block for all record the same events, bit for bit, and
+    leave the same particles where they were."""
+    from particle_erosion import kernels_numba as kn
+
+    cfg, _ = load_run_config("cascade", ["injection.parcels=200", "run.trajectories=0",
+                                         "injection.parcel_rate=1e11"])
+    runs = {}
+    for block in (7, 1 << 30):
+        monkeypatch.setattr(kn, "HOT_BLOCK", block)
+        sim = Simulation(cfg, backend="numba")
+        sim.run(max_steps=300)
+        runs[block] = sim
+    a, b = (runs[k] for k in runs)
+    assert a.state.step == b.state.step == 300
+    assert len(a.events) == len(b.events) > 100
+    ea, eb = a.events.columns(), b.events.columns()
+    for c in ("particle", *COMPARED):
+        np.testing.assert_array_equal(ea[c], eb[c], err_msg=c)
+    np.testing.assert_array_equal(a.p.x, b.p.x)
+    np.testing.assert_array_equal(a.p.status, b.p.status)
+
+
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
 def test_centre_moved_inside_a_blade_is_flagged(backend):
     """A particle put inside a closed wall is flagged at the next inside-solid check."""

@@ -90,7 +90,7 @@ def test_flight_hot_against_the_closed_form(law, straight):
         for q in range(n):
             kf.set_log_re(c, q)
     before = c.copy()
-    kf.flight_hot(c, n, grav[0], grav[1], law, 1.225, straight)
+    kf.flight_hot(c, 0, n, grav[0], grav[1], law, 1.225, straight)
     x0 = before[[kf.PX, kf.PY]].T
     v0 = before[[kf.VX, kf.VY]].T
     u = before[[kf.UX, kf.UY]].T
@@ -149,7 +149,7 @@ def test_sides_scan_flags_the_slots_outside_or_not_finite():
     c[kf.CON, 20:25] = 1.0
     c[kf.PX, 20:25] = -2e-3  # outside but in contact: sides do not apply
     stall2 = 10.0**2
-    s2, moving = kf.sides_scan(c, n, -1.5e-3, 1.5e-3, -1.5e-3, 1.5e-3, stall2)
+    s2, moving = kf.sides_scan(c, 0, n, -1.5e-3, 1.5e-3, -1.5e-3, 1.5e-3, stall2)
     flag = c[kf.TRAVEL] == 1.0
     assert np.all(flag[:15]) and not np.any(flag[15:])
     w2 = c[kf.VX] ** 2 + c[kf.VY] ** 2
@@ -184,7 +184,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     c[kf.VY] = [0.0, 0.0, -50.0]
     c[kf.H] = 4e-7  # 20 um of travel
     c[kf.BUD] = 15e-6  # carried from before: less than the travel
-    kf.flight_hot(c, n, 0.0, 0.0, 0, 0.0, False)  # vacuum
+    kf.flight_hot(c, 0, n, 0.0, 0.0, 0, 0.0, False)  # vacuum
     assert np.all(c[kf.FAR] == kf.REFRESH)
     before = c.copy()
     hid = np.arange(n, dtype=np.int64)
@@ -199,7 +199,7 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     slow_q = np.empty(n, dtype=np.int64)
     known = np.full((n, kf.KNOWN_FIELDS), np.nan)
     n_slow, _ = kf.settle_slots(
-        c, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
+        c, 0, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
         cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
         t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
         t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,

@@ -1661,6 +1661,13 @@ rate), gas velocity, time to fly this step, carried clearance, in contact (1.0),
 results (end position and velocity, travel, verdict), and ``ln Re`` carried on straight
 flights (:func:`flight_hot`)."""
 
+HOT_BLOCK = 4096
+"""Slots :func:`run_steps` takes through a step's phases together (flight, settling, the scalar
+path, the sides scan; ``Simulation`` passes it in ``run_p``): 18 rows of 4096 slots, 576 KiB,
+stay in the L2 cache from one phase to the next, and so does more of the scalar path's own
+data. Cascade benchmark, eight alternating runs: 25.0 -> 26.8 M particle-steps/s (median);
+2048 and 8192 do about as well, 512 and 1024 less."""
+
 DEAD = 2.0
 """Row ``CON`` of a slot whose particle left the domain or was flagged within the step (the
 slot is dropped at the step's end)."""
@@ -1705,8 +1712,8 @@ def _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, bud, con):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
-    """The closed-form flight of the hot slots ``0..nb-1`` (no branches, no calls: LLVM
+def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
+    """The closed-form flight of the hot slots ``q0..nb-1`` (no branches, no calls: LLVM
     vectorises it). Where the carried clearance ``BUD`` covers the travel, the slot takes the
     result at once (``FAR = FLOWN``, clearance less the travel); the others keep their state
     (``FAR = REFRESH`` or ``SLOW``) with the result in ``OX..TRAVEL``.
@@ -1719,7 +1726,8 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
     rows: the straight loop reads no gas rows to stay under it.)"""
     drag = rho_f > 0.0
     if straight:  # the loop twice: a test inside would stop LLVM vectorising it
-        for q in range(nb):  # no gas velocity, no gravity (fewer rows read: vectorised)
+        # unsigned slots: no wraparound test on the index, which would stop vectorising
+        for q in range(np.uint64(q0), np.uint64(nb)):  # no gas velocity or gravity: fewer rows
             px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
             re = math.sqrt(vx * vx + vy * vy) * c[K0, q]
             lre = c[LRE, q]
@@ -1731,7 +1739,7 @@ def flight_hot(c, nb, gvx, gvy, drag_law, rho_f, straight):
              c[FAR, q]) = _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, c[BUD, q],
                                    c[CON, q])
     else:
-        for q in range(nb):
+        for q in range(np.uint64(q0), np.uint64(nb)):
             px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
             ux, uy = c[UX, q], c[UY, q]
             sx, sy = ux - vx, uy - vy
@@ -1769,14 +1777,14 @@ def clearance(px, py, r, dg, dg_lower, dg_spacing):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def sides_scan(c, nb, lo_x, hi_x, lo_y, hi_y, stall2):
-    """Vectorised end-of-step scan of the hot slots ``0..nb-1``: row ``TRAVEL`` <- 1.0 where a
+def sides_scan(c, q0, nb, lo_x, hi_x, lo_y, hi_y, stall2):
+    """Vectorised end-of-step scan of the hot slots ``q0..nb-1``: row ``TRAVEL`` <- 1.0 where a
     live slot needs the scalar sides and finite handling (a free centre outside the domain's
     box, or a non-finite state), 0.0 otherwise; row ``OX`` <- the squared speed of the other
     live slots (-1 for the flagged and dead). Returns (largest of those, how many of them move
     at the stall speed or faster)."""
     moving = 0
-    for q in range(nb):
+    for q in range(np.uint64(q0), np.uint64(nb)):
         px, py, vx, vy, con = c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[CON, q]
         live = con != DEAD
         outside = (px < lo_x) | (px > hi_x) | (py < lo_y) | (py > hi_y)
@@ -1788,15 +1796,15 @@ def sides_scan(c, nb, lo_x, hi_x, lo_y, hi_y, stall2):
         c[OX, q] = w2 if counted else -1.0
         c[TRAVEL, q] = 1.0 if flag else 0.0
         moving += 1 if counted & (w2 >= stall2) else 0
-    return _row_max(c, OX, nb), moving
+    return _row_max(c, OX, q0, nb), moving
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _row_max(c, row, nb):
-    """Largest of ``c[row, :nb]`` (-1 if empty); the row holds no NaN (``sides_scan``), so the
-    reduction may be reordered and vectorised."""
+def _row_max(c, row, q0, nb):
+    """Largest of ``c[row, q0:nb]`` (-1 if empty); the row holds no NaN (``sides_scan``), so
+    the reduction may be reordered and vectorised."""
     m = -1.0
-    for q in range(nb):
+    for q in range(np.uint64(q0), np.uint64(nb)):
         m = max(m, c[row, q])
     return m
 
@@ -1836,11 +1844,12 @@ SLOT_ROW_BYTES = 8 * 27
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
+def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
                  slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known):
-    """After :func:`flight_hot`: each slot whose carried clearance ran out (``REFRESH``) reads
+    """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance
+    ran out (``REFRESH``) reads
     the distance grid's and takes its flight if that covers the travel (the clearance less the
     travel carried on); if not, its chord gets the swept test, and with no hit it takes the
     flight too, with no clearance carried (``-inf``: the grid is read next step). The slots
@@ -1850,7 +1859,7 @@ def settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacin
     the others), and their contact state is prefetched (:func:`_prefetch_particle`). Returns
     (their number, the swept queries' counter)."""
     n_slow = 0
-    for q in range(n_hot):
+    for q in range(q0, n_hot):
         verdict = hot[FAR, q]
         if verdict == FLOWN:
             continue
@@ -2001,7 +2010,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
 
     ``st_f`` = (time, dt); ``st_i`` = (step, particle_steps, next parcel, active count, events,
     errors, moving particles after the last step); ``active[:st_i[3]]`` the particles in the
-    domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period);
+    domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period,
+    slots per block of a step's phases, :data:`HOT_BLOCK`);
     events go to ``ev[st_i[4]:]``, errors (particle, code) to ``err``, trajectory rows to
     ``traj[k]``. Every ``run_p[3]``-th step (``DistanceGrid.inside_solid`` of the Python
     check) the particles near a wall whose centre lies inside a closed wall (polygons
@@ -2023,6 +2033,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     n = plan_time.size
     inj_speed, stall, next_out = run_p[0], run_p[1], run_p[2]
     check_every = int(run_p[3])
+    block = max(int(run_p[4]), 1)
     stall2 = stall * stall
     end_time = dtp[9]
     time = st_f[0]
@@ -2134,60 +2145,66 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
         # whose clearance covers the flight fly in one vectorised pass; where it does not, the
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
-        if fast_flight:
-            flight_hot(hot, n_hot, gvx, gvy, drag_law, rho_f, straight)
-        else:
-            hot[FAR, :n_hot] = SLOW
-        n_slow, query = settle_slots(hot, n_hot, hid, x, v, remaining, diam, dg, dg_lower,
-                                     dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
-                                     cg_items, a, tang, length, normal, seg_closed, end_vertex,
-                                     vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
-                                     slow, slow_q, mass, status, drag_k, in_contact, c_slots,
-                                     cf, c_element, known)
-        if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
-            grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
-                              ev.shape[1]))
-            grown[:n_ev] = ev[:n_ev]
-            ev = grown
-        got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
-                      in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
-                      c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
-                      rho_f, mu,
-                      drag_law, drag_k, gas_uniform, closure, rest_kind, rest_tab, overlap_frac,
-                      t_col_fixed,
-                      rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
-                      seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
-                      dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                      ev[n_ev:], max_pieces, known)
-        ok = got >= 0
-        if not ok:
-            n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,
-                          n_err)
-        else:
-            if got > ev.shape[0] - n_ev:
-                raise RuntimeError("event buffer overflow")
-            n_ev += got
+        # the slots are taken in blocks (run_p[4], HOT_BLOCK), each through every phase before
+        # the next (its rows stay in the cache); slot order, and so every result, is the same
         n_dead = 0
-        for r_ in range(n_slow):  # the scalar path's particles back into their slots
-            i, q = slow[r_], slow_q[r_]
-            if status[i] != 1:
-                if ok and status[i] == 4 and remaining[i] > 0.0:
-                    n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
-                                  err, n_err)
-                hot[CON, q] = DEAD
-                dead[n_dead] = q
-                n_dead += 1
-                continue
-            hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
-            hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
-            hot[CON, q] = 1.0 if in_contact[i] else 0.0
-            if straight:
-                set_log_re(hot, q)
-        # the domain's sides (Domain.apply), the non-finite check, and what the next step
-        # needs (the fastest, who still moves): a vectorised scan, then the few slots outside
-        # the domain's box or not finite one by one
-        s2, moving = sides_scan(hot, n_hot, bounds[0], bounds[1], bounds[2], bounds[3],
-                                stall2)
+        s2, moving = -1.0, 0
+        for q0 in range(0, n_hot, block):
+            q1 = min(q0 + block, n_hot)
+            if fast_flight:
+                flight_hot(hot, q0, q1, gvx, gvy, drag_law, rho_f, straight)
+            else:
+                hot[FAR, q0:q1] = SLOW
+            n_slow, query = settle_slots(hot, q0, q1, hid, x, v, remaining, diam, dg, dg_lower,
+                                         dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
+                                         cg_items, a, tang, length, normal, seg_closed, end_vertex,
+                                         vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
+                                         slow, slow_q, mass, status, drag_k, in_contact, c_slots,
+                                         cf, c_element, known)
+            if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
+                grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
+                                  ev.shape[1]))
+                grown[:n_ev] = ev[:n_ev]
+                ev = grown
+            got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
+                          in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
+                          c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
+                          rho_f, mu,
+                          drag_law, drag_k, gas_uniform, closure, rest_kind, rest_tab, overlap_frac,
+                          t_col_fixed,
+                          rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
+                          seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
+                          dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
+                          ev[n_ev:], max_pieces, known)
+            ok = got >= 0
+            if not ok:
+                n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,
+                              n_err)
+            else:
+                if got > ev.shape[0] - n_ev:
+                    raise RuntimeError("event buffer overflow")
+                n_ev += got
+            for r_ in range(n_slow):  # the scalar path's particles back into their slots
+                i, q = slow[r_], slow_q[r_]
+                if status[i] != 1:
+                    if ok and status[i] == 4 and remaining[i] > 0.0:
+                        n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
+                                      err, n_err)
+                    hot[CON, q] = DEAD
+                    dead[n_dead] = q
+                    n_dead += 1
+                    continue
+                hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
+                hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
+                hot[CON, q] = 1.0 if in_contact[i] else 0.0
+                if straight:
+                    set_log_re(hot, q)
+            # the domain's sides (Domain.apply), the non-finite check, and what the next step
+            # needs (the fastest, who still moves): a vectorised scan, then (after the blocks) the
+            # few slots outside the domain's box or not finite one by one
+            sb, mb = sides_scan(hot, q0, q1, bounds[0], bounds[1], bounds[2], bounds[3], stall2)
+            s2 = max(s2, sb)
+            moving += mb
         best = -1.0
         bvx, bvy = 0.0, 0.0
         for q in range(n_hot):

@@ -1396,7 +1396,7 @@ class Simulation:
         st_i = np.array([self.state.step, self.state.particle_steps, self._next_inject,
                          act.size, 0, 0, -1], dtype=np.int64)
         run_p = np.array([self.injection_speed, self.cfg.run.stall_speed, next_out,
-                          INSIDE_CHECK_EVERY], dtype=float)
+                          INSIDE_CHECK_EVERY, kn.HOT_BLOCK], dtype=float)
         exits = np.zeros(4, dtype=np.int64)
         traj = np.empty((k_max, self.trajectory_ids.size, 2))
         law = kn.DRAG_LAW_CODES[self.gas.drag_law]
