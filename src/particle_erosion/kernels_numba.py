@@ -1162,7 +1162,6 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     y1 += gvy * p2
                 chx, chy = x1 - x[i, 0], y1 - x[i, 1]
                 travel = math.sqrt(chx * chx + chy * chy)
-                near = clearance(x[i, 0], x[i, 1], r, dg, dg_lower, dg_spacing) <= travel
                 frac = np.inf
                 seg = -1
                 nx = 0.0
@@ -1172,7 +1171,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     frac, seg = known[ii, 0], int(known[ii, 1])
                     nx, ny = known[ii, 2], known[ii, 3]
                     face = int(known[ii, 4])
-                elif near:
+                elif clearance(x[i, 0], x[i, 1], r, dg, dg_lower, dg_spacing) <= travel:
                     query += 1
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
@@ -1848,16 +1847,15 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
                  slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known):
-    """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance
-    ran out (``REFRESH``) reads
-    the distance grid's and takes its flight if that covers the travel (the clearance less the
-    travel carried on); if not, its chord gets the swept test, and with no hit it takes the
-    flight too, with no clearance carried (``-inf``: the grid is read next step). The slots
-    left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
-    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with
-    the hit of those the swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for
-    the others), and their contact state is prefetched (:func:`_prefetch_particle`). Returns
-    (their number, the swept queries' counter)."""
+    """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance ran
+    out (``REFRESH``) reads the distance grid's and takes its flight if that covers the travel (the
+    clearance less the travel carried on); if not, its chord gets the swept test, and with no hit it
+    takes the flight too, with no clearance carried (``-inf``: the grid is read next step). The
+    slots left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
+    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with the
+    hit of those the swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for the
+    others), and their contact state is prefetched (:func:`_prefetch_particle`). Returns (their
+    number, the swept queries' counter)."""
     n_slow = 0
     for q in range(q0, n_hot):
         verdict = hot[FAR, q]
@@ -2017,11 +2015,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     check) the particles near a wall whose centre lies inside a closed wall (polygons
     ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop
     reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
-    needed more room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at
-    each particle at the start of each step (``Simulation._sample_gas``); a particle outside
-    it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with)
-    carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's
-    calls end does not change its results.
+    needed more room). With ``gas_grid`` the gas is sampled from the grid field
+    (``sample_grid``) at each particle at the start of each step (``Simulation._sample_gas``);
+    a particle outside it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the
+    velocity it goes with) carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so
+    that where a run's calls end does not change its results.
 
     Within the call the particles in the domain live in hot slots (the section above):
     :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
@@ -2166,7 +2164,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                   ev.shape[1]))
                 grown[:n_ev] = ev[:n_ev]
                 ev = grown
-            got = advance(slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
+            # (a block with no slot for the scalar path skips advance and its workspace)
+            got = 0 if n_slow == 0 else advance(
+                          slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
                           in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                           c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
                           rho_f, mu,
