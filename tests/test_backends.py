@@ -110,10 +110,15 @@ def test_a_compiled_call_grows_its_event_buffer_instead_of_stopping():
     assert small.state.step == ref.state.step == 300
     assert len(small.events) == len(ref.events) > 100
     assert small._ev.shape[0] > 16
-    assert len(calls) <= 3 and max(calls) >= 100
+    # a call stops for its buffer only once its events pass half of it (then the next call
+    # starts with the grown buffer): a few calls of tens of steps each, not one per step
+    assert len(calls) <= 4 and min(calls[:-1]) >= 50 and max(calls) >= 100
     a, b = small.events.columns(), ref.events.columns()
+    # within a step, events come in slot order, which a call's start resets to id order
+    oa = np.lexsort((a["particle"], a["t_onset"]))
+    ob = np.lexsort((b["particle"], b["t_onset"]))
     for c in COMPARED:
-        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+        np.testing.assert_array_equal(a[c][oa], b[c][ob], err_msg=c)
 
 
 def test_blocks_of_slots_change_no_result(monkeypatch):

@@ -309,6 +309,12 @@ class ContactConfig(Strict):
     """Sub-steps per collision time ``t_col``: of ``paper`` and ``verlet``; of ``exact`` on a
     vertex (whose normal turns) and under a moving gas or gravity; ``exact`` pieces on a face
     otherwise last as long as the face stays the contact feature (``contact.face_pieces``)."""
+    lead_steps: Annotated[float, Field(ge=0)] = 16.0
+    """How far an ``exact`` contact may run past the end of the step it is in, in steps of
+    that step's length: the contact is resolved to its end (at most this far ahead) instead of
+    being cut at each step's end, and the particle waits out its lead in the next steps
+    (``docs/contact_lead.md``). 0 cuts every contact at each step's end. ``paper`` and
+    ``verlet`` always stop at the step's end."""
 
     @field_validator("restitution", mode="before")
     @classmethod

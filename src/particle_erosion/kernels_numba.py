@@ -1070,7 +1070,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, steps_per_contact, integ,
             rules, a, b, tang, normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed,
             n_mid, dg, dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-            ev, max_pieces, known):
+            ev, max_pieces, known, lead):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
     The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``);
@@ -1086,7 +1086,11 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
     :data:`KNOWN_FIELDS`, as many as ``idx`` or none) is the swept test's hit
     :func:`settle_slots` found on particle ``idx[ii]``'s flight this step (``frac < 0``:
-    none): its first flight takes it instead of testing the same chord again.
+    none): its first flight takes it instead of testing the same chord again. ``lead`` (s):
+    how far past the step's end a contact may run (``contact.lead_steps`` times ``dt``; 0 for
+    ``paper`` and ``verlet``; not where the gas moves or gravity acts): a contact piece has
+    ``remaining + lead``, and a particle ends the step with ``remaining`` down to ``-lead``
+    (``Simulation._spend``).
     """
     cos_same, touch_tol = rules[0], rules[1]
     bisections = int(rules[2])
@@ -1123,12 +1127,14 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
         g = 0 if gas_uniform else i
         ux, uy = gas_u[g, 0], gas_u[g, 1]
         curved = ux != 0.0 or uy != 0.0 or gvx != 0.0 or gvy != 0.0
+        lead_i = 0.0 if curved else lead  # a forced contact stops at the step's end
         pieces = 0
-        while remaining[i] > 0.0 and status[i] == 1:
+        while status[i] == 1 and (remaining[i] > 0.0
+                                  or (in_contact[i] and remaining[i] > -lead_i)):
             pieces += 1
             if pieces > max_pieces:
                 return -1 - i
-            h = remaining[i]
+            h = remaining[i] + lead_i if in_contact[i] else remaining[i]
             if not in_contact[i]:
                 # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
                 # level differences from the NumPy reference)
@@ -1343,7 +1349,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 c_stretch[i, 0, 0], c_stretch[i, 0, 1] = w1 * tx, w1 * ty
                 cf[i, 0, 15] = y1
                 c_steps[i, 0] += 1
-                remaining[i] -= hp
+                remaining[i] = -lead_i if hp >= h else remaining[i] - hp
                 if trunc:  # the surface touched a second feature: slot 1 opens there
                     snx, sny = t_nx, t_ny
                     if t_vertex:
@@ -1460,7 +1466,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 c_stretch[i, s, 1] = w1p[s] * nrm[s, 0]
                 cf[i, s, 15] = y1p[s]
                 c_steps[i, s] += 1
-            remaining[i] -= fr * hp
+            hs = fr * hp
+            remaining[i] = -lead_i if hs >= h else remaining[i] - hs
             ex, ey = x[i, 0], x[i, 1]
             query += 1
             nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey, ex, ey,
@@ -1705,7 +1712,7 @@ def _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, bud, con):
     carried clearance ``bud`` covers the travel, else the start; (position, velocity,
     clearance, verdict)."""
     able = (rh <= MAX_DRAG_EXPONENT) & (con == 0.0)
-    far = able & (travel < bud)
+    far = able & ((travel < bud) | (travel == 0.0))  # (no time left: it waits out a lead)
     return (ox if far else px, oy if far else py, ovx if far else vx, ovy if far else vy,
             bud - travel if far else bud, FLOWN if far else (REFRESH if able else SLOW))
 
@@ -1730,8 +1737,9 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
             px, py, vx, vy = c[PX, q], c[PY, q], c[VX, q], c[VY, q]
             re = math.sqrt(vx * vx + vy * vy) * c[K0, q]
             lre = c[LRE, q]
-            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, 0.0, 0.0, c[H, q], c[K1, q],
-                                                   re, lre, 0.0, 0.0, drag_law, drag)
+            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, 0.0, 0.0,
+                                                   max(c[H, q], 0.0), c[K1, q], re, lre, 0.0,
+                                                   0.0, drag_law, drag)
             c[LRE, q] = lre - rh
             c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
             (c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[BUD, q],
@@ -1744,8 +1752,9 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
             sx, sy = ux - vx, uy - vy
             re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
             lre = log_poly(max(re, 1e-300))
-            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy, c[H, q], c[K1, q],
-                                                   re, lre, gvx, gvy, drag_law, drag)
+            ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy,
+                                                   max(c[H, q], 0.0), c[K1, q], re, lre, gvx,
+                                                   gvy, drag_law, drag)
             c[OX, q], c[OY, q], c[OVX, q], c[OVY, q], c[TRAVEL, q] = ox, oy, ovx, ovy, travel
             (c[PX, q], c[PY, q], c[VX, q], c[VY, q], c[BUD, q],
              c[FAR, q]) = _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, c[BUD, q],
@@ -2009,7 +2018,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     ``st_f`` = (time, dt); ``st_i`` = (step, particle_steps, next parcel, active count, events,
     errors, moving particles after the last step); ``active[:st_i[3]]`` the particles in the
     domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period,
-    slots per block of a step's phases, :data:`HOT_BLOCK`);
+    slots per block of a step's phases, :data:`HOT_BLOCK`; how far a contact may run past a
+    step's end, in steps, ``contact.lead_steps``: ``advance``'s ``lead``);
     events go to ``ev[st_i[4]:]``, errors (particle, code) to ``err``, trajectory rows to
     ``traj[k]``. Every ``run_p[3]``-th step (``DistanceGrid.inside_solid`` of the Python
     check) the particles near a wall whose centre lies inside a closed wall (polygons
@@ -2032,6 +2042,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     inj_speed, stall, next_out = run_p[0], run_p[1], run_p[2]
     check_every = int(run_p[3])
     block = max(int(run_p[4]), 1)
+    lead_steps = run_p[5] if integ == 0 else 0.0
     stall2 = stall * stall
     end_time = dtp[9]
     time = st_f[0]
@@ -2080,6 +2091,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             continue
         _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact,
                    log_re)
+        hot[H, m] = min(remaining[i], 0.0)  # minus the lead of a contact run ahead
         m += 1
     n_hot = m
     s2, fvx, fvy, moving = _fastest(hot, n_hot, stall2)
@@ -2111,8 +2123,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             stop = STOP_PYTHON
             break
         st_f[1] = dt
-        for q in range(n_hot):
-            hot[H, q] = dt
+        lead = lead_steps * dt
+        for q in range(n_hot):  # a slot whose contact ran past the last step's end (H < 0)
+            hot[H, q] = dt + min(hot[H, q], 0.0)  # waits out its lead
         for j in range(nxt, i1):
             status[j] = 1
             x[j, 0], x[j, 1] = plan_pos[j, 0], plan_pos[j, 1]
@@ -2175,7 +2188,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                           rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
                           seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
                           dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                          ev[n_ev:], max_pieces, known)
+                          ev[n_ev:], max_pieces, known, lead)
             ok = got >= 0
             if not ok:
                 n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,
@@ -2187,7 +2200,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             for r_ in range(n_slow):  # the scalar path's particles back into their slots
                 i, q = slow[r_], slow_q[r_]
                 if status[i] != 1:
-                    if ok and status[i] == 4 and remaining[i] > 0.0:
+                    if ok and status[i] == 4:  # advance's over-damped contact
                         n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
                                       err, n_err)
                     hot[CON, q] = DEAD
@@ -2197,6 +2210,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
                 hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
                 hot[CON, q] = 1.0 if in_contact[i] else 0.0
+                hot[H, q] = remaining[i]  # 0, or minus a lead
                 if straight:
                     set_log_re(hot, q)
             # the domain's sides (Domain.apply), the non-finite check, and what the next step
@@ -2317,7 +2331,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     for q in range(n_hot):
         i = hid[q]
         _store_slot(hot, q, i, x, v)
-        remaining[i] = 0.0
+        remaining[i] = min(hot[H, q], 0.0)
         log_re[i, 0], log_re[i, 1], log_re[i, 2] = hot[LRE, q], hot[VX, q], hot[VY, q]
     if 16 * n_hot >= slot_of.size:  # most particles in the domain: one pass over the ids
         m = 0

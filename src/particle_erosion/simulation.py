@@ -365,8 +365,15 @@ class Simulation:
                                   max_overlap_fraction=c.max_overlap_fraction)
         self.steps_per_contact = c.steps_per_contact
         self.integrator = c.integrator
+        self.lead_steps = c.lead_steps if c.integrator == "exact" else 0.0
+        """How far (in steps) a contact may run past its step's end (``contact.lead_steps``;
+        0 for ``paper`` and ``verlet``)."""
         self.plan: InjectionPlan = plan_injection(cfg.injection, cfg.particles, cfg.run.seed)
         self.p = ParticleArrays(self.plan.count, self.plan.diameter, self.plan.density)
+        self._lead = np.zeros(self.p.n)
+        """This step's lead cap of each particle (s): ``lead_steps dt``, 0 where the gas moves
+        or gravity acts (a forced contact stops at each step's end, where its forcing is
+        sampled again)."""
         self.injection_speed = float(np.hypot(*self.plan.velocity.T).max())
         self.dt = self._choose_dt()
         r_max = float(self.p.radius.max())
@@ -383,6 +390,8 @@ class Simulation:
         self.events = EventTable()
         self.state = RunState()
         self.remaining = np.zeros(self.p.n)
+        """Time (s) each particle has left in the current step; after the step 0, or minus
+        the lead of a particle whose contact ran past the step's end (``contact.lead_steps``)."""
         self._next_inject = 0
         self._active = np.zeros(0, dtype=np.int64)
         self._uniform_sampled = False
@@ -518,6 +527,17 @@ class Simulation:
             p.u_gas[idx[ok]] += a[ok] / rate[ok, None]
         if np.any(bad):
             self._flag(idx[bad], "outside the gas field")
+
+    def _has_time(self, idx: np.ndarray) -> np.ndarray:
+        """Whether particles ``idx`` move further in this step: time left, or a contact that
+        may still run into its lead (``contact.lead_steps``)."""
+        r = self.remaining[idx]
+        return (r > 0.0) | (self.p.in_contact[idx] & (r > -self._lead[idx]))
+
+    def _spend(self, idx: np.ndarray, h: np.ndarray, avail: np.ndarray) -> None:
+        """A contact piece of ``h`` out of ``avail`` (time left plus the lead cap): a piece
+        that took all of it ends exactly at the lead cap, ``-lead``, not at its round-off."""
+        self.remaining[idx] = np.where(h >= avail, -self._lead[idx], self.remaining[idx] - h)
 
     def _flag(self, idx: np.ndarray, why: str) -> None:
         if idx.size == 0:
@@ -770,7 +790,8 @@ class Simulation:
         q["om"] = np.sqrt(q["w2"])
         radius = p.radius[idx]
         x0 = p.x[idx].copy()
-        res = self._single_eval(q, np.minimum(self.remaining[idx], self._piece_limit(idx, q)))
+        avail = self.remaining[idx] + self._lead[idx]
+        res = self._single_eval(q, np.minimum(avail, self._piece_limit(idx, q)))
         feats = contact_features(x0 + res["dx"], radius, self.walls.collision)
         cls = _classify(x0, radius, feats, p.c_normal[idx][:, :1], np.ones((idx.size, 1), bool))
         touch, tau = _first_touch(q, x0, radius, feats, cls, res["h"], self._single_dx)
@@ -799,7 +820,7 @@ class Simulation:
         p.c_stretch[idx, 0] = w1[:, None] * q["t"]
         p.c_overlap[idx, 0] = y1
         p.c_steps[idx, 0] += 1
-        self.remaining[idx] -= h
+        self._spend(idx, h, avail)
         ending = res["ending"]
         if np.any(trunc):  # the surface touched a second feature: slot 1 opens there
             it, ft = idx[trunc], touch[trunc]
@@ -847,8 +868,8 @@ class Simulation:
         w0 = np.sum(p.c_stretch[idx] * tdir, axis=2)
         k_n, eta_n, k_t, eta_t = p.c_k_n[idx], p.c_eta_n[idx], p.c_k_t[idx], p.c_eta_t[idx]
         r = p.c_drag_rate[idx, 0]
-        h = np.minimum(self.remaining[idx], np.min(p.c_t_col[idx], axis=1)
-                       / self.steps_per_contact)
+        avail = self.remaining[idx] + self._lead[idx]
+        h = np.minimum(avail, np.min(p.c_t_col[idx], axis=1) / self.steps_per_contact)
         a, z0, scale = pair_system(m, h, n, y0, w0, k_n, eta_n, k_t, eta_t, r, p.u_gas[idx], v0,
                                    self.gravity)
         span = scale * h
@@ -907,7 +928,7 @@ class Simulation:
         p.c_stretch[idx] = w1[..., None] * tdir
         p.c_overlap[idx] = y1
         p.c_steps[idx] += 1
-        self.remaining[idx] -= frac * h
+        self._spend(idx, frac * h, avail)
         feats = contact_features(p.x[idx], p.radius[idx], self.walls.collision)
         roles = np.where(ended, SINK, KEEP).astype(np.int8)
         lost = self._reevaluate(idx, x0, feats, roles)
@@ -1253,7 +1274,7 @@ class Simulation:
                 t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
                 self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
                 c.ny, c.start, c.items, self._ev, MAX_PIECES_PER_STEP,
-                np.empty((0, self._kn.KNOWN_FIELDS)))
+                np.empty((0, self._kn.KNOWN_FIELDS)), self.lead_steps * self.dt)
             if n_ev > self._ev.shape[0]:  # buffer too small: the step is redone larger
                 raise RuntimeError("event buffer overflow")  # pragma: no cover
             break
@@ -1270,8 +1291,8 @@ class Simulation:
                 v_out=e[:, 9:11], n_in=e[:, 11:13], work_n=e[:, 13], work_t=e[:, 14],
                 max_overlap=e[:, 15], steps=e[:, 16].astype(np.int64), e_n_target=e[:, 17],
                 e_t_target=e[:, 18])
-        cand = idx[p.status[idx] == ERROR]
-        self._flag(cand[self.remaining[cand] > 0.0], "drag over-damps the contact")
+        # (``advance`` sets ERROR only there; the lead may leave no time in the step)
+        self._flag(idx[p.status[idx] == ERROR], "drag over-damps the contact")
 
     # -- the step --------------------------------------------------------------------------------
     def step(self) -> None:
@@ -1280,33 +1301,41 @@ class Simulation:
         t0 = self.state.time
         t1 = t0 + self.dt
         p = self.p
-        self.remaining[self.active_indices()] = self.dt
+        act = self.active_indices()
+        # a particle whose contact ran past the last step's end waits out its lead
+        self.remaining[act] = self.dt + np.minimum(self.remaining[act], 0.0)
         self._inject(t0, t1)
         active = self.active_indices()
         self._sample_gas(active)
         active = self.active_indices()
+        if self.lead_steps > 0.0:
+            forced = np.any(p.u_gas != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
+            self._lead = np.where(forced, 0.0, self.lead_steps * self.dt)
         self.state.particle_steps += int(active.size)
         if self.backend == "numba":
-            live = active[self.remaining[active] > 0.0]
+            live = active[self._has_time(active)]
             self._advance_numba(live.astype(np.int64))
             self._finish_step(t1)
             return
         for _ in range(MAX_PIECES_PER_STEP):
             live = (p.status == ACTIVE) & (self.remaining > 0.0)
-            if not np.any(live):
+            ahead = p.in_contact & (p.status == ACTIVE) & (self.remaining > -self._lead)
+            if not np.any(live | ahead):
                 break
             fl = np.flatnonzero(live & ~p.in_contact)
             if fl.size:
                 self._flight(fl)
             # time left is re-read: a flight may have ended exactly on its first touch
-            ct = np.flatnonzero(p.in_contact & (p.status == ACTIVE) & (self.remaining > 0.0))
+            ct = np.flatnonzero(p.in_contact & (p.status == ACTIVE)
+                                & (self.remaining > -self._lead))
             if ct.size:
                 if self.integrator == "exact":
                     self._contact_piece(ct)
                 else:
                     self._substep_piece(ct)
         else:
-            stuck = np.flatnonzero((p.status == ACTIVE) & (self.remaining > 0.0))
+            stuck = np.flatnonzero((p.status == ACTIVE) & ((self.remaining > 0.0) | (
+                p.in_contact & (self.remaining > -self._lead))))
             self._flag(stuck, f"more than {MAX_PIECES_PER_STEP} pieces in one step")
         self._finish_step(t1)
 
@@ -1396,7 +1425,7 @@ class Simulation:
         st_i = np.array([self.state.step, self.state.particle_steps, self._next_inject,
                          act.size, 0, 0, -1], dtype=np.int64)
         run_p = np.array([self.injection_speed, self.cfg.run.stall_speed, next_out,
-                          INSIDE_CHECK_EVERY, kn.HOT_BLOCK], dtype=float)
+                          INSIDE_CHECK_EVERY, kn.HOT_BLOCK, self.lead_steps], dtype=float)
         exits = np.zeros(4, dtype=np.int64)
         traj = np.empty((k_max, self.trajectory_ids.size, 2))
         law = kn.DRAG_LAW_CODES[self.gas.drag_law]
