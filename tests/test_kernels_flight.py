@@ -138,6 +138,38 @@ def test_clearance_is_the_distance_grid_bound_less_the_radius():
     assert np.all(got <= d - 2e-5 + 1e-12)
 
 
+def test_a_chord_is_clear_where_the_clearances_at_its_ends_add_up_to_its_length():
+    """``_near_chord``: a flight's chord beside a plate (y = 0) is declared clear only where it
+    is (the exact gap along it stays positive), and the bound at its end clears chords that the
+    start's bound alone does not (such as those leaving the wall)."""
+    from particle_erosion.geometry.distance_grid import DistanceGrid
+    from particle_erosion.geometry.walls import Wall, WallSet
+
+    walls = WallSet([Wall("plate", np.array([[-1e-3, 0.0], [1e-3, 0.0]]), False)])
+    grid = DistanceGrid(walls, (-1.5e-3, -1.5e-3), (1.5e-3, 1.5e-3), 1e-5)
+    g = (grid.distance, grid.lower, grid.spacing)
+    r = 20e-6
+    rng = np.random.default_rng(3)
+    n = 4000
+    y0 = rng.uniform(r, r + 60e-6, n)
+    ang = rng.uniform(-np.pi, np.pi, n)
+    travel = rng.uniform(5e-6, 40e-6, n)
+    x0 = rng.uniform(-0.3e-3, 0.3e-3, n)
+    x1, y1 = x0 + travel * np.cos(ang), y0 + travel * np.sin(ang)
+    near = np.array([kf._near_chord(x0[k], y0[k], x1[k], y1[k], travel[k], r, *g)
+                     for k in range(n)])
+    start_near = np.array([kf.clearance(x0[k], y0[k], r, *g) <= travel[k] for k in range(n)])
+    gap = np.minimum(y0, y1) - r  # the plate's line: the chord's lowest point
+    assert np.all(gap[~near] > 0.0)
+    assert np.all(near <= start_near)  # never nearer than the start's bound says
+    cleared = start_near & ~near
+    assert np.count_nonzero(cleared) > 0.1 * np.count_nonzero(start_near)
+    # on a node the start's bound is exact: 10 um of gap, 20 um of travel away from the wall
+    assert kf.clearance(0.0, 3e-5, r, *g) == pytest.approx(1e-5, abs=1e-15)
+    assert not kf._near_chord(0.0, 3e-5, 12e-6, 3e-5 + 16e-6, 20e-6, r, *g)
+    assert kf._near_chord(0.0, 3e-5, 20e-6, 3e-5, 20e-6, r, *g)  # parallel: tested
+
+
 def test_sides_scan_flags_the_slots_outside_or_not_finite():
     rng = np.random.default_rng(8)
     n = 300
@@ -219,6 +251,45 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     # within reach, no hit: flown, and nothing carried
     assert c[kf.FAR, 1] == kf.FLOWN and c[kf.PX, 1] == pytest.approx(20e-6, abs=1e-18)
     assert c[kf.BUD, 1] == -np.inf
+
+
+def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
+    """A slot 10 um from a plate, 20 um of travel away from it (the start's clearance alone
+    does not cover it): flown without a swept test, carrying the clearance at the chord's end,
+    a lower bound of the gap there (26 um)."""
+    from particle_erosion.geometry.distance_grid import DistanceGrid
+    from particle_erosion.geometry.walls import Wall, WallSet
+    from particle_erosion.particles import ParticleArrays
+
+    walls = WallSet([Wall("plate", np.array([[-1e-3, 0.0], [1e-3, 0.0]]), False)])
+    grid = DistanceGrid(walls, (-1.5e-3, -1.5e-3), (1.5e-3, 1.5e-3), 1e-5)
+    t = kf.wall_tables(walls)
+    cells = kf.CellGrid(walls, grid.lower, grid.upper, 2e-5, 2e-5 * 1.001)
+    r = 20e-6
+    c = np.zeros((kf.HOT_ROWS, 1))
+    c[kf.PX], c[kf.PY] = 0.0, 3e-5
+    c[kf.VX], c[kf.VY] = 30.0, 40.0
+    c[kf.H] = 4e-7  # 20 um of travel
+    c[kf.BUD] = -np.inf
+    kf.flight_hot(c, 0, 1, 0.0, 0.0, 0, 0.0, False)  # vacuum
+    assert c[kf.FAR, 0] == kf.REFRESH
+    ox, oy = c[kf.OX, 0], c[kf.OY, 0]
+    p = ParticleArrays(1, np.full(1, 2 * r), 2650.0)
+    gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
+    n_slow, query = kf.settle_slots(
+        c, 0, 1, np.zeros(1, dtype=np.int64), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1),
+        np.full(1, 2 * r), grid.distance, grid.lower, grid.spacing, cells.lower, cells.cell,
+        cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"], t["length"],
+        t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"], t["v_out"],
+        t["v_closed"], t["n_mid"], np.empty(t["a"].shape[0], dtype=np.int64), gstamp, 0,
+        np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64), p.mass, p.status,
+        np.zeros((1, 2)), p.in_contact, p.c_slots, p.cf, p.c_element,
+        np.zeros((1, kf.KNOWN_FIELDS)))
+    assert n_slow == 0 and query == 0  # no swept test
+    assert c[kf.FAR, 0] == kf.FLOWN
+    assert (c[kf.PX, 0], c[kf.PY, 0]) == (ox, oy)
+    assert c[kf.BUD, 0] == kf.clearance(ox, oy, r, grid.distance, grid.lower, grid.spacing)
+    assert 10e-6 < c[kf.BUD, 0] <= oy - r
 
 
 def test_a_slowing_step_does_not_let_a_particle_through_a_wall():

@@ -1177,7 +1177,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     frac, seg = known[ii, 0], int(known[ii, 1])
                     nx, ny = known[ii, 2], known[ii, 3]
                     face = int(known[ii, 4])
-                elif clearance(x[i, 0], x[i, 1], r, dg, dg_lower, dg_spacing) <= travel:
+                elif _near_chord(x[i, 0], x[i, 1], x1, y1, travel, r, dg, dg_lower,
+                                 dg_spacing):
                     query += 1
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
                                  x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
@@ -1784,6 +1785,18 @@ def clearance(px, py, r, dg, dg_lower, dg_spacing):
     return dg[gi, gj] - math.sqrt(offx * offx + offy * offy) - r
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _near_chord(x0, y0, x1, y1, travel, r, dg, dg_lower, dg_spacing):
+    """Whether a flight's chord of length ``travel`` from ``(x0, y0)`` to ``(x1, y1)`` may come
+    within reach of a wall: the gap is 1-Lipschitz along the chord, so at arc length ``s`` it is
+    at least ``max(c0 - s, c1 - (travel - s))`` with ``c0``, ``c1`` the :func:`clearance` at the
+    two ends, and the chord is clear where ``c0 > travel`` or ``c0 + c1 > travel``."""
+    c0 = clearance(x0, y0, r, dg, dg_lower, dg_spacing)
+    if travel < c0:
+        return False
+    return not travel < c0 + clearance(x1, y1, r, dg, dg_lower, dg_spacing)
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def sides_scan(c, q0, nb, lo_x, hi_x, lo_y, hi_y, stall2):
     """Vectorised end-of-step scan of the hot slots ``q0..nb-1``: row ``TRAVEL`` <- 1.0 where a
@@ -1875,8 +1888,15 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
             r_i = 0.5 * diam[i]
             px, py = hot[PX, q], hot[PY, q]
             room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
-            if hot[TRAVEL, q] < room:
-                _take_flight(hot, q, room - hot[TRAVEL, q])
+            travel = hot[TRAVEL, q]
+            if travel < room:
+                _take_flight(hot, q, room - travel)
+                continue
+            # the gap is 1-Lipschitz along the chord: clear where the bounds at its two ends
+            # add up to more than its length (most flights leaving a wall at a low angle)
+            room_end = clearance(hot[OX, q], hot[OY, q], r_i, dg, dg_lower, dg_spacing)
+            if travel < room + room_end:
+                _take_flight(hot, q, room_end)
                 continue
             # within reach of a wall: the swept test of this flight's chord; only a hit
             # takes the scalar path (which flies its libm flight to this touch: known)
