@@ -2180,6 +2180,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # the next (its rows stay in the cache); slot order, and so every result, is the same
         n_dead = 0
         s2, moving = -1.0, 0
+        s2_q0 = 0  # the first block holding the largest squared speed (the fastest's search)
         for q0 in range(0, n_hot, block):
             q1 = min(q0 + block, n_hot)
             if fast_flight:
@@ -2237,7 +2238,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             # needs (the fastest, who still moves): a vectorised scan, then (after the blocks) the
             # few slots outside the domain's box or not finite one by one
             sb, mb = sides_scan(hot, q0, q1, bounds[0], bounds[1], bounds[2], bounds[3], stall2)
-            s2 = max(s2, sb)
+            if sb > s2:
+                s2, s2_q0 = sb, q0
             moving += mb
         best = -1.0
         bvx, bvy = 0.0, 0.0
@@ -2299,7 +2301,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             s2 = best
             fvx, fvy = bvx, bvy
         elif s2 >= 0.0:
-            for q in range(n_hot):
+            for q in range(s2_q0, n_hot):  # (no earlier block holds it)
                 if hot[OX, q] == s2:
                     fvx, fvy = hot[VX, q], hot[VY, q]
                     break
@@ -2312,6 +2314,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 traj[k, q, 0], traj[k, q, 1] = np.nan, np.nan
         if step % check_every == 0:  # centres inside a solid (Simulation._check)
             for q in range(n_hot):
+                # a slot carrying a clearance >= 0 (a lower bound of its gap) has its centre
+                # at least a radius from every wall, where the grid's bound would send none
+                # to the polygon test either
+                if hot[BUD, q] >= 0.0:
+                    continue
                 i = hid[q]
                 if status[i] != 1:
                     continue
