@@ -135,13 +135,17 @@ class EventTable:
         self._chunks: dict[str, list] = {name: [] for name, *_ in EVENT_COLUMNS}
         self._cache: dict | None = None
 
-    def append(self, **columns) -> None:
-        """Append rows; every column of :data:`EVENT_COLUMNS` must be given as an array."""
+    def append(self, copy: bool = True, **columns) -> None:
+        """Append rows; every column of :data:`EVENT_COLUMNS` must be given as an array.
+        With ``copy=False`` the table keeps arrays of the right type as they are (the caller
+        hands them over and does not change them later)."""
         missing = set(self._chunks) - set(columns)
         if missing:
             raise KeyError(f"event columns missing: {sorted(missing)}")
         for name, dtype, *_ in EVENT_COLUMNS:
-            self._chunks[name].append(np.array(columns[name], dtype=dtype).ravel())
+            col = columns[name]
+            keep = np.asarray(col, dtype=dtype) if not copy else np.array(col, dtype=dtype)
+            self._chunks[name].append(keep.ravel())
         self._cache = None
 
     def columns(self) -> dict:

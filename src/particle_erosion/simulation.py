@@ -1166,25 +1166,44 @@ class Simulation:
             max_overlap=p.c_max_overlap[idx, s], steps=p.c_steps[idx, s],
             e_n_target=p.c_e_n[idx, s], e_t_target=p.c_e_t[idx, s])
 
+    def _record_event_rows(self, n_ev: int) -> None:
+        """Record the first ``n_ev`` rows of the compiled path's event buffer (the columns of
+        ``kernels_numba.EVENT_FIELDS``). The rows are transposed once into a new array whose
+        rows the event table then keeps as they are (the buffer is reused by the next call)."""
+        et = self._ev[:n_ev].T.copy()  # (a copy even of one row, whose transpose is C-ordered)
+        self._record_events(
+            et[0].astype(np.int64), element=et[1].astype(np.int64),
+            wall=et[2].astype(np.int64), t_onset=et[3], t_end=et[4], x_in=et[5:7].T,
+            v_in=et[7:9].T, v_out=et[9:11].T, n_in=et[11:13].T, work_n=et[13], work_t=et[14],
+            max_overlap=et[15], steps=et[16].astype(np.int64), e_n_target=et[17],
+            e_t_target=et[18], owned=True)
+
     def _record_events(self, idx, *, element, wall, t_onset, t_end, x_in, v_in, v_out, n_in,
-                       work_n, work_t, max_overlap, steps, e_n_target, e_t_target) -> None:
+                       work_n, work_t, max_overlap, steps, e_n_target, e_t_target,
+                       owned: bool = False) -> None:
         """Append ended contacts to the event table, with their derived columns (recovered
-        restitution against the onset normal, angle, speed, erosion of the work model)."""
+        restitution against the onset normal, angle, speed, erosion of the work model).
+        ``owned``: the arrays given are the caller's own, not to be changed later (the table
+        keeps them without a copy)."""
         p = self.p
-        vn_in = np.sum(v_in * n_in, axis=1)
-        vt_in = v_in - vn_in[:, None] * n_in
-        speed = np.hypot(*v_in.T)
-        vt_mag = np.hypot(*vt_in.T)
+        # by components (a column each: the (n, 2) products and sums cost more than the rest)
+        vix, viy, vox, voy = v_in[:, 0], v_in[:, 1], v_out[:, 0], v_out[:, 1]
+        nx, ny = n_in[:, 0], n_in[:, 1]
+        vn_in = vix * nx + viy * ny
+        vtx, vty = vix - vn_in * nx, viy - vn_in * ny
+        speed = np.hypot(vix, viy)
+        vt_mag = np.hypot(vtx, vty)
         tangential = vt_mag > NORMAL_IMPACT_TOLERANCE * speed
-        t_hat = vt_in / np.where(tangential, vt_mag, 1.0)[:, None]
         v0n = -vn_in
         beta = np.arctan2(v0n, np.where(tangential, vt_mag, 0.0))
         in_range = v0n <= MAX_NORMAL_SPEED
         if not np.all(in_range):
             self.state.out_of_range += int(np.count_nonzero(~in_range))
         with np.errstate(invalid="ignore", divide="ignore"):
-            e_n = np.sum(v_out * n_in, axis=1) / v0n
-            e_t = np.where(tangential, np.sum(v_out * t_hat, axis=1) / vt_mag, np.nan)
+            e_n = (vox * nx + voy * ny) / v0n
+            den = np.where(tangential, vt_mag, 1.0)
+            thx, thy = vtx / den, vty / den
+            e_t = np.where(tangential, (vox * thx + voy * thy) / vt_mag, np.nan)
             s_ok = np.where(in_range, speed, 0.0)
             c_n = normal_correlation_factor(v0n, e_n_target)
             c_t = tangential_correlation_factor(s_ok, beta, e_t_target, self.cfg.erosion.form)
@@ -1199,8 +1218,12 @@ class Simulation:
             e_n_target=e_n_target, e_t_target=e_t_target, e_n=e_n, e_t=e_t,
             work_normal=work_n, work_tangential=work_t, max_overlap=max_overlap, steps=steps,
             mass=p.mass[idx], diameter=p.diameter[idx],
-            weight=np.full(idx.size, self.plan.weight), erosion=eps * self.plan.weight)
-        np.add.at(p.impacts, idx, 1)
+            weight=np.full(idx.size, self.plan.weight), erosion=eps * self.plan.weight,
+            copy=not owned)
+        if 8 * idx.size < p.n:
+            np.add.at(p.impacts, idx, 1)
+        else:  # (np.add.at takes about 50 ns an event)
+            p.impacts += np.bincount(idx, minlength=p.n)
 
     # -- the Numba fast path ---------------------------------------------------------------------
     def _numba_setup(self) -> None:
@@ -1283,14 +1306,7 @@ class Simulation:
             self._flag(bad, f"more than {MAX_PIECES_PER_STEP} pieces in one step")
             return
         if n_ev:
-            e = self._ev[:n_ev]
-            who = e[:, 0].astype(np.int64)
-            self._record_events(
-                who, element=e[:, 1].astype(np.int64), wall=e[:, 2].astype(np.int64),
-                t_onset=e[:, 3], t_end=e[:, 4], x_in=e[:, 5:7], v_in=e[:, 7:9],
-                v_out=e[:, 9:11], n_in=e[:, 11:13], work_n=e[:, 13], work_t=e[:, 14],
-                max_overlap=e[:, 15], steps=e[:, 16].astype(np.int64), e_n_target=e[:, 17],
-                e_t_target=e[:, 18])
+            self._record_event_rows(n_ev)
         # (``advance`` sets ERROR only there; the lead may leave no time in the step)
         self._flag(idx[p.status[idx] == ERROR], "drag over-damps the contact")
 
@@ -1463,13 +1479,7 @@ class Simulation:
                                      for i, code in self._err[:n_err])
         n_ev = int(st_i[4])
         if n_ev:
-            e = self._ev[:n_ev]
-            self._record_events(
-                e[:, 0].astype(np.int64), element=e[:, 1].astype(np.int64),
-                wall=e[:, 2].astype(np.int64), t_onset=e[:, 3], t_end=e[:, 4], x_in=e[:, 5:7],
-                v_in=e[:, 7:9], v_out=e[:, 9:11], n_in=e[:, 11:13], work_n=e[:, 13],
-                work_t=e[:, 14], max_overlap=e[:, 15], steps=e[:, 16].astype(np.int64),
-                e_n_target=e[:, 17], e_t_target=e[:, 18])
+            self._record_event_rows(n_ev)
         self._moving = (self.state.step, int(st_i[6]))
         if done and self.finished and (self.state.step - 1) % INSIDE_CHECK_EVERY:
             flagged = self._check_inside()  # and at the end (Simulation._check)
