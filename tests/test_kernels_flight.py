@@ -406,3 +406,21 @@ def test_the_scalar_path_helpers_are_compiled_without_reference_counting():
     for f in (kf._swept, kf._features, kf._gather, kf._match, kf._reevaluate, kf._open_slot,
               kf._set_constants, kf._end_slots, kf._face_time, kf.settle_slots, kf._interp):
         assert f.targetoptions.get("_nrt") is False, f.__name__
+
+
+def test_the_onset_s_tangential_damping_matches_lambertw():
+    """``_onset_constants``' tangential damping (Halley's iteration from a quartic start):
+    ``psi_t t`` is ``1 - W0(e e_t)`` of ``contact.tangential`` to round-off, for e_t across
+    (0, 1), and the equation it solves holds to machine precision."""
+    from scipy.special import lambertw
+
+    et = np.linspace(0.001, 0.999, 999)
+    lg = np.log(0.7)  # e_n = 0.7; the ``mp`` closure's duration t_col (1 + ln^2 e_n / pi^2)
+    x = np.empty(et.size)
+    for k, e in enumerate(et):
+        out = kf._onset_constants(1e-9, 4e-5, 30.0, 40.0, 1, 0,
+                                  np.array([[0.0], [0.7], [e]]), 0.1, 0.0, 0)
+        x[k] = out[9] * out[2] * (1.0 + lg * lg / np.pi**2)
+    ref = 1.0 - np.real(lambertw(np.e * et))
+    np.testing.assert_allclose(x, ref, rtol=1e-12, atol=0)
+    assert np.max(np.abs(np.exp(-x) * (1.0 - x) - et)) <= 4e-16

@@ -34,6 +34,11 @@ EVENT_FIELDS = 19
 v_out (2), n_in (2), work_n, work_t, max_overlap, steps, e_n target, e_t target."""
 
 NEWTON_ITERATIONS = 60
+"""Cap on the iterations for the tangential damping parameter at a contact's onset."""
+
+TANGENTIAL_GUESS = np.array([0.99055292, -2.34187659, 3.10559574, -2.73733758, 0.98700386])
+"""Coefficients (ascending powers of ``e_t``) of a quartic within 0.01 of ``x = 1 - W0(e
+e_t)`` on [0, 1] (``contact.tangential``'s damping parameter): Halley's start at an onset."""
 
 MAX_FEATURES = 32
 """Contact features kept per query (a particle overlaps a handful at most)."""
@@ -512,10 +517,17 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
     eta_n = -2.0 * lg * math.sqrt(m * k_n) / math.sqrt(pi2 + lg * lg)
     psi_n = eta_n / (2.0 * m)
     omega_n = math.sqrt(k_n / m - psi_n * psi_n)
-    x = 0.0
+    # x = 1 - W0(e e_t) solves e^-x (1 - x) = e_t (contact.tangential): Halley's iteration
+    # from a quartic fit of x(e_t) (within 0.01 on [0, 1]): three iterations instead of about
+    # six of Newton's from 0
+    x = TANGENTIAL_GUESS[4]
+    for k in range(3, -1, -1):
+        x = x * e_t + TANGENTIAL_GUESS[k]
     for _ in range(NEWTON_ITERATIONS):
         ex = math.exp(-x)
-        step = (ex * (1.0 - x) - e_t) / (ex * (x - 2.0))
+        f = ex * (1.0 - x) - e_t
+        fp = ex * (x - 2.0)
+        step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
         x -= step
         if abs(step) <= 1e-15:
             break
