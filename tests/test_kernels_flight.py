@@ -424,3 +424,26 @@ def test_the_onset_s_tangential_damping_matches_lambertw():
     ref = 1.0 - np.real(lambertw(np.e * et))
     np.testing.assert_allclose(x, ref, rtol=1e-12, atol=0)
     assert np.max(np.abs(np.exp(-x) * (1.0 - x) - et)) <= 4e-16
+
+
+def test_the_compiled_tangential_propagator_is_the_reference_s():
+    """``_tang_prop`` (cosh and sinh from one ``expm1``) against
+    ``contact.propagator.tangential_propagate`` (NumPy's cosh and sinh), over the stiffnesses,
+    dampings and times of contacts: within a few units in the last place of the terms' size."""
+    from particle_erosion.contact.propagator import tangential_propagate
+
+    rng = np.random.default_rng(4)
+    n = 20000
+    t = 10.0 ** rng.uniform(-10, -6, n)
+    a = 10.0 ** rng.uniform(4, 8, n)
+    psi_t = a * rng.uniform(0.0, 1.0, n)
+    w0, wd0 = rng.normal(0.0, 1e-6, n), rng.normal(0.0, 10.0, n)
+    ref_w, ref_wd = tangential_propagate(t, w0, wd0, a, psi_t)
+    got = np.array([kf._tang_prop(t[k], w0[k], wd0[k], a[k], psi_t[k]) for k in range(n)])
+    g = np.sqrt(a * a - psi_t * psi_t)
+    ch, sh = np.cosh(g * t), np.where(g > 0, np.sinh(g * t) / np.where(g > 0, g, 1.0), t)
+    dec = np.exp(-a * t)
+    size_w = dec * (np.abs(w0) * ch + np.abs(wd0 + a * w0) * sh)
+    size_wd = dec * (np.abs(wd0) * ch + np.abs(psi_t**2 * w0 + a * wd0) * sh)
+    assert np.max(np.abs(got[:, 0] - ref_w) / size_w) < 8e-16
+    assert np.max(np.abs(got[:, 1] - ref_wd) / size_wd) < 8e-16

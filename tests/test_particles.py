@@ -10,8 +10,10 @@ def _state(n=5):
 
 
 def test_each_particle_s_contact_state_is_one_row():
-    """The per-slot contact arrays are views of two blocks, floats and integers, with one row
-    per particle: a contact reads a few adjacent cache lines, not one in each of nine arrays."""
+    """The per-slot contact arrays are views of two blocks, floats and integers: a contact
+    reads a few adjacent cache lines, not one in each of nine arrays. The float block is
+    slot-major: the rows of slot 0 of consecutive particles are adjacent, and those of slot 1
+    (concave corners only) lie in a separate part that most runs never touch."""
     p = _state()
     floats = [p.cf, p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in]
     ints = [p.c_element, p.c_wall, p.c_steps]
@@ -20,15 +22,16 @@ def test_each_particle_s_contact_state_is_one_row():
         assert base is not None and base.flags.c_contiguous
         assert all(a.base is base for a in group)
         assert all(a.shape[:2] == (p.n, K_SLOTS) for a in group)
-    row = p.cf.base.strides[0]
-    assert row == p.cf.base.shape[1] * p.cf.base.shape[2] * 8
-    # every float of a slot sits in its particle's row, and nowhere else
+    # every float of a slot sits in its particle's row of that slot, and nowhere else
     fields = p.cf.shape[2] + sum(a.shape[2] for a in floats[1:])
-    assert fields == p.cf.base.shape[2]
-    # the compiled path prefetches one slot's row of this block
+    base = p.cf.base
+    assert base.shape == (K_SLOTS, p.n, fields)
+    assert p.cf.strides == (8 * fields, 8 * fields * p.n, 8)
+    assert all(a.strides[:2] == p.cf.strides[:2] for a in floats)
+    # the compiled path prefetches one slot's row of this block, a particle's row apart
     from particle_erosion import kernels_numba as kn
 
-    assert kn.SLOT_ROW_BYTES == p.cf.base.strides[1] == 8 * fields
+    assert kn.SLOT_ROW_BYTES == p.cf.strides[0] == 8 * fields
 
 
 def test_views_start_as_no_contact_and_write_through():

@@ -562,9 +562,11 @@ def _tang_prop(t, w0, wd0, a, psi_t):
     if gt < 1e-4:
         ch = 1.0 + 0.5 * gt * gt
         sh = t * (1.0 + gt * gt / 6.0)
-    else:
-        ch = math.cosh(gt)
-        sh = math.sinh(gt) / g
+    else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
+        em = math.expm1(gt)
+        half = 0.5 / (1.0 + em)
+        ch = 1.0 + em * em * half
+        sh = em * (em + 2.0) * half / g
     dec = math.exp(-a * t)
     return dec * (w0 * ch + (wd0 + a * w0) * sh), dec * (wd0 * ch - (psi_t * psi_t * w0
                                                                      + a * wd0) * sh)

@@ -110,15 +110,18 @@ class ParticleArrays:
         self.exit_side = np.full(n, -1, dtype=np.int8)
         self.in_contact = np.zeros(n, dtype=bool)
         self.c_slots = np.zeros(n, dtype=np.int64)
-        # one row per particle holding every slot's contact state (views below): a contact
-        # touches a few adjacent cache lines instead of one line in each of nine arrays
+        # one row per particle and slot holding the slot's contact state (views below): a
+        # contact touches a few adjacent cache lines instead of one line in each of nine arrays
         ints = np.zeros((n, k, 3), dtype=np.int64)
         ints[:, :, :2] = -1
         self.c_element = ints[:, :, 0]
         self.c_wall = ints[:, :, 1]
         self.c_steps = ints[:, :, 2]
         nc = len(self.CONSTANT_FIELDS)
-        block = np.zeros((n, k, nc + 10))
+        # slot-major in memory (a slot's rows of all particles together), seen as (n, k, ...):
+        # a particle's slot 0 is one row, and the rows of slot 1, used only at concave
+        # corners, stay untouched (fresh memory costs a page fault at its first write)
+        block = np.zeros((k, n, nc + 10)).transpose(1, 0, 2)
         self.c_normal = block[:, :, nc:nc + 2]
         self.c_stretch = block[:, :, nc + 2:nc + 4]
         self.c_v_in = block[:, :, nc + 4:nc + 6]
