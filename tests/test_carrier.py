@@ -261,7 +261,16 @@ def test_numpy_and_numba_agree_in_a_non_uniform_field(shear_runs):
         np.testing.assert_allclose(ea[c][oa], eb[c][ob], rtol=1e-9,
                                    atol=1e-12 * np.abs(eb[c]).max(), err_msg=c)
     np.testing.assert_allclose(a.p.x, b.p.x, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.p.u_gas, b.p.u_gas, rtol=0, atol=1e-12)
+    # the gas at each particle is the field where it stands: positions that differ by dx give
+    # values within the field's steepest slope times dx in each coordinate (plus a few ulp of
+    # the speeds, from the two samplers' arithmetic)
+    car = a.carrier
+    grad = max(np.abs(np.diff(f, axis=k)).max() / h for f in (car.u, car.v)
+               for k, h in ((0, car.grid.dx), (1, car.grid.dy)))
+    dx = np.abs(a.p.x - b.p.x).max()
+    tol = 2.0 * grad * dx + 8.0 * np.spacing(np.abs(b.p.u_gas).max())
+    assert tol < 1e-9  # round-off, not a loose bound
+    np.testing.assert_allclose(a.p.u_gas, b.p.u_gas, rtol=0, atol=tol)
     # the field really differs where the particles hit
     onsets = np.column_stack([ea["x_onset"], ea["y_onset"]])
     assert np.ptp(a.carrier.sample(onsets)[0][:, 1]) > 5.0
