@@ -1800,15 +1800,26 @@ def clearance(px, py, r, dg, dg_lower, dg_spacing):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _chord_clearance(x1, y1, travel, c0, r, dg, dg_lower, dg_spacing):
+    """A lower bound of the gap at the end ``(x1, y1)`` of a flight's chord of length
+    ``travel`` whose start has the :func:`clearance` ``c0``, where the grid shows the whole
+    chord clear of every wall, else ``-inf`` (a swept test decides). The gap is 1-Lipschitz
+    along the chord, so at arc length ``s`` it is at least ``max(c0 - s, c1 - (travel - s))``
+    with ``c1`` the end's clearance: the chord is clear where ``c0 > travel`` (``c0 - travel``
+    carried) or ``c0 + c1 > travel`` (``c1`` carried); the end's is read only in the second
+    case."""
+    if travel < c0:
+        return c0 - travel
+    c1 = clearance(x1, y1, r, dg, dg_lower, dg_spacing)
+    return c1 if travel < c0 + c1 else -np.inf
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _near_chord(x0, y0, x1, y1, travel, r, dg, dg_lower, dg_spacing):
     """Whether a flight's chord of length ``travel`` from ``(x0, y0)`` to ``(x1, y1)`` may come
-    within reach of a wall: the gap is 1-Lipschitz along the chord, so at arc length ``s`` it is
-    at least ``max(c0 - s, c1 - (travel - s))`` with ``c0``, ``c1`` the :func:`clearance` at the
-    two ends, and the chord is clear where ``c0 > travel`` or ``c0 + c1 > travel``."""
-    c0 = clearance(x0, y0, r, dg, dg_lower, dg_spacing)
-    if travel < c0:
-        return False
-    return not travel < c0 + clearance(x1, y1, r, dg, dg_lower, dg_spacing)
+    within reach of a wall (:func:`_chord_clearance` finds no clearance)."""
+    return _chord_clearance(x1, y1, travel, clearance(x0, y0, r, dg, dg_lower, dg_spacing), r,
+                            dg, dg_lower, dg_spacing) < 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -1883,15 +1894,16 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
                  slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known):
-    """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance ran
-    out (``REFRESH``) reads the distance grid's and takes its flight if that covers the travel (the
-    clearance less the travel carried on); if not, its chord gets the swept test, and with no hit it
-    takes the flight too, with no clearance carried (``-inf``: the grid is read next step). The
-    slots left (a hit, in contact, ``SLOW``) are written back to the particle arrays with their time
-    to fly and listed, in slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with the
-    hit of those the swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for the
-    others), and their contact state is prefetched (:func:`_prefetch_particle`). Returns (their
-    number, the swept queries' counter)."""
+    """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance
+    ran out (``REFRESH``) reads the distance grid's and takes its flight where the grid's bounds
+    at its chord's ends clear it (:func:`_chord_clearance`, whose bound it carries on); if not,
+    its chord gets the swept test, and with no hit it takes the flight too, with no clearance
+    carried (``-inf``: the grid is read next step). The slots left (a hit, in contact,
+    ``SLOW``) are written back to the particle arrays with their time to fly and listed, in
+    slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with the hit of those the
+    swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for the others), and their
+    contact state is prefetched (:func:`_prefetch_particle`). Returns (their number, the swept
+    queries' counter)."""
     n_slow = 0
     for q in range(q0, n_hot):
         verdict = hot[FAR, q]
@@ -1901,16 +1913,13 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
         if verdict == REFRESH:
             r_i = 0.5 * diam[i]
             px, py = hot[PX, q], hot[PY, q]
-            room = clearance(px, py, r_i, dg, dg_lower, dg_spacing)
-            travel = hot[TRAVEL, q]
-            if travel < room:
-                _take_flight(hot, q, room - travel)
-                continue
-            # the gap is 1-Lipschitz along the chord: clear where the bounds at its two ends
-            # add up to more than its length (most flights leaving a wall at a low angle)
-            room_end = clearance(hot[OX, q], hot[OY, q], r_i, dg, dg_lower, dg_spacing)
-            if travel < room + room_end:
-                _take_flight(hot, q, room_end)
+            # the grid's bounds at the chord's two ends (most flights leaving a wall at a low
+            # angle are cleared by the end's)
+            carried = _chord_clearance(hot[OX, q], hot[OY, q], hot[TRAVEL, q],
+                                       clearance(px, py, r_i, dg, dg_lower, dg_spacing), r_i,
+                                       dg, dg_lower, dg_spacing)
+            if carried >= 0.0:
+                _take_flight(hot, q, carried)
                 continue
             # within reach of a wall: the swept test of this flight's chord; only a hit
             # takes the scalar path (which flies its libm flight to this touch: known)

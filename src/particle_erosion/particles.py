@@ -84,9 +84,11 @@ class ParticleArrays:
     contact presses on, ``-1`` for a vertex or not yet known: ``contact.face_pieces``) as views
     ``c_<name>`` of ``cf``.
 
-    The per-slot arrays are views of two blocks, one of floats and one of integers, each with
-    one row per particle: the scalar path of a contact reads a few adjacent cache lines of its
-    particle instead of one line in each of nine arrays of 10^5 rows (``benchmarks/README.md``).
+    The per-slot arrays are views of two blocks, one of floats and one of integers, with one
+    row per particle and slot: the scalar path of a contact reads a few adjacent cache lines of
+    its particle instead of one line in each of nine arrays of 10^5 rows
+    (``benchmarks/README.md``). The float block is slot-major in memory, so slot 1's rows
+    (concave corners only) lie apart from slot 0's.
     """
 
     CONSTANT_FIELDS = ("e_n", "e_t", "t_col", "k_n", "eta_n", "k_t", "eta_t", "psi_n",

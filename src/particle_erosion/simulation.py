@@ -528,9 +528,14 @@ class Simulation:
         if np.any(bad):
             self._flag(idx[bad], "outside the gas field")
 
-    def _has_time(self, idx: np.ndarray) -> np.ndarray:
-        """Whether particles ``idx`` move further in this step: time left, or a contact that
-        may still run into its lead (``contact.lead_steps``)."""
+    def _forced(self, idx) -> np.ndarray:
+        """Whether the contacts of particles ``idx`` are forced: the gas moves at the particle
+        or gravity acts (their impulse is first order in a piece)."""
+        return np.any(self.p.u_gas[idx] != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
+
+    def _has_time(self, idx) -> np.ndarray:
+        """Whether particles ``idx`` (indices or a slice) move further in this step: time
+        left, or a contact that may still run into its lead (``contact.lead_steps``)."""
         r = self.remaining[idx]
         return (r > 0.0) | (self.p.in_contact[idx] & (r > -self._lead[idx]))
 
@@ -759,8 +764,7 @@ class Simulation:
         limit = p.c_t_col[idx, 0] / self.steps_per_contact
         face = p.c_face[idx, 0].astype(np.int64)
         # the gas's and gravity's impulse is first order in the piece: not on longer pieces
-        forced = np.any(p.u_gas[idx] != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
-        on = (face != NO_FACE) & ~forced
+        on = (face != NO_FACE) & ~self._forced(idx)
         if np.any(on):
             walls = self.walls.collision
             f = face[on]
@@ -1325,8 +1329,7 @@ class Simulation:
         self._sample_gas(active)
         active = self.active_indices()
         if self.lead_steps > 0.0:
-            forced = np.any(p.u_gas != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
-            self._lead = np.where(forced, 0.0, self.lead_steps * self.dt)
+            self._lead = np.where(self._forced(slice(None)), 0.0, self.lead_steps * self.dt)
         self.state.particle_steps += int(active.size)
         if self.backend == "numba":
             live = active[self._has_time(active)]
@@ -1334,10 +1337,10 @@ class Simulation:
             self._finish_step(t1)
             return
         for _ in range(MAX_PIECES_PER_STEP):
-            live = (p.status == ACTIVE) & (self.remaining > 0.0)
-            ahead = p.in_contact & (p.status == ACTIVE) & (self.remaining > -self._lead)
-            if not np.any(live | ahead):
+            moving = (p.status == ACTIVE) & self._has_time(slice(None))
+            if not np.any(moving):
                 break
+            live = (p.status == ACTIVE) & (self.remaining > 0.0)
             fl = np.flatnonzero(live & ~p.in_contact)
             if fl.size:
                 self._flight(fl)
@@ -1350,8 +1353,7 @@ class Simulation:
                 else:
                     self._substep_piece(ct)
         else:
-            stuck = np.flatnonzero((p.status == ACTIVE) & ((self.remaining > 0.0) | (
-                p.in_contact & (self.remaining > -self._lead))))
+            stuck = np.flatnonzero((p.status == ACTIVE) & self._has_time(slice(None)))
             self._flag(stuck, f"more than {MAX_PIECES_PER_STEP} pieces in one step")
         self._finish_step(t1)
 
