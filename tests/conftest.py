@@ -1,4 +1,6 @@
-"""Shared helpers: an independent numerical solution of the linear spring-dashpot contact.
+"""Shared helpers: an independent numerical solution of the linear spring-dashpot contact, the
+``backend`` fixture (NumPy reference and Numba fast path), and one particle hitting a plate in
+vacuum (``plate_case``).
 
 The reference solutions here use only SciPy's ODE integrator on the equation of motion, never
 the package's closed forms, so that the package is checked against the physics.
@@ -9,9 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from particle_erosion.config import CaseConfig
 from particle_erosion.particles import Particle
 
 PAPER_DIAMETER = 10e-6
@@ -104,3 +108,57 @@ def integrate_spring_dashpot(mass: float, k: float, eta: float, v0: float,
 def paper_mass() -> float:
     """Mass of the paper's 10 um quartz particle (kg)."""
     return PAPER_MASS
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def backend(request):
+    """The NumPy reference and the Numba fast path (skipped without Numba)."""
+    if request.param == "numba":
+        pytest.importorskip("numba")
+    return request.param
+
+
+# one parcel hitting a horizontal plate in vacuum (``plate_case``)
+D = 50e-6
+"""Particle diameter (m)."""
+R = 0.5 * D
+RHO = 2650.0
+V = 76.2
+"""Impact speed (m/s)."""
+E_N, E_T = 0.6, 0.8
+"""Constant restitution targets."""
+START = 0.93e-3
+"""Path length (m) from injection to the touch."""
+N_STEPS = 30.0
+"""``contact.steps_per_contact``."""
+
+
+def plate_case(backend: str, name: str, angle: float, fraction: float, walls=None,
+               start=None, velocity=None, parcels=1, width=1e-30, end_time=None,
+               parcel_rate=1e9, gravity=(0.0, 0.0), lead_steps=None) -> CaseConfig:
+    """A parcel of ``D`` quartz at ``V`` hitting a horizontal plate at ``angle`` (deg), touching
+    it at the origin, with integrator ``name`` and ``fraction`` diameters of travel per step;
+    ``lead_steps``: ``contact.lead_steps`` (its default if None)."""
+    b = math.radians(angle)
+    vhat = np.array([0.0, -1.0]) if angle == 90 else np.array([math.cos(b), -math.sin(b)])
+    if start is None:
+        start = np.array([0.0, R]) - START * vhat
+    run = {"backend": backend, "diameter_fraction_per_step": fraction, "trajectories": 0}
+    if end_time is not None:
+        run["end_time"] = end_time
+    contact = {"restitution": f"{E_N},{E_T}", "integrator": name, "steps_per_contact": N_STEPS}
+    if lead_steps is not None:
+        contact["lead_steps"] = lead_steps
+    return CaseConfig.model_validate({
+        "domain": {"x": [-1.5e-3, 1.5e-3], "y": [-1.5e-3, 1.5e-3], "left": "outlet",
+                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
+        "gas": {"model": "vacuum", "gravity": list(gravity)},
+        "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
+        "injection": {"position": list(start), "width": width,
+                      "velocity": list(V * vhat if velocity is None else velocity),
+                      "parcels": parcels, "parcel_rate": parcel_rate},
+        "contact": contact,
+        "run": run,
+        "walls": walls or [{"type": "polyline", "name": "plate",
+                            "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}],
+    })

@@ -20,13 +20,6 @@ FAR_WALL = [{"type": "polyline", "name": "far", "points": [[9e-3, -0.1e-3], [9e-
 PLATE = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [2.9e-3, 0.0]]}]
 
 
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    if request.param == "numba":
-        pytest.importorskip("numba")
-    return request.param
-
-
 def case(backend, *, position, velocity, gas, walls=FAR_WALL, parcels=1, width=1e-30,
          sides=("outlet",) * 4, run=None, x=(-1.5e-3, 3e-3), y=(-1.5e-3, 1.5e-3)):
     return CaseConfig.model_validate({

@@ -11,10 +11,9 @@ gravity) still stop at each step's end, and that both backends agree where the c
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
+from conftest import E_N, E_T, RHO, D, V, plate_case
 
 from particle_erosion.config import CaseConfig, load_run_config
 from particle_erosion.contact.model import ContactModel
@@ -25,13 +24,6 @@ from particle_erosion.particles import ACTIVE, Particle
 from particle_erosion.restitution import ConstantRestitution
 from particle_erosion.simulation import Simulation
 
-D = 50e-6
-R = 0.5 * D
-RHO = 2650.0
-V = 76.2
-E_N, E_T = 0.6, 0.8
-START = 0.93e-3
-"""Path length (m) from injection to the touch."""
 FRACTION = 0.1
 """Step travel in diameters: 5 um steps, so a contact (about 40 um of sliding at 20 degrees)
 spans tens of steps."""
@@ -39,32 +31,11 @@ COMPARED = ("t_onset", "t_end", "vx_out", "vy_out", "e_n", "e_t", "work_normal",
             "work_tangential", "max_overlap")
 
 
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    if request.param == "numba":
-        pytest.importorskip("numba")
-    return request.param
-
-
 def plate(backend: str, angle: float, lead: float, gravity=(0.0, 0.0),
           fraction: float = FRACTION, integrator: str = "exact") -> CaseConfig:
-    """One parcel hitting a horizontal plate at ``angle`` (deg), touching it at the origin."""
-    b = math.radians(angle)
-    vhat = np.array([math.cos(b), -math.sin(b)])
-    start = np.array([0.0, R]) - START * vhat
-    return CaseConfig.model_validate({
-        "domain": {"x": [-1.5e-3, 1.5e-3], "y": [-1.5e-3, 1.5e-3], "left": "outlet",
-                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
-        "gas": {"model": "vacuum", "gravity": list(gravity)},
-        "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
-        "injection": {"position": list(start), "width": 1e-30, "velocity": list(V * vhat),
-                      "parcels": 1},
-        "contact": {"restitution": f"{E_N},{E_T}", "lead_steps": lead,
-                    "integrator": integrator},
-        "run": {"backend": backend, "diameter_fraction_per_step": fraction, "trajectories": 0},
-        "walls": [{"type": "polyline", "name": "plate",
-                   "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}],
-    })
+    """One parcel hitting a horizontal plate at ``angle`` (deg), touching it at the origin
+    (``conftest.plate_case``), with ``contact.lead_steps = lead``."""
+    return plate_case(backend, integrator, angle, fraction, gravity=gravity, lead_steps=lead)
 
 
 def run(cfg: CaseConfig) -> Simulation:

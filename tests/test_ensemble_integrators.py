@@ -13,29 +13,15 @@ import math
 
 import numpy as np
 import pytest
+from conftest import E_N, E_T, N_STEPS, RHO, START, D, R, V, plate_case
 
-from particle_erosion.config import CaseConfig, load_run_config
+from particle_erosion.config import load_run_config
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.gas.carrier import vacuum
 from particle_erosion.impact import ImpactSetup, simulate_impact, time_step
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import ConstantRestitution
 from particle_erosion.simulation import Simulation
-
-D = 50e-6
-R = 0.5 * D
-RHO = 2650.0
-V = 76.2
-E_N, E_T = 0.6, 0.8
-START = 0.93e-3
-N_STEPS = 30.0
-
-
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    if request.param == "numba":
-        pytest.importorskip("numba")
-    return request.param
 
 
 def single(name: str, angle: float):
@@ -44,32 +30,6 @@ def single(name: str, angle: float):
                         integrator=name, steps_per_contact=N_STEPS, gas=vacuum(),
                         injection_distance=START)
     return simulate_impact(setup), time_step(setup)
-
-
-def plate_case(backend: str, name: str, angle: float, fraction: float, walls=None,
-               start=None, velocity=None, parcels=1, width=1e-30, end_time=None,
-               parcel_rate=1e9):
-    b = math.radians(angle)
-    vhat = np.array([0.0, -1.0]) if angle == 90 else np.array([math.cos(b), -math.sin(b)])
-    if start is None:
-        start = np.array([0.0, R]) - START * vhat
-    run = {"backend": backend, "diameter_fraction_per_step": fraction, "trajectories": 0}
-    if end_time is not None:
-        run["end_time"] = end_time
-    return CaseConfig.model_validate({
-        "domain": {"x": [-1.5e-3, 1.5e-3], "y": [-1.5e-3, 1.5e-3], "left": "outlet",
-                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
-        "gas": {"model": "vacuum"},
-        "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
-        "injection": {"position": list(start), "width": width,
-                      "velocity": list(V * vhat if velocity is None else velocity),
-                      "parcels": parcels, "parcel_rate": parcel_rate},
-        "contact": {"restitution": f"{E_N},{E_T}", "integrator": name,
-                    "steps_per_contact": N_STEPS},
-        "run": run,
-        "walls": walls or [{"type": "polyline", "name": "plate",
-                            "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}],
-    })
 
 
 def event_in_wall_frame(sim):
