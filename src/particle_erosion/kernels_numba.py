@@ -33,6 +33,12 @@ EVENT_FIELDS = 19
 """Floats per recorded event: particle, element, wall, t_onset, t_end, x_in (2), v_in (2),
 v_out (2), n_in (2), work_n, work_t, max_overlap, steps, e_n target, e_t target."""
 
+EVENT_BLOCK = 8192
+"""Events per block of the compiled path's event buffer ``ev[block, field, event]`` (each
+block holds a row per field, 1.2 MiB; the kernels take the size from ``ev.shape[2]``): the
+buffer is written in order from its start, and each block's rows are contiguous columns for
+the event table."""
+
 NEWTON_ITERATIONS = 60
 """Cap on the iterations for the tangential damping parameter at a contact's onset."""
 
@@ -73,10 +79,10 @@ NO_REFCOUNT = {"_nrt": False}
 """Option of the helpers that only read and write arrays their caller holds, making and
 returning none: compiled without Numba's reference counting (``_nrt``, the flag Numba's own
 string helpers use), a call does not pay two atomic operations per array argument (for
-``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). A helper that allocates keeps it
-(``advance``, ``run_steps``, ``_pair_system``, the matrix exponential of two contacts,
-``_expm``, and its callers), and so does every function these call: Numba compiles a callee
-with its caller's option."""
+``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). ``advance`` is one of them: its
+workspace comes from its caller (:func:`advance_workspace`), and so does that of the
+two-contact helpers (``_pair_system``, ``_expm``). Only :func:`run_steps` and the workspace
+makers allocate. Numba compiles a callee with its caller's option."""
 
 DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
 """Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
@@ -620,7 +626,7 @@ def _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, 
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _expm(m, out, b, t, degree, norm_max, max_sq):
     """``out = exp(m)``: ``simulation.expm_batch`` for one matrix (``b``, ``t`` scratch)."""
     k = m.shape[0]
@@ -647,10 +653,12 @@ def _expm(m, out, b, t, degree, norm_max, max_sq):
                 out[i, j] = (1.0 if i == j else 0.0) + t[i, j] / jj
     for _ in range(s):
         _matmul(out, out, t)
-        out[:, :] = t
+        for i in range(k):
+            for j in range(k):
+                out[i, j] = t[i, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _matmul(p, q, out):
     k = p.shape[0]
     for i in range(k):
@@ -661,27 +669,31 @@ def _matmul(p, q, out):
             out[i, j] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _pair_system(mi, h, nrm, y0, w0, kn, en, kt, et, rate, ux, uy, gvx, gvy, v0x, v0y, am, z0):
     """``simulation.pair_system`` for one particle: fills ``am`` (5, 5) and ``z0``; returns
     the speed scale."""
-    stiff = np.zeros((2, 2))
-    damp = np.zeros((2, 2))
+    # the 2 x 2 stiffness and damping, summed over the two contacts (entries as scalars:
+    # this helper allocates nothing)
+    s00 = s01 = s10 = s11 = 0.0
+    d00 = d01 = d10 = d11 = 0.0
     gx = 0.0
     gy = 0.0
     for s in range(2):
         n0, n1 = nrm[s, 0], nrm[s, 1]
         t0, t1 = -n1, n0
-        nv = (n0, n1)
-        tv = (t0, t1)
-        for p in range(2):
-            for q in range(2):
-                stiff[p, q] += kn[s] * (nv[p] * nv[q]) + kt[s] * (tv[p] * tv[q])
-                damp[p, q] += en[s] * (nv[p] * nv[q]) + et[s] * (tv[p] * tv[q])
+        s00 += kn[s] * (n0 * n0) + kt[s] * (t0 * t0)
+        s01 += kn[s] * (n0 * n1) + kt[s] * (t0 * t1)
+        s10 += kn[s] * (n1 * n0) + kt[s] * (t1 * t0)
+        s11 += kn[s] * (n1 * n1) + kt[s] * (t1 * t1)
+        d00 += en[s] * (n0 * n0) + et[s] * (t0 * t0)
+        d01 += en[s] * (n0 * n1) + et[s] * (t0 * t1)
+        d10 += en[s] * (n1 * n0) + et[s] * (t1 * t0)
+        d11 += en[s] * (n1 * n1) + et[s] * (t1 * t1)
         gx += (kn[s] * y0[s]) * n0 - (kt[s] * w0[s]) * t0
         gy += (kn[s] * y0[s]) * n1 - (kt[s] * w0[s]) * t1
-    damp[0, 0] += mi * rate
-    damp[1, 1] += mi * rate
+    d00 += mi * rate
+    d11 += mi * rate
     gx = gx / mi + rate * ux + gvx
     gy = gy / mi + rate * uy + gvy
     scale = math.hypot(v0x, v0y) + h * math.hypot(gx, gy)
@@ -690,10 +702,9 @@ def _pair_system(mi, h, nrm, y0, w0, kn, en, kt, et, rate, ux, uy, gvx, gvy, v0x
     am[:, :] = 0.0
     am[0, 2] = 1.0
     am[1, 3] = 1.0
-    for p in range(2):
-        for q in range(2):
-            am[2 + p, q] = -stiff[p, q] * (h * h / mi)
-            am[2 + p, 2 + q] = -damp[p, q] * (h / mi)
+    hh, h1 = h * h / mi, h / mi
+    am[2, 0], am[2, 1], am[3, 0], am[3, 1] = -s00 * hh, -s01 * hh, -s10 * hh, -s11 * hh
+    am[2, 2], am[2, 3], am[3, 2], am[3, 3] = -d00 * h1, -d01 * h1, -d10 * h1, -d11 * h1
     am[2, 4] = gx * (h / scale)
     am[3, 4] = gy * (h / scale)
     z0[0] = 0.0
@@ -704,7 +715,7 @@ def _pair_system(mi, h, nrm, y0, w0, kn, en, kt, et, rate, ux, uy, gvx, gvy, v0x
     return scale
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _pair_state(am, z0, frac, z, w5, e5, b5, t5, degree, norm_max, max_sq):
     """``z = exp(A frac) z0``."""
     for p in range(5):
@@ -718,7 +729,7 @@ def _pair_state(am, z0, frac, z, w5, e5, b5, t5, degree, norm_max, max_sq):
         z[p] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_sq):
     """``z(frac)`` and ``int_0^frac z z^T dtau`` (``simulation.pair_gram``)."""
     w10[:, :] = 0.0
@@ -866,26 +877,29 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
 def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_normal,
                c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf, ev, n_ev):
     """Write the events of particle ``i``'s slots with ``ended[s] == 1`` and close them; a
-    remaining slot 1 moves to slot 0. Returns the new event count."""
+    remaining slot 1 moves to slot 0. Event ``k`` is ``ev[k // B, :, k % B]`` (``B`` =
+    ``ev.shape[2]``, :data:`EVENT_BLOCK`: blocks of events, a row per field in each). Returns
+    the new event count."""
     n_end = 0
     for s in range(ended.shape[0]):
         if ended[s] == 0:
             continue
         n_end += 1
-        if n_ev < ev.shape[0]:
-            e = ev[n_ev]
-            e[0] = i
-            e[1] = c_element[i, s]
-            e[2] = c_wall[i, s]
-            e[3] = cf[i, s, 11]
-            e[4] = t_now
-            e[5], e[6] = c_x_in[i, s, 0], c_x_in[i, s, 1]
-            e[7], e[8] = c_v_in[i, s, 0], c_v_in[i, s, 1]
-            e[9], e[10] = v[i, 0], v[i, 1]
-            e[11], e[12] = c_n_in[i, s, 0], c_n_in[i, s, 1]
-            e[13], e[14], e[15] = cf[i, s, 12], cf[i, s, 13], cf[i, s, 14]
-            e[16] = c_steps[i, s]
-            e[17], e[18] = cf[i, s, 0], cf[i, s, 1]
+        if n_ev < ev.shape[0] * ev.shape[2]:
+            e = ev[n_ev // ev.shape[2]]
+            k = n_ev % ev.shape[2]
+            e[0, k] = i
+            e[1, k] = c_element[i, s]
+            e[2, k] = c_wall[i, s]
+            e[3, k] = cf[i, s, 11]
+            e[4, k] = t_now
+            e[5, k], e[6, k] = c_x_in[i, s, 0], c_x_in[i, s, 1]
+            e[7, k], e[8, k] = c_v_in[i, s, 0], c_v_in[i, s, 1]
+            e[9, k], e[10, k] = v[i, 0], v[i, 1]
+            e[11, k], e[12, k] = c_n_in[i, s, 0], c_n_in[i, s, 1]
+            e[13, k], e[14, k], e[15, k] = cf[i, s, 12], cf[i, s, 13], cf[i, s, 14]
+            e[16, k] = c_steps[i, s]
+            e[17, k], e[18, k] = cf[i, s, 0], cf[i, s, 1]
         n_ev += 1
         cf[i, s, 15] = 0.0
     if n_end == 0:
@@ -1076,7 +1090,24 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
     return h
 
 
+ADVANCE_WS_FLOATS = MAX_FEATURES * 7 + 4 + 24 + 150 + 10 + 400
+"""Floats of :func:`advance`'s workspace: the feature table, two normals, the two contacts'
+pairs of scalars, the 5 x 5 and 10 x 10 matrices of the two-contact exponential."""
+ADVANCE_WS_INTS = 2 * MAX_FEATURES + 12
+"""Integers of :func:`advance`'s workspace besides two per wall segment (the candidate list
+and its stamps)."""
+
+
 @njit(cache=True, error_model="numpy")
+def advance_workspace(n_segments):
+    """The workspace of :func:`advance` (floats, integers) for ``n_segments`` wall segments;
+    made once by its caller, so that ``advance`` allocates nothing (and is compiled without
+    reference counting)."""
+    return (np.zeros(ADVANCE_WS_FLOATS),
+            np.zeros(ADVANCE_WS_INTS + 2 * n_segments, dtype=np.int64))
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_contact, c_slots,
             c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf,
             element_of, wall_of, gas_u, gas_eps, grav, rho_f, mu, drag_law, drag_k, gas_uniform,
@@ -1084,7 +1115,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, steps_per_contact, integ,
             rules, a, b, tang, normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed,
             n_mid, dg, dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-            ev, max_pieces, known, lead):
+            ev, ev0, max_pieces, known, lead, wsf, wsi):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
     The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``);
@@ -1094,44 +1125,61 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     NumPy path: cos of the continuity angle, touch tolerance, bisections, onset floor, Taylor
     degree, scaled norm and squarings of the exponential. ``integ``: the contact integrator, 0
     ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev``
-    (rows of :data:`EVENT_FIELDS`); returns the number of events, or -1 - i if particle ``i``
-    needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``,
-    ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate; ``gas_uniform``: every
-    row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
+    from event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or
+    -1 - i if particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` =
+    (``rho_f d / mu``, ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate;
+    ``gas_uniform``: every row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
     :data:`KNOWN_FIELDS`, as many as ``idx`` or none) is the swept test's hit
     :func:`settle_slots` found on particle ``idx[ii]``'s flight this step (``frac < 0``:
     none): its first flight takes it instead of testing the same chord again. ``lead`` (s):
     how far past the step's end a contact may run (``contact.lead_steps`` times ``dt``; 0 for
     ``paper`` and ``verlet``; not where the gas moves or gravity acts): a contact piece has
     ``remaining + lead``, and a particle ends the step with ``remaining`` down to ``-lead``
-    (``Simulation._spend``).
+    (``Simulation._spend``). ``wsf``, ``wsi``: the workspace, from :func:`advance_workspace`
+    (its values on entry do not matter).
     """
     cos_same, touch_tol = rules[0], rules[1]
     bisections = int(rules[2])
     floor_frac = rules[3]
     degree, norm_max, max_sq = int(rules[4]), rules[5], int(rules[6])
-    n_ev = 0
-    buf = np.empty(max(a.shape[0], 1), dtype=np.int64)
-    stamp = np.full(a.shape[0], -1, dtype=np.int64)
-    fb = np.zeros((MAX_FEATURES, 7))
-    fbest = np.zeros(MAX_FEATURES, dtype=np.int64)
-    fcont = np.zeros(MAX_FEATURES, dtype=np.int64)
-    roles = np.zeros(2, dtype=np.int64)
-    lost = np.zeros(2, dtype=np.int64)
-    ended = np.zeros(2, dtype=np.int64)
-    nrm = np.zeros((2, 2))
-    y0p, w0p, y1p, w1p = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
-    knp, enp, ktp, etp = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
-    am, w5, e5, b5, t5 = (np.zeros((5, 5)), np.zeros((5, 5)), np.zeros((5, 5)),
-                          np.zeros((5, 5)), np.zeros((5, 5)))
-    z0, z = np.zeros(5), np.zeros(5)
-    gram = np.zeros((5, 5))
-    act, forced, endg = (np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.int64),
-                         np.zeros(2, dtype=np.int64))
-    vn0p, vt0p, fn0p, ft0p = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
+    n_ev = ev0
+    # the workspace (advance_workspace), cleared as new: no allocation here
+    n_seg = a.shape[0]
+    wsf[:] = 0.0
+    wsi[:] = 0
+    o = 0
+    fb = wsf[o:o + MAX_FEATURES * 7].reshape((MAX_FEATURES, 7))
+    o += MAX_FEATURES * 7
+    nrm = wsf[o:o + 4].reshape((2, 2))
+    o += 4
+    y0p, w0p, y1p, w1p = wsf[o:o + 2], wsf[o + 2:o + 4], wsf[o + 4:o + 6], wsf[o + 6:o + 8]
+    o += 8
+    knp, enp, ktp, etp = wsf[o:o + 2], wsf[o + 2:o + 4], wsf[o + 4:o + 6], wsf[o + 6:o + 8]
+    o += 8
+    vn0p, vt0p, fn0p, ft0p = wsf[o:o + 2], wsf[o + 2:o + 4], wsf[o + 4:o + 6], wsf[o + 6:o + 8]
+    o += 8
+    am = wsf[o:o + 25].reshape((5, 5))
+    w5 = wsf[o + 25:o + 50].reshape((5, 5))
+    e5 = wsf[o + 50:o + 75].reshape((5, 5))
+    b5 = wsf[o + 75:o + 100].reshape((5, 5))
+    t5 = wsf[o + 100:o + 125].reshape((5, 5))
+    gram = wsf[o + 125:o + 150].reshape((5, 5))
+    o += 150
+    z0, z = wsf[o:o + 5], wsf[o + 5:o + 10]
+    o += 10
+    w10 = wsf[o:o + 100].reshape((10, 10))
+    e10 = wsf[o + 100:o + 200].reshape((10, 10))
+    b10 = wsf[o + 200:o + 300].reshape((10, 10))
+    t10 = wsf[o + 300:o + 400].reshape((10, 10))
+    fbest, fcont = wsi[0:MAX_FEATURES], wsi[MAX_FEATURES:2 * MAX_FEATURES]
+    o = 2 * MAX_FEATURES
+    roles, lost, ended = wsi[o:o + 2], wsi[o + 2:o + 4], wsi[o + 4:o + 6]
+    act, forced, endg = wsi[o + 6:o + 8], wsi[o + 8:o + 10], wsi[o + 10:o + 12]
+    o += 12
+    buf = wsi[o:o + n_seg]
+    stamp = wsi[o + n_seg:o + 2 * n_seg]
+    stamp[:] = -1
     paper = integ == 1
-    w10, e10, b10, t10 = np.zeros((10, 10)), np.zeros((10, 10)), np.zeros((10, 10)), \
-        np.zeros((10, 10))
     query = 0
     gvx, gvy = grav[0], grav[1]
     has_g = gvx != 0.0 or gvy != 0.0
@@ -1498,7 +1546,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
                               c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
                               c_steps, cf, ev, n_ev)
-    return n_ev
+    return n_ev - ev0
 
 
 # -- hot slots: the vectorised flight of particles far from every wall ---------------------
@@ -1732,7 +1780,7 @@ def _verdict(px, py, vx, vy, ox, oy, ovx, ovy, travel, rh, bud, con):
             bud - travel if far else bud, FLOWN if far else (REFRESH if able else SLOW))
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, **NO_REFCOUNT)
 def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
     """The closed-form flight of the hot slots ``q0..nb-1`` (no branches, no calls: LLVM
     vectorises it). Where the carried clearance ``BUD`` covers the travel, the slot takes the
@@ -1822,7 +1870,7 @@ def _near_chord(x0, y0, x1, y1, travel, r, dg, dg_lower, dg_spacing):
                             dg, dg_lower, dg_spacing) < 0.0
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, **NO_REFCOUNT)
 def sides_scan(c, q0, nb, lo_x, hi_x, lo_y, hi_y, stall2):
     """Vectorised end-of-step scan of the hot slots ``q0..nb-1``: row ``TRAVEL`` <- 1.0 where a
     live slot needs the scalar sides and finite handling (a free centre outside the domain's
@@ -1845,7 +1893,7 @@ def sides_scan(c, q0, nb, lo_x, hi_x, lo_y, hi_y, stall2):
     return _row_max(c, OX, q0, nb), moving
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
+@njit(cache=True, error_model="numpy", fastmath=True, **NO_REFCOUNT)
 def _row_max(c, row, q0, nb):
     """Largest of ``c[row, q0:nb]`` (-1 if empty); the row holds no NaN (``sides_scan``), so
     the reduction may be reordered and vectorised."""
@@ -2020,7 +2068,7 @@ def sample_grid(px, py, gp, gu, gv, ge):
             _bilinear(ge, ci0, ci1, cwx, cj0, cj1, cwy))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _choose_dt(speed, dtp):
     """``Simulation._choose_dt``; ``dtp``: diameter fraction, smallest diameter, vacuum flag,
     largest gas speed, gas density, viscosity, drag law (0 Stokes), particle density, drag
@@ -2044,6 +2092,21 @@ def _choose_dt(speed, dtp):
 
 
 @njit(cache=True, error_model="numpy")
+def run_workspace(n_particles, n_segments):
+    """The workspace of :func:`run_steps` for ``n_particles`` particles (its ``active`` array's
+    size) and ``n_segments`` wall segments: the hot state and its slot lists (the section
+    above), ``settle_slots``' hits for ``advance`` (rows of :data:`KNOWN_FIELDS`), the swept
+    test's candidate list and stamps, and :func:`advance_workspace`."""
+    cap = max(n_particles, 1)
+    wsf, wsi = advance_workspace(n_segments)
+    return (np.empty((HOT_ROWS, cap)), np.empty(cap, dtype=np.int64),
+            np.full(n_particles, -1, dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty((cap, KNOWN_FIELDS)), np.empty(max(n_segments, 1), dtype=np.int64),
+            np.full(n_segments, -1, dtype=np.int64), wsf, wsi)
+
+
+@njit(cache=True, error_model="numpy")
 def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_vel,
               plan_clear, bounds, sides, exits, t_inject, exit_side, traj_ids, traj, err,
               remaining, x, v, diam, mass, rho_p, status, in_contact, c_slots, c_element,
@@ -2053,7 +2116,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
               tang,
               normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
               dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
-              max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re):
+              max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re, ws):
     """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, uniform gas): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
@@ -2063,16 +2126,19 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period,
     slots per block of a step's phases, :data:`HOT_BLOCK`; how far a contact may run past a
     step's end, in steps, ``contact.lead_steps``: ``advance``'s ``lead``);
-    events go to ``ev[st_i[4]:]``, errors (particle, code) to ``err``, trajectory rows to
-    ``traj[k]``. Every ``run_p[3]``-th step (``DistanceGrid.inside_solid`` of the Python
-    check) the particles near a wall whose centre lies inside a closed wall (polygons
-    ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop
+    events go to ``ev`` from event ``st_i[4]`` on (blocks, :func:`_end_slots`), errors
+    (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every ``run_p[3]``-th step
+    (``DistanceGrid.inside_solid`` of the Python check) the particles near a wall whose
+    centre lies inside a closed wall (polygons ``poly_pts[poly_start[w]:poly_start[w + 1]]``)
+    are flagged. Returns (steps done, stop
     reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
     needed more room). With ``gas_grid`` the gas is sampled from the grid field
     (``sample_grid``) at each particle at the start of each step (``Simulation._sample_gas``);
     a particle outside it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the
     velocity it goes with) carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so
-    that where a run's calls end does not change its results.
+    that where a run's calls end does not change its results. ``ws``: the call's workspace,
+    from :func:`run_workspace` (kept by the caller from one call to the next; its values on
+    entry do not matter).
 
     Within the call the particles in the domain live in hot slots (the section above):
     :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
@@ -2116,16 +2182,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     # the hot state: one contiguous slot per particle in the domain (the hot slots above); the
     # particle arrays (by id) are up to date only for the slots in the scalar path, and for
     # all at the end of the call
-    cap = active.size
-    hot = np.empty((HOT_ROWS, max(cap, 1)))
-    hid = np.empty(max(cap, 1), dtype=np.int64)
-    slot_of = np.full(x.shape[0], -1, dtype=np.int64)
-    slow = np.empty(max(cap, 1), dtype=np.int64)
-    slow_q = np.empty(max(cap, 1), dtype=np.int64)
-    dead = np.empty(max(cap, 1), dtype=np.int64)
-    known = np.empty((max(cap, 1), KNOWN_FIELDS))  # settle_slots' hits, for advance
-    gbuf = np.empty(max(a.shape[0], 1), dtype=np.int64)  # swept-test candidates (_gather)
-    gstamp = np.full(a.shape[0], -1, dtype=np.int64)
+    # (the workspace: kept between calls, so that a call writes no memory new to the process)
+    hot, hid, slot_of, slow, slow_q, dead, known, gbuf, gstamp, wsf, wsi = ws
+    if hot.shape[1] < max(active.size, 1) or slot_of.size != x.shape[0] or (
+            gstamp.size != a.shape[0]):
+        raise ValueError("run_steps: workspace too small (run_workspace)")
+    slot_of[:] = -1
+    gstamp[:] = -1  # swept-test candidates (_gather), stamped by query
     query = 0
     m = 0
     for q in range(n_act):
@@ -2155,7 +2218,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         t0 = time
         t1 = t0 + dt
         i1 = np.searchsorted(plan_time, t1)
-        if k > 0 and n_ev > ev.shape[0] // 2:
+        if k > 0 and n_ev > ev.shape[0] * ev.shape[2] // 2:
             stop = STOP_BUFFER
             break
         clear = True
@@ -2216,10 +2279,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                          vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
                                          slow, slow_q, mass, status, drag_k, in_contact, c_slots,
                                          cf, c_element, known)
-            if ev.shape[0] - n_ev < EVENTS_PER_PARTICLE * n_slow + 64:  # only these end contacts
-                grown = np.empty((max(2 * ev.shape[0], n_ev + EVENTS_PER_PARTICLE * n_slow + 64),
-                                  ev.shape[1]))
-                grown[:n_ev] = ev[:n_ev]
+            need = n_ev + EVENTS_PER_PARTICLE * n_slow + 64  # (only these end contacts)
+            if ev.shape[0] * ev.shape[2] < need:
+                grown = np.empty((max(2 * ev.shape[0], -(-need // ev.shape[2])), ev.shape[1],
+                                  ev.shape[2]))
+                grown[:ev.shape[0]] = ev
                 ev = grown
             # (a block with no slot for the scalar path skips advance and its workspace)
             got = 0 if n_slow == 0 else advance(
@@ -2232,13 +2296,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                           rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
                           seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
                           dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                          ev[n_ev:], max_pieces, known, lead)
+                          ev, n_ev, max_pieces, known, lead, wsf, wsi)
             ok = got >= 0
             if not ok:
                 n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,
                               n_err)
             else:
-                if got > ev.shape[0] - n_ev:
+                if got > ev.shape[0] * ev.shape[2] - n_ev:
                     raise RuntimeError("event buffer overflow")
                 n_ev += got
             for r_ in range(n_slow):  # the scalar path's particles back into their slots

@@ -75,6 +75,12 @@ FUSED_STEPS = 256
 """Most steps one compiled call of the Numba backend runs (without a progress callback):
 Ctrl-C is seen between calls, so a call stays well under a second."""
 
+EVENT_HANDOVER = 4
+"""The compiled path's event buffer is handed to the event table (and a new one made) where a
+call's events fill at least 1 / ``EVENT_HANDOVER`` of it; fewer are copied out of it. The
+buffer is written from its start, so the part past its events is not mapped into memory
+(``np.zeros``, whose pages the system maps as they are written)."""
+
 GRID_SPACING_RADII = 0.5
 """Broad-phase grid spacing, in smallest particle radii."""
 
@@ -1171,25 +1177,69 @@ class Simulation:
             e_n_target=p.c_e_n[idx, s], e_t_target=p.c_e_t[idx, s])
 
     def _record_event_rows(self, n_ev: int) -> None:
-        """Record the first ``n_ev`` rows of the compiled path's event buffer (the columns of
-        ``kernels_numba.EVENT_FIELDS``). The rows are transposed once into a new array whose
-        rows the event table then keeps as they are (the buffer is reused by the next call)."""
-        et = self._ev[:n_ev].T.copy()  # (a copy even of one row, whose transpose is C-ordered)
-        self._record_events(
-            et[0].astype(np.int64), element=et[1].astype(np.int64),
-            wall=et[2].astype(np.int64), t_onset=et[3], t_end=et[4], x_in=et[5:7].T,
-            v_in=et[7:9].T, v_out=et[9:11].T, n_in=et[11:13].T, work_n=et[13], work_t=et[14],
-            max_overlap=et[15], steps=et[16].astype(np.int64), e_n_target=et[17],
-            e_t_target=et[18], owned=True)
+        """Record the first ``n_ev`` events of the compiled path's event buffer
+        (``ev[block, field, event]``, ``kernels_numba.EVENT_BLOCK`` events a block, a row for
+        each of ``kernels_numba.EVENT_FIELDS``), a block at a time. Where they fill at least
+        1 / :data:`EVENT_HANDOVER` of it, the table keeps the buffer's rows as they are and
+        the next call gets a new buffer (each event is written to memory once); else their
+        rows are copied and the buffer is reused."""
+        ev = self._ev
+        size = ev.shape[2]
+        keep = n_ev * EVENT_HANDOVER >= ev.shape[0] * size
+        if keep:
+            self._ev = np.zeros(ev.shape)  # (calloc: mapped as the next call writes it)
+        ids = []
+        for b in range(-(-n_ev // size)):
+            et = ev[b, :, :min(size, n_ev - b * size)]
+            if not keep:
+                et = et.copy()
+            ids.append(et[0].astype(np.int64))
+            self._record_events(
+                ids[-1], element=et[1].astype(np.int64),
+                wall=et[2].astype(np.int64), t_onset=et[3], t_end=et[4], x_in=et[5:7].T,
+                v_in=et[7:9].T, v_out=et[9:11].T, n_in=et[11:13].T, work_n=et[13],
+                work_t=et[14], max_overlap=et[15], steps=et[16].astype(np.int64),
+                e_n_target=et[17], e_t_target=et[18], owned=True, count=False)
+        self._count_impacts(np.concatenate(ids))
 
     def _record_events(self, idx, *, element, wall, t_onset, t_end, x_in, v_in, v_out, n_in,
                        work_n, work_t, max_overlap, steps, e_n_target, e_t_target,
-                       owned: bool = False) -> None:
+                       owned: bool = False, count: bool = True) -> None:
         """Append ended contacts to the event table, with their derived columns (recovered
         restitution against the onset normal, angle, speed, erosion of the work model).
         ``owned``: the arrays given are the caller's own, not to be changed later (the table
-        keeps them without a copy)."""
+        keeps them without a copy). ``count``: add them to the particles' impact counts (else
+        the caller does, :meth:`_count_impacts`)."""
         p = self.p
+        n = idx.size
+        speed, beta, e_n, e_t, eps = self._derive_events(v_in, v_out, n_in, work_n, work_t,
+                                                         e_n_target, e_t_target)
+        self.events.append(
+            particle=idx, element=element, wall=wall, t_onset=t_onset, t_end=t_end,
+            x_onset=x_in[:, 0], y_onset=x_in[:, 1],
+            vx_in=v_in[:, 0], vy_in=v_in[:, 1], vx_out=v_out[:, 0], vy_out=v_out[:, 1],
+            nx=n_in[:, 0], ny=n_in[:, 1], speed=speed, angle=beta,
+            e_n_target=e_n_target, e_t_target=e_t_target, e_n=e_n, e_t=e_t,
+            work_normal=work_n, work_tangential=work_t, max_overlap=max_overlap, steps=steps,
+            mass=p.mass[idx], diameter=p.diameter[idx],
+            weight=np.full(n, self.plan.weight), erosion=eps,
+            copy=not owned)
+        if count:
+            self._count_impacts(idx)
+
+    def _count_impacts(self, idx: np.ndarray) -> None:
+        """One more impact for each particle of ``idx`` (repeats counted)."""
+        p = self.p
+        if 8 * idx.size < p.n:
+            np.add.at(p.impacts, idx, 1)
+        else:  # (np.add.at takes about 50 ns an event)
+            p.impacts += np.bincount(idx, minlength=p.n)
+
+    def _derive_events(self, v_in, v_out, n_in, work_n, work_t, e_n_target, e_t_target):
+        """The derived columns of some events (:meth:`_record_events`): impact speed, angle,
+        recovered restitution against the onset normal, and the parcel's eroded mass of the
+        work model (NaN where the normal speed is outside the correlations' range, which is
+        counted in ``state.out_of_range``)."""
         # by components (a column each: the (n, 2) products and sums cost more than the rest)
         vix, viy, vox, voy = v_in[:, 0], v_in[:, 1], v_out[:, 0], v_out[:, 1]
         nx, ny = n_in[:, 0], n_in[:, 1]
@@ -1214,20 +1264,7 @@ class Simulation:
             eps = (np.where(np.isfinite(c_n), c_n * work_n, np.nan)
                    + np.where(tangential, c_t * work_t, 0.0))
             eps = np.where(in_range, eps, np.nan)
-        self.events.append(
-            particle=idx, element=element, wall=wall, t_onset=t_onset, t_end=t_end,
-            x_onset=x_in[:, 0], y_onset=x_in[:, 1],
-            vx_in=v_in[:, 0], vy_in=v_in[:, 1], vx_out=v_out[:, 0], vy_out=v_out[:, 1],
-            nx=n_in[:, 0], ny=n_in[:, 1], speed=speed, angle=beta,
-            e_n_target=e_n_target, e_t_target=e_t_target, e_n=e_n, e_t=e_t,
-            work_normal=work_n, work_tangential=work_t, max_overlap=max_overlap, steps=steps,
-            mass=p.mass[idx], diameter=p.diameter[idx],
-            weight=np.full(idx.size, self.plan.weight), erosion=eps * self.plan.weight,
-            copy=not owned)
-        if 8 * idx.size < p.n:
-            np.add.at(p.impacts, idx, 1)
-        else:  # (np.add.at takes about 50 ns an event)
-            p.impacts += np.bincount(idx, minlength=p.n)
+        return speed, beta, e_n, e_t, eps * self.plan.weight
 
     # -- the Numba fast path ---------------------------------------------------------------------
     def _numba_setup(self) -> None:
@@ -1247,7 +1284,13 @@ class Simulation:
             float(m.max_overlap_fraction or 0.0),
             float(m.collision_time or 0.0), 1 if m.overlap_rule == "general" else 0)
         self._wall_of = np.asarray(self.walls.primary.wall_index, dtype=np.int64)
-        self._ev = np.zeros((kn.EVENTS_PER_PARTICLE * self.p.n + 128, kn.EVENT_FIELDS))
+        n_seg = self._tables["a"].shape[0]
+        # the compiled calls' workspace, kept from one call to the next (advance's is its tail)
+        self._run_ws = kn.run_workspace(self.p.n, n_seg)
+        self._adv_ws = self._run_ws[-2:]
+        # blocks of events, a row per field in each (the rows become the event table's columns)
+        rows = kn.EVENTS_PER_PARTICLE * self.p.n + 128
+        self._ev = np.zeros((-(-rows // kn.EVENT_BLOCK), kn.EVENT_FIELDS, kn.EVENT_BLOCK))
         n = self.p.n
         g = self.gas
         d = self.p.diameter
@@ -1300,9 +1343,10 @@ class Simulation:
                 t["end_vertex"],
                 t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
                 self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
-                c.ny, c.start, c.items, self._ev, MAX_PIECES_PER_STEP,
-                np.empty((0, self._kn.KNOWN_FIELDS)), self.lead_steps * self.dt)
-            if n_ev > self._ev.shape[0]:  # buffer too small: the step is redone larger
+                c.ny, c.start, c.items, self._ev, 0, MAX_PIECES_PER_STEP,
+                np.empty((0, self._kn.KNOWN_FIELDS)), self.lead_steps * self.dt,
+                *self._adv_ws)
+            if n_ev > self._ev.shape[0] * self._ev.shape[2]:  # (advance writes no further)
                 raise RuntimeError("event buffer overflow")  # pragma: no cover
             break
         if n_ev < 0:
@@ -1463,7 +1507,7 @@ class Simulation:
             t["v_out"], t["v_closed"], t["n_mid"], self.grid.distance, self.grid.lower,
             self.grid.spacing, c.lower, c.cell, c.nx, c.ny, c.start, c.items, self._ev,
             MAX_PIECES_PER_STEP, self._poly_pts, self._poly_start, *self._gas_grid_args(),
-            p.eps_f, self._log_re)
+            p.eps_f, self._log_re, self._run_ws)
         self.state.time, self.dt = float(st_f[0]), float(st_f[1])
         self.state.step, self.state.particle_steps = int(st_i[0]), int(st_i[1])
         self._next_inject = int(st_i[2])
