@@ -1143,10 +1143,11 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     floor_frac = rules[3]
     degree, norm_max, max_sq = int(rules[4]), rules[5], int(rules[6])
     n_ev = ev0
-    # the workspace (advance_workspace), cleared as new: no allocation here
+    # the workspace (advance_workspace), cleared as new (the candidate list needs no
+    # clearing, its stamps are set to -1 below): no allocation here
     n_seg = a.shape[0]
     wsf[:] = 0.0
-    wsi[:] = 0
+    wsi[:ADVANCE_WS_INTS] = 0
     o = 0
     fb = wsf[o:o + MAX_FEATURES * 7].reshape((MAX_FEATURES, 7))
     o += MAX_FEATURES * 7
