@@ -169,14 +169,21 @@ def test_with_gravity_pieces_keep_the_collision_time_rule(backend):
     assert ev["steps"][0] >= sim.steps_per_contact
 
 
-def test_cascade_rebounds_unchanged_with_far_fewer_pieces(monkeypatch):
+def test_cascade_long_face_pieces_as_accurate_as_short_ones():
     """On the cascade (NumPy reference), each particle's first impact with long face pieces
-    against pieces of ``t_col / steps_per_contact`` everywhere: the same elements, rebounds
-    within the exact integrator's own error on curved walls, and several times fewer pieces."""
-    cfg, _ = load_run_config("cascade", ["injection.parcels=120", "run.trajectories=0",
-                                         'run.backend="numpy"'])
+    (the face's exact time plus ``t_col / steps_per_contact``) and with pieces of ``t_col /
+    steps_per_contact`` everywhere, both against a reference of pieces three times shorter:
+    the same elements; the long pieces' errors in the rebound and the normal work within 15 %
+    of the short pieces' (their worst within 2 %); the impacts that only meet one face the
+    same to round-off; and several times fewer pieces."""
 
-    def first_impacts(sim):
+    def first_impacts(steps_per_contact, short):
+        cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0",
+                                             'run.backend="numpy"',
+                                             f"contact.steps_per_contact={steps_per_contact}"])
+        sim = Simulation(cfg)
+        if short:
+            sim._piece_limit = lambda idx, q: sim.p.c_t_col[idx, 0] / sim.steps_per_contact
         sim.run()
         ev = sim.events.columns()
         order = np.lexsort((ev["t_onset"], ev["particle"]))
@@ -184,17 +191,21 @@ def test_cascade_rebounds_unchanged_with_far_fewer_pieces(monkeypatch):
         return {k: np.asarray(ev[k])[first] for k in ("particle", "element", "vx_out", "vy_out",
                                                       "speed", "steps", "work_normal")}
 
-    fast = first_impacts(Simulation(cfg))
+    ref = first_impacts(90, short=True)
+    fast = first_impacts(30, short=False)
+    slow = first_impacts(30, short=True)
 
-    def short_pieces(self, idx, q):
-        return self.p.c_t_col[idx, 0] / self.steps_per_contact
+    def errors(got):
+        np.testing.assert_array_equal(got["particle"], ref["particle"])
+        np.testing.assert_array_equal(got["element"], ref["element"])
+        dv = np.hypot(got["vx_out"] - ref["vx_out"], got["vy_out"] - ref["vy_out"])
+        return dv / ref["speed"], np.abs(got["work_normal"] / ref["work_normal"] - 1.0)
 
-    monkeypatch.setattr(Simulation, "_piece_limit", short_pieces)
-    slow = first_impacts(Simulation(cfg))
-    np.testing.assert_array_equal(fast["particle"], slow["particle"])
-    np.testing.assert_array_equal(fast["element"], slow["element"])
+    (dv_fast, dw_fast), (dv_slow, dw_slow) = errors(fast), errors(slow)
+    assert 0.0 < np.mean(dv_fast) <= 1.15 * np.mean(dv_slow)
+    assert np.max(dv_fast) <= 1.02 * np.max(dv_slow)
+    assert 0.0 < np.mean(dw_fast) <= 1.15 * np.mean(dw_slow)
+    assert np.max(dw_fast) <= 1.02 * np.max(dw_slow)
     dv = np.hypot(fast["vx_out"] - slow["vx_out"], fast["vy_out"] - slow["vy_out"])
-    assert np.max(dv / slow["speed"]) < 2e-3
     assert np.mean(dv / slow["speed"] < 1e-9) > 0.1  # those that only meet one face
-    np.testing.assert_allclose(fast["work_normal"], slow["work_normal"], rtol=5e-3)
     assert np.sum(slow["steps"]) > 3 * np.sum(fast["steps"])

@@ -1364,10 +1364,11 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
                 hmax = cf[i, 0, 2] / steps_per_contact
-                if cf[i, 0, 16] >= 0.0 and not curved:  # on a face, with no forcing: as long
-                    # as it stays the contact feature
-                    hmax = max(hmax, _face_time(x0x, x0y, int(cf[i, 0, 16]), tx, ty, w0, wd0,
-                                                at, psi_t, a, tang, length, end_vertex, v_in))
+                if cf[i, 0, 16] >= 0.0 and not curved:  # on a face, with no forcing: the
+                    # time it surely stays the contact feature, plus that rule
+                    # (contact.face_pieces)
+                    hmax = hmax + _face_time(x0x, x0y, int(cf[i, 0, 16]), tx, ty, w0, wd0,
+                                             at, psi_t, a, tang, length, end_vertex, v_in)
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                     min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)

@@ -764,8 +764,8 @@ class Simulation:
         return -(y - q["y0"])[:, None] * q["n"] + (w - q["w0"])[:, None] * q["t"]
 
     def _piece_limit(self, idx: np.ndarray, q: dict[str, np.ndarray]) -> np.ndarray:
-        """Longest single-contact piece: ``t_col / steps_per_contact``, or longer on a face
-        while it stays the contact feature (``contact.face_pieces``)."""
+        """Longest single-contact piece: ``t_col / steps_per_contact``, plus, on a face, the
+        time it surely stays the contact feature (``contact.face_pieces``)."""
         p = self.p
         limit = p.c_t_col[idx, 0] / self.steps_per_contact
         face = p.c_face[idx, 0].astype(np.int64)
@@ -779,9 +779,9 @@ class Simulation:
             u0 = c * q["wd0"][on]
             ahead = np.where(u0 >= 0.0, 1.0, -1.0)
             room_ahead, room_behind = face_rooms(p.x[idx[on]], f, ahead, walls)
-            limit[on] = np.maximum(limit[on], face_piece_time(
+            limit[on] = limit[on] + face_piece_time(
                 room_ahead, room_behind, ahead * c * q["w0"][on], np.abs(u0), q["a"][on],
-                q["psi_t"][on]))
+                q["psi_t"][on])
         return limit
 
     def _single_piece(self, idx: np.ndarray) -> None:

@@ -19,9 +19,14 @@ after its tangential velocity reverses, at ``t_rev`` (closed form below; never, 
 that rebounds with ``e_t > 0``), and then by at most ``v_max (t - t_rev)`` and at most
 ``W + w0`` in all (stretch counted positive ahead). A piece on a face may therefore last until
 the first of ``room_ahead / v_max`` and ``t_rev + room_behind / v_max``, the latter only where
-``W + w0`` exceeds the room behind. The integrators take the longer of this and the ``t_col /
-steps_per_contact`` of a vertex contact (whose normal does turn), so pieces never shrink below
-that rule. Other walls approaching within the piece are found at its end, as for any piece.
+``W + w0`` exceeds the room behind. The integrators take this time *plus* the ``t_col /
+steps_per_contact`` of a vertex contact (whose normal does turn): until this time the frozen
+normal is exact; past it the piece freezes the face's normal for at most the time a vertex
+piece freezes its own (from where it is exact, as a vertex piece does), so a piece that leaves
+its face at a convex end also crosses the vertex's narrow region of a finely sampled curve
+instead of ending there and starting a vertex piece. Pieces never shrink below that rule. Other
+walls approaching within the piece are found at its end, as for any piece (a concave end's
+neighbour is then touched, and the piece cut at that touch).
 A gas moving at the particle, or gravity, adds its impulse at a piece's end (first order in
 the piece's length), so pieces under such forcing keep the ``t_col / steps_per_contact`` rule.
 """
