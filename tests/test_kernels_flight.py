@@ -235,7 +235,8 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
         cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
         t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
         t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,
-        p.status, np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known)
+        p.status, np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known,
+        np.empty(n, dtype=np.int64))
     assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
     # its hit, for advance: three quarters of the chord (its 15 um gap of 20 um), on the
     # plate's face, whose normal faces the particle
@@ -284,7 +285,7 @@ def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
         t["v_closed"], t["n_mid"], np.empty(t["a"].shape[0], dtype=np.int64), gstamp, 0,
         np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64), p.mass, p.status,
         np.zeros((1, 2)), p.in_contact, p.c_slots, p.cf, p.c_element,
-        np.zeros((1, kf.KNOWN_FIELDS)))
+        np.zeros((1, kf.KNOWN_FIELDS)), np.empty(1, dtype=np.int64))
     assert n_slow == 0 and query == 0  # no swept test
     assert c[kf.FAR, 0] == kf.FLOWN
     assert (c[kf.PX, 0], c[kf.PY, 0]) == (ox, oy)

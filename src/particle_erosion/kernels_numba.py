@@ -1943,7 +1943,7 @@ SLOT_ROW_BYTES = 8 * 27
 def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
                  cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
                  end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
-                 slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known):
+                 slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known, todo):
     """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance
     ran out (``REFRESH``) reads the distance grid's and takes its flight where the grid's bounds
     at its chord's ends clear it (:func:`_chord_clearance`, whose bound it carries on); if not,
@@ -1953,12 +1953,16 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
     slot order, in ``slow`` (particle ids) and ``slow_q`` (slots), with the hit of those the
     swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for the others), and their
     contact state is prefetched (:func:`_prefetch_particle`). Returns (their number, the swept
-    queries' counter)."""
-    n_slow = 0
+    queries' counter). The slots not yet flown are first listed in ``todo`` (no branch: most
+    slots are flown, and a test on each would be mispredicted on the others)."""
+    n_todo = 0
     for q in range(q0, n_hot):
+        todo[n_todo] = q
+        n_todo += 1 if hot[FAR, q] != FLOWN else 0
+    n_slow = 0
+    for t in range(n_todo):
+        q = todo[t]
         verdict = hot[FAR, q]
-        if verdict == FLOWN:
-            continue
         i = hid[q]
         if verdict == REFRESH:
             r_i = 0.5 * diam[i]
@@ -2097,14 +2101,16 @@ def _choose_dt(speed, dtp):
 def run_workspace(n_particles, n_segments):
     """The workspace of :func:`run_steps` for ``n_particles`` particles (its ``active`` array's
     size) and ``n_segments`` wall segments: the hot state and its slot lists (the section
-    above), ``settle_slots``' hits for ``advance`` (rows of :data:`KNOWN_FIELDS`), the swept
-    test's candidate list and stamps, and :func:`advance_workspace`."""
+    above; ``settle_slots``' list of the slots it takes), ``settle_slots``' hits for
+    ``advance`` (rows of :data:`KNOWN_FIELDS`), the swept test's candidate list and stamps,
+    and :func:`advance_workspace`."""
     cap = max(n_particles, 1)
     wsf, wsi = advance_workspace(n_segments)
     return (np.empty((HOT_ROWS, cap)), np.empty(cap, dtype=np.int64),
             np.full(n_particles, -1, dtype=np.int64), np.empty(cap, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
-            np.empty((cap, KNOWN_FIELDS)), np.empty(max(n_segments, 1), dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty((cap, KNOWN_FIELDS)),
+            np.empty(max(n_segments, 1), dtype=np.int64),
             np.full(n_segments, -1, dtype=np.int64), wsf, wsi)
 
 
@@ -2185,7 +2191,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     # particle arrays (by id) are up to date only for the slots in the scalar path, and for
     # all at the end of the call
     # (the workspace: kept between calls, so that a call writes no memory new to the process)
-    hot, hid, slot_of, slow, slow_q, dead, known, gbuf, gstamp, wsf, wsi = ws
+    hot, hid, slot_of, slow, slow_q, dead, todo, known, gbuf, gstamp, wsf, wsi = ws
     if hot.shape[1] < max(active.size, 1) or slot_of.size != x.shape[0] or (
             gstamp.size != a.shape[0]):
         raise ValueError("run_steps: workspace too small (run_workspace)")
@@ -2280,7 +2286,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                                          cg_items, a, tang, length, normal, seg_closed, end_vertex,
                                          vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
                                          slow, slow_q, mass, status, drag_k, in_contact, c_slots,
-                                         cf, c_element, known)
+                                         cf, c_element, known, todo)
             need = n_ev + EVENTS_PER_PARTICLE * n_slow + 64  # (only these end contacts)
             if ev.shape[0] * ev.shape[2] < need:
                 grown = np.empty((max(2 * ev.shape[0], -(-need // ev.shape[2])), ev.shape[1],
