@@ -134,3 +134,15 @@ def test_event_blocks_are_recorded_whole_kept_or_copied(blocks, size, rows, kept
         np.testing.assert_array_equal(got[k][n0:], ref[k][:rows], err_msg=k)
     np.testing.assert_array_equal(sim.p.impacts - impacts,
                                   np.bincount(ref["particle"][:rows], minlength=sim.p.n))
+
+
+def test_advance_refuses_a_workspace_made_for_other_walls():
+    """``advance`` carves its workspace by the wall tables' segment count: one made for another
+    count is refused, not read past its end."""
+    sim = Simulation(_cascade(40), backend="numba")
+    sim._numba_setup()
+    n_seg = sim._tables["a"].shape[0]
+    sim._adv_ws = kn.advance_workspace(n_seg - 1)
+    with pytest.raises(ValueError, match="workspace"):
+        for _ in range(200):  # until some particle takes the scalar path
+            sim.step()

@@ -1090,12 +1090,13 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
     return h
 
 
-ADVANCE_WS_FLOATS = MAX_FEATURES * 7 + 4 + 24 + 150 + 10 + 400
-"""Floats of :func:`advance`'s workspace: the feature table, two normals, the two contacts'
-pairs of scalars, the 5 x 5 and 10 x 10 matrices of the two-contact exponential."""
-ADVANCE_WS_INTS = 2 * MAX_FEATURES + 12
+ADVANCE_WS_FLOATS = MAX_FEATURES * 7 + 2 * 2 + 12 * 2 + 6 * 5 * 5 + 2 * 5 + 4 * 10 * 10
+"""Floats of :func:`advance`'s workspace, in the order it carves them: the feature table
+(``MAX_FEATURES`` x 7), two normals (2 x 2), twelve pairs of per-contact scalars, six 5 x 5
+and two 5-vectors, and four 10 x 10 matrices of the two-contact exponential."""
+ADVANCE_WS_INTS = 2 * MAX_FEATURES + 6 * 2
 """Integers of :func:`advance`'s workspace besides two per wall segment (the candidate list
-and its stamps)."""
+and its stamps): two feature flags each, and six pairs of per-contact flags."""
 
 
 @njit(cache=True, error_model="numpy")
@@ -1146,6 +1147,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here
     n_seg = a.shape[0]
+    if wsf.size != ADVANCE_WS_FLOATS or wsi.size != ADVANCE_WS_INTS + 2 * n_seg:
+        raise ValueError("advance: workspace not made for these walls (advance_workspace)")
     wsf[:] = 0.0
     wsi[:ADVANCE_WS_INTS] = 0
     o = 0
