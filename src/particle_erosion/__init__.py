@@ -13,6 +13,7 @@ gas/          drag laws and carrier-gas properties
 geometry/     walls
 impact        one particle hitting one flat plate (the paper's Fig. 3 set-up)
 validation    the paper's validation suite (Tables 1-6)
+api           run_case: a case run from Python, its events and elements as arrays
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -22,4 +23,20 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+__all__ = ["CaseResult", "__version__", "run_case"]
+
+_API = {"run_case", "CaseResult"}
+"""Names of :mod:`particle_erosion.api` offered here, imported on first use (so that
+``import particle_erosion`` and the command line's start stay light)."""
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from particle_erosion import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'particle_erosion' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | _API)

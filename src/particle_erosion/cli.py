@@ -347,6 +347,15 @@ def cases() -> None:
         click.echo(f"{'':<20} {case_path(name)}")
 
 
+@cli.command("case-reference")
+def case_reference_command() -> None:
+    """Print the case-file reference (Markdown): every key of a case file with its type, unit,
+    default, allowed values and meaning (docs/case_file.md is this output)."""
+    from particle_erosion.case_reference import reference_markdown
+
+    click.echo(reference_markdown(), nl=False)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``particle-erosion`` script; returns the exit status."""
     try:

@@ -3,13 +3,16 @@
 A case file is TOML; its schema is the pydantic models below (unknown keys are errors). Every
 quantity is SI. :func:`load_run_config` reads a built-in case name or a path, applies
 ``--set key=value`` overrides and turns validation failures into
-:class:`~particle_erosion.errors.InputError` naming the key and the value.
+:class:`~particle_erosion.errors.InputError` naming the key and the value;
+:func:`load_run_config_from_dict` does the same for a case given as a dict.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -32,13 +35,15 @@ Vec2 = tuple[float, float]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
 
 
 # -- particles -----------------------------------------------------------------------------------
 class ConstantDiameter(Strict):
     distribution: Literal["constant"] = "constant"
-    value: Positive = 40e-6
+    """Every particle has the same diameter."""
+    value: Positive = Field(40e-6, json_schema_extra={"unit": "m"})
+    """The particles' diameter."""
 
 
 class LogNormalDiameter(Strict):
@@ -46,10 +51,15 @@ class LogNormalDiameter(Strict):
     deviation ``sigma`` of ``ln d``."""
 
     distribution: Literal["lognormal"]
-    median: Positive
-    sigma: Positive
-    min: NonNegative = 0.0
-    max: Positive = math.inf
+    """``ln d`` normally distributed, by number."""
+    median: Positive = Field(json_schema_extra={"unit": "m"})
+    """Count median diameter."""
+    sigma: Positive = Field(json_schema_extra={"unit": "1"})
+    """Standard deviation of ``ln d``."""
+    min: NonNegative = Field(0.0, json_schema_extra={"unit": "m"})
+    """Smallest diameter drawn (the distribution is truncated there)."""
+    max: Positive = Field(math.inf, json_schema_extra={"unit": "m"})
+    """Largest diameter drawn (the distribution is truncated there)."""
 
 
 class RosinRammlerDiameter(Strict):
@@ -59,10 +69,15 @@ class RosinRammlerDiameter(Strict):
     normalisable down to ``d = 0`` only for ``spread > 3``: a smaller spread needs ``min``."""
 
     distribution: Literal["rosin-rammler"]
-    mean: Positive
-    spread: Positive
-    min: NonNegative = 0.0
-    max: Positive = math.inf
+    """Rosin-Rammler by mass, as in Fluent's DPM."""
+    mean: Positive = Field(json_schema_extra={"unit": "m"})
+    """Size constant: the mass fraction larger than ``mean`` is ``exp(-1)``."""
+    spread: Positive = Field(json_schema_extra={"unit": "1"})
+    """Spread parameter ``n`` of ``exp(-(d / mean)^n)``; ``spread <= 3`` needs ``min > 0``."""
+    min: NonNegative = Field(0.0, json_schema_extra={"unit": "m"})
+    """Smallest diameter drawn (the distribution is truncated there)."""
+    max: Positive = Field(math.inf, json_schema_extra={"unit": "m"})
+    """Largest diameter drawn (the distribution is truncated there)."""
 
     @model_validator(mode="after")
     def _normalisable(self) -> RosinRammlerDiameter:
@@ -78,8 +93,12 @@ Diameter = Annotated[ConstantDiameter | LogNormalDiameter | RosinRammlerDiameter
 
 
 class ParticlesConfig(Strict):
-    density: Positive = 2650.0
+    """The particles' material density and size distribution."""
+
+    density: Positive = Field(2650.0, json_schema_extra={"unit": "kg/m^3"})
+    """Particle material density (quartz sand: 2650)."""
     diameter: Diameter = ConstantDiameter()
+    """Size distribution, chosen by ``distribution``."""
 
 
 # -- injection -----------------------------------------------------------------------------------
@@ -89,12 +108,19 @@ class InjectionConfig(Strict):
     per second enter; ``parcels`` computational particles are injected at ``parcel_rate`` per
     second (default: the real rate), each standing for ``weight`` real particles."""
 
-    mass_flow_rate: Positive = 5e-6
-    position: Vec2
-    width: Positive
-    velocity: Vec2
-    parcels: Annotated[int, Field(gt=0)] = 2000
-    parcel_rate: Positive | None = None
+    mass_flow_rate: Positive = Field(5e-6, json_schema_extra={"unit": "kg/s"})
+    """Mass of real particles entering per second (per ``erosion.span`` of depth)."""
+    position: Vec2 = Field(json_schema_extra={"unit": "m"})
+    """Centre ``[x, y]`` of the injector line; the line must lie inside the domain."""
+    width: Positive = Field(json_schema_extra={"unit": "m"})
+    """Length of the injector line, across the injection velocity's dominant axis."""
+    velocity: Vec2 = Field(json_schema_extra={"unit": "m/s"})
+    """Velocity ``[vx, vy]`` of the injected particles."""
+    parcels: Annotated[int, Field(gt=0)] = Field(2000, json_schema_extra={"unit": "1"})
+    """Computational particles (parcels) injected over the run."""
+    parcel_rate: Positive | None = Field(None, json_schema_extra={"unit": "1/s"})
+    """Parcels injected per second, uniformly in time; unset: the real particles' rate (one
+    real particle per parcel)."""
 
 
 # -- domain --------------------------------------------------------------------------------------
@@ -102,12 +128,20 @@ SideKind = Literal["inlet", "outlet", "symmetry", "periodic", "wall"]
 
 
 class DomainConfig(Strict):
-    x: Vec2
-    y: Vec2
+    """The rectangular domain and the kind of each of its sides."""
+
+    x: Vec2 = Field(json_schema_extra={"unit": "m"})
+    """``[xmin, xmax]``, with ``xmin < xmax``."""
+    y: Vec2 = Field(json_schema_extra={"unit": "m"})
+    """``[ymin, ymax]``, with ``ymin < ymax``."""
     left: SideKind = "inlet"
+    """Kind of the side ``x = xmin``; ``periodic`` sides come in pairs (left with right)."""
     right: SideKind = "outlet"
+    """Kind of the side ``x = xmax``."""
     bottom: SideKind = "periodic"
+    """Kind of the side ``y = ymin``; ``periodic`` sides come in pairs (bottom with top)."""
     top: SideKind = "periodic"
+    """Kind of the side ``y = ymax``."""
 
     @model_validator(mode="after")
     def _check(self) -> DomainConfig:
@@ -126,41 +160,79 @@ class DomainConfig(Strict):
 class Repeat(Strict):
     """Copies of a wall shifted by ``pitch`` (a cascade's rows)."""
 
-    count: Annotated[int, Field(ge=1)] = 1
-    pitch: Vec2 = (0.0, 0.0)
-    start: Annotated[int, Field()] = 0
+    count: Annotated[int, Field(ge=1)] = Field(1, json_schema_extra={"unit": "1"})
+    """Number of copies (1: the wall alone)."""
+    pitch: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m"})
+    """Shift ``[dx, dy]`` from one copy to the next."""
+    start: Annotated[int, Field()] = Field(0, json_schema_extra={"unit": "1"})
+    """Copy ``k`` (``k = 0 .. count - 1``) is shifted by ``(start + k) * pitch``."""
 
 
 class NacaWall(Strict):
+    """A NACA 4-digit airfoil (a closed wall), generated from its code."""
+
     type: Literal["naca"]
+    """A NACA 4-digit airfoil."""
     name: str
+    """The wall's name, unique among the walls (copies get ``name[k]``)."""
     code: str
-    chord: Positive
-    angle_deg: float = 0.0
-    leading_edge: Vec2 = (0.0, 0.0)
+    """Four digits ``MPTT``: camber (% chord), its position (tenths of chord), thickness
+    (% chord), e.g. ``"6405"``."""
+    chord: Positive = Field(json_schema_extra={"unit": "m"})
+    """Chord length."""
+    angle_deg: float = Field(0.0, json_schema_extra={"unit": "deg"})
+    """Angle of attack about the leading edge; positive lowers the trailing edge (nose up
+    for a flow in +x)."""
+    leading_edge: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m"})
+    """Where the leading edge is placed ``[x, y]``."""
     mirror: bool = False
-    points: Annotated[int, Field(ge=5)] = 101
+    """Mirror the section about its chord line before turning it (the side labels stay with
+    their surfaces)."""
+    points: Annotated[int, Field(ge=5)] = Field(101, json_schema_extra={"unit": "1"})
+    """Points per surface, cosine-spaced along the chord."""
     closed_trailing_edge: bool = False
+    """Close the trailing edge (thickness coefficient -0.1036); otherwise it is blunt."""
     repeat: Repeat = Repeat()
+    """Copies of the wall (a cascade's rows)."""
 
 
 class FileWall(Strict):
+    """A wall read from a file: an airfoil (Selig or Lednicer ``.dat``) or a CSV polyline."""
+
     type: Literal["file"]
+    """A wall read from a file."""
     name: str
+    """The wall's name, unique among the walls (copies get ``name[k]``)."""
     path: str
-    scale: Positive = 1.0
-    angle_deg: float = 0.0
-    offset: Vec2 = (0.0, 0.0)
+    """The file; a relative path is taken from the case file's folder."""
+    scale: Positive = Field(1.0, json_schema_extra={"unit": "1"})
+    """Factor on the file's coordinates (a unit-chord section with ``scale = 1e-3`` has a
+    1 mm chord); the file's coordinates times ``scale`` are in m."""
+    angle_deg: float = Field(0.0, json_schema_extra={"unit": "deg"})
+    """Angle of attack of a closed airfoil about its leading edge, as ``naca``'s
+    ``angle_deg``; not used for an open polyline."""
+    offset: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m"})
+    """Where a closed airfoil's leading edge is placed; an open polyline's shift."""
     closed: bool = True
+    """``true``: an airfoil file (upper and lower surfaces, a closed wall); ``false``: a CSV
+    polyline (``x,y`` per line, an open wall)."""
     repeat: Repeat = Repeat()
+    """Copies of the wall."""
 
 
 class PolylineWall(Strict):
+    """A wall given by its points."""
+
     type: Literal["polyline"]
+    """A wall given by its points."""
     name: str
-    points: list[Vec2]
+    """The wall's name, unique among the walls (copies get ``name[k]``)."""
+    points: list[Vec2] = Field(json_schema_extra={"unit": "m"})
+    """Vertices ``[[x0, y0], [x1, y1], ...]``, in order."""
     closed: bool = False
+    """Join the last point to the first (a solid body); otherwise an open wall."""
     repeat: Repeat = Repeat()
+    """Copies of the wall."""
 
 
 Wall = Annotated[NacaWall | FileWall | PolylineWall, Field(discriminator="type")]
@@ -171,26 +243,27 @@ class GasFlowConfig(Strict):
     """Numerics of a computed gas flow (used when ``gas.inlet_velocity > 0``; see
     :mod:`particle_erosion.gas.flow_case` and ``docs/gas_solver.md``)."""
 
-    cells: tuple[Annotated[int, Field(ge=2)], Annotated[int, Field(ge=2)]] | None = None
+    cells: tuple[Annotated[int, Field(ge=2)], Annotated[int, Field(ge=2)]] | None = Field(
+        None, json_schema_extra={"unit": "1"})
     """Grid cells ``[nx, ny]``; default: square cells of ``cell_size``."""
-    cell_size: Positive | None = None
+    cell_size: Positive | None = Field(None, json_schema_extra={"unit": "m"})
     """Cell side (m); default: 1/120 of the domain's shorter side."""
-    cfl: Positive = 0.5
+    cfl: Positive = Field(0.5, json_schema_extra={"unit": "1"})
     """Target CFL number of the adaptive gas step."""
-    cfl_limit: Positive = 1.0
+    cfl_limit: Positive = Field(1.0, json_schema_extra={"unit": "1"})
     """Largest CFL number allowed (at most sqrt(3), the stability limit of SSP-RK3)."""
     advection: Literal["central", "tvd"] = "central"
     """Advection scheme of the gas: ``central`` (second order, energy conserving; needs a
     cell Reynolds number below ~10-20) or ``tvd`` (limited, for coarser grids)."""
-    max_cell_reynolds: Positive = 20.0
+    max_cell_reynolds: Positive = Field(20.0, json_schema_extra={"unit": "1"})
     """Largest ``U h / nu`` accepted with ``central`` advection (it oscillates beyond
     ~10-20); not checked with ``tvd``."""
-    spinup_flow_throughs: Positive = 3.0
+    spinup_flow_throughs: Positive = Field(3.0, json_schema_extra={"unit": "1"})
     """Flow-through times (domain length / inlet speed) the flow is advanced before the
     particles are released (less if it is steady sooner)."""
-    steady_tol: Positive = 1e-4
+    steady_tol: Positive = Field(1e-4, json_schema_extra={"unit": "1"})
     """Residual ``max|du/dt| L / U^2`` under which the flow counts as steady."""
-    max_steps: Annotated[int, Field(gt=0)] = 20_000
+    max_steps: Annotated[int, Field(gt=0)] = Field(20_000, json_schema_extra={"unit": "1"})
     """Cap on the gas steps of the spin-up."""
     file: str | None = None
     """A run file (``run.h5`` with a ``/flow`` group) whose flow is loaded instead of computed
@@ -200,7 +273,7 @@ class GasFlowConfig(Strict):
     """``frozen``: the spun-up flow moves the particles and is not advanced; ``one-way``: gas
     and particles advance together, the particles do not act on the gas; ``two-way``: they
     do (drag and volume filtered back to the grid, Eqs. 2, 4, 9-11)."""
-    filter_width: Positive | None = None
+    filter_width: Positive | None = Field(None, json_schema_extra={"unit": "m"})
     """Full width at half maximum (m) of the coupling kernel; default 3 cells."""
     resolved_stress: bool = False
     """Apply the resolved-stress force ``V_p div(tau)`` of Eq. (10) (pressure gradient and
@@ -209,21 +282,28 @@ class GasFlowConfig(Strict):
 
 
 class GasConfig(Strict):
+    """The carrier gas: its properties, drag law and velocity (uniform or computed), and
+    gravity."""
+
     model: Literal["stagnant", "vacuum"] = "stagnant"
     """``stagnant``: a uniform gas at ``velocity`` (or, with ``inlet_velocity > 0``, the gas
     flow computed through the domain); ``vacuum``: no gas."""
-    inlet_velocity: NonNegative = 0.0
+    inlet_velocity: NonNegative = Field(0.0, json_schema_extra={"unit": "m/s"})
     """Gas speed (m/s) through the domain's inlet side, along its inward normal; > 0 computes
     the flow (``[gas.flow]``) around the walls, 0 keeps the uniform gas."""
     flow: GasFlowConfig = GasFlowConfig()
-    density: NonNegative = 1.225
-    viscosity: Positive = 1.81e-5
-    velocity: Vec2 = (0.0, 0.0)
+    """Numerics of the computed gas flow."""
+    density: NonNegative = Field(1.225, json_schema_extra={"unit": "kg/m^3"})
+    """Gas density (air at 15 C: 1.225)."""
+    viscosity: Positive = Field(1.81e-5, json_schema_extra={"unit": "Pa s"})
+    """Dynamic viscosity of the gas (air at 15 C: 1.81e-5)."""
+    velocity: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m/s"})
+    """Velocity ``[ux, uy]`` of the uniform gas (``inlet_velocity = 0``)."""
     drag_law: Literal["stokes", "schiller-naumann", "wen-yu", "tenneti"] = "schiller-naumann"
     """Drag law (:mod:`particle_erosion.gas.drag`); ``wen-yu`` and ``tenneti`` use the gas
     volume fraction at the particle (1 outside two-way runs, where they equal
     Schiller-Naumann)."""
-    gravity: Vec2 = (0.0, 0.0)
+    gravity: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m/s^2"})
     """Uniform body acceleration on the particles (m/s^2), e.g. ``[0, -9.81]``; it acts in
     vacuum too (ballistic flight)."""
 
@@ -231,9 +311,13 @@ class GasConfig(Strict):
 class RestitutionTableConfig(Strict):
     """Inline restitution table: targets against the impact angle, interpolated linearly."""
 
-    angle_deg: list[float]
-    e_n: list[float]
-    e_t: list[float]
+    angle_deg: list[float] = Field(json_schema_extra={"unit": "deg"})
+    """Impact angles between the velocity and the wall: at least two, strictly increasing,
+    in [0, 90]."""
+    e_n: list[float] = Field(json_schema_extra={"unit": "1"})
+    """Normal restitution target at each angle, in (0, 1]."""
+    e_t: list[float] = Field(json_schema_extra={"unit": "1"})
+    """Tangential restitution target at each angle, in (0, 1]."""
 
     @model_validator(mode="after")
     def _valid(self) -> RestitutionTableConfig:
@@ -296,20 +380,28 @@ def _restitution_text(value: str, info: ValidationInfo) -> str | RestitutionTabl
 
 
 class ContactConfig(Strict):
+    """The wall-contact model: closure, restitution targets, collision time, integrator."""
+
     closure: Literal["mp", "cd"] = "mp"
+    """Spring-dashpot closure of the normal contact: ``mp`` (Miranda-Palmore, Eq. 24) or
+    ``cd`` (Capecelatro-Desjardins, Eq. 16)."""
     restitution: str | RestitutionTableConfig = "grant-tabakoff"
     """``'grant-tabakoff'``, ``'forder'``, ``'EN[,ET]'``, ``'table:FILE.csv'`` (relative to the
     case file) or an inline table ``{angle_deg = [...], e_n = [...], e_t = [...]}``."""
-    max_overlap_fraction: Positive = 0.1
+    max_overlap_fraction: Positive = Field(0.1, json_schema_extra={"unit": "1"})
+    """Largest overlap of a normal impact, as a fraction of the particle diameter: it sets
+    the collision time ``t_col = pi f d / v_0n`` of each impact (Eq. 54)."""
     integrator: Literal["exact", "paper", "verlet"] = "exact"
     """``exact`` (closed-form pieces, any step) or, for comparison, ``paper`` (the first-order
     scheme of Section VIII) and ``verlet`` (velocity Verlet), both sub-stepped at
     ``t_col / steps_per_contact`` inside the flight step."""
-    steps_per_contact: Annotated[float, Field(ge=1)] = 30.0
+    steps_per_contact: Annotated[float, Field(ge=1)] = Field(30.0,
+                                                            json_schema_extra={"unit": "1"})
     """Sub-steps per collision time ``t_col``: of ``paper`` and ``verlet``; of ``exact`` on a
     vertex (whose normal turns) and under a moving gas or gravity; ``exact`` pieces on a face
-    otherwise last as long as the face stays the contact feature (``contact.face_pieces``)."""
-    lead_steps: Annotated[float, Field(ge=0)] = 16.0
+    otherwise last as long as the face stays the contact feature
+    (:mod:`particle_erosion.contact.face_pieces`)."""
+    lead_steps: Annotated[float, Field(ge=0)] = Field(16.0, json_schema_extra={"unit": "1"})
     """How far an ``exact`` contact may run past the end of the step it is in, in steps of
     that step's length: the contact is resolved to its end (at most this far ahead) instead of
     being cut at each step's end, and the particle waits out its lead in the next steps
@@ -333,16 +425,29 @@ class TargetTable(Strict):
     """A user's target material (SI units; hardness numbers in kgf/mm^2, as tabulated)."""
 
     name: str = "user target"
-    density: Positive
-    vickers_hardness: Positive
-    brinell_hardness: Positive
-    yield_strength: Positive | None = None
-    youngs_modulus: Positive | None = None
-    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] | None = None
+    """The material's name, shown in the outputs."""
+    density: Positive = Field(json_schema_extra={"unit": "kg/m^3"})
+    """Density of the target."""
+    vickers_hardness: Positive = Field(json_schema_extra={"unit": "kgf/mm^2"})
+    """Vickers hardness HV."""
+    brinell_hardness: Positive = Field(json_schema_extra={"unit": "kgf/mm^2"})
+    """Brinell hardness HB (the E/CRC model's)."""
+    yield_strength: Positive | None = Field(None, json_schema_extra={"unit": "Pa"})
+    """Tensile yield strength (Bitter's elastic load limit); unset: Bitter does not apply."""
+    youngs_modulus: Positive | None = Field(None, json_schema_extra={"unit": "Pa"})
+    """Young's modulus (Bitter's elastic-limit terms)."""
+    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] | None = Field(
+        None, json_schema_extra={"unit": "1"})
+    """Poisson's ratio (Bitter's elastic-limit terms)."""
     dnv_row: str | None = None
-    bitter_deformation_factor: Positive | None = None
-    bitter_cutting_factor: Positive | None = None
+    """Row of DNVGL-RP-O501 Table 3-1 that stands for the alloy; unset: DNV does not
+    apply."""
+    bitter_deformation_factor: Positive | None = Field(None, json_schema_extra={"unit": "J/m^3"})
+    """Bitter's deformation wear factor ``epsilon``; unset: Bitter does not apply."""
+    bitter_cutting_factor: Positive | None = Field(None, json_schema_extra={"unit": "J/m^3"})
+    """Bitter's cutting wear factor ``Q``."""
     source: str = "case file"
+    """Where the values come from, shown in the outputs."""
 
     @field_validator("dnv_row")
     @classmethod
@@ -358,12 +463,22 @@ class ParticleTable(Strict):
     """A user's particle material (SI units)."""
 
     name: str = "user particle"
-    density: Positive
+    """The material's name, shown in the outputs."""
+    density: Positive = Field(json_schema_extra={"unit": "kg/m^3"})
+    """Density of the particle material (the erosion models'; the trajectories use
+    ``particles.density``)."""
     shape: Literal["sharp", "semi-rounded", "fully-rounded"]
-    youngs_modulus: Positive | None = None
-    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] | None = None
+    """Angularity class of the E/CRC model."""
+    youngs_modulus: Positive | None = Field(None, json_schema_extra={"unit": "Pa"})
+    """Young's modulus (Bitter's elastic-limit terms)."""
+    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] | None = Field(
+        None, json_schema_extra={"unit": "1"})
+    """Poisson's ratio (Bitter's elastic-limit terms)."""
     silica: bool = False
+    """Crystalline SiO2 (quartz): the erodent of the constants of Grant & Tabakoff, DNV and
+    Oka, which apply to no other particle."""
     source: str = "case file"
+    """Where the values come from, shown in the outputs."""
 
 
 def _preset(kind: str, value):
@@ -384,10 +499,20 @@ class ErosionConfig(Strict):
     """
 
     form: Literal["paper", "original"] = "paper"
-    target_density: Positive = 2780.0
-    span: Positive = 1.0
+    """Angle function of Grant & Tabakoff's correlation: the paper's (Eq. 44) or Grant &
+    Tabakoff's original."""
+    target_density: Positive = Field(2780.0, json_schema_extra={"unit": "kg/m^3"})
+    """Density of the target, which turns eroded mass into depth; default the target's
+    density (2024 aluminium: 2780); given with ``target``, the two must agree."""
+    span: Positive = Field(1.0, json_schema_extra={"unit": "m"})
+    """Depth of the 2D case (wall span) the mass flow rate stands for: an element's area is
+    its length times ``span``."""
     target: str | TargetTable | None = None
+    """The eroded wall material: a preset name or an inline table; unset: 2024-T3
+    aluminium."""
     particle: str | ParticleTable | None = None
+    """The erodent's material for the models: a preset name or an inline table; unset:
+    quartz sand."""
 
     @field_validator("target", mode="before")
     @classmethod
@@ -436,22 +561,41 @@ class ErosionConfig(Strict):
 
 
 class RunConfig(Strict):
-    end_time: Positive | None = None
-    max_steps: Annotated[int, Field(gt=0)] = 2_000_000
-    diameter_fraction_per_step: Positive = 0.5
-    drag_time_fraction: Positive = 0.2
-    seed: int = 1
+    """When the run ends, its time step, its outputs and its engine."""
+
+    end_time: Positive | None = Field(None, json_schema_extra={"unit": "s"})
+    """Simulated time at which the run stops; unset: when every parcel has been injected and
+    none is left moving in the domain."""
+    max_steps: Annotated[int, Field(gt=0)] = Field(2_000_000, json_schema_extra={"unit": "1"})
+    """Cap on the time steps (the run then stops with status ``stopped at max_steps``)."""
+    diameter_fraction_per_step: Positive = Field(0.5, json_schema_extra={"unit": "1"})
+    """Largest travel in one step at the largest speed, in smallest particle diameters."""
+    drag_time_fraction: Positive = Field(0.2, json_schema_extra={"unit": "1"})
+    """The step is at most this fraction of the shortest drag relaxation time."""
+    seed: int = Field(1, json_schema_extra={"unit": "1"})
+    """Seed of the random generator of the injection (positions and diameters): the same seed
+    gives the same particles."""
     backend: Literal["numpy", "numba"] = "numba"
-    output_interval: Positive | None = None
-    trajectories: Annotated[int, Field(ge=0)] = 40
-    stall_speed: NonNegative = 0.01
+    """``numba``: the compiled engine; ``numpy``: the reference path (much slower, the same
+    steps)."""
+    output_interval: Positive | None = Field(None, json_schema_extra={"unit": "s"})
+    """Simulated time between checkpoints (the particle ledger and ``run.h5`` rewritten);
+    unset: only at the end."""
+    trajectories: Annotated[int, Field(ge=0)] = Field(40, json_schema_extra={"unit": "1"})
+    """Parcels whose paths are kept (the first ones injected) for the figures."""
+    stall_speed: NonNegative = Field(0.01, json_schema_extra={"unit": "m/s"})
+    """Particles slower than this are stalled (at rest in a stagnant gas): counted in the
+    domain and not waited for."""
 
 
 class CaseConfig(Strict):
     """A whole ensemble case."""
 
     name: str = "case"
+    """The case's name: the default output folder is ``results/<name>``; the summary and
+    the figures show it."""
     description: str = ""
+    """One line about the case (``particle-erosion cases`` shows it)."""
     run: RunConfig = RunConfig()
     domain: DomainConfig
     gas: GasConfig = GasConfig()
@@ -460,6 +604,8 @@ class CaseConfig(Strict):
     contact: ContactConfig = ContactConfig()
     erosion: ErosionConfig = ErosionConfig()
     walls: list[Wall] = []
+    """The walls the particles hit (``[[walls]]``, one table per wall); their segments are
+    the erosion elements."""
 
     @model_validator(mode="after")
     def _gas_flow(self) -> CaseConfig:
@@ -590,3 +736,45 @@ def load_run_config(name_or_path: str, overrides: list[str] | tuple[str, ...] = 
     except ValidationError as err:
         raise _error_from_validation(err, path.name) from None
     return cfg, path
+
+
+def load_run_config_from_dict(data: Mapping, overrides: list[str] | tuple[str, ...] = (), *,
+                              base_dir: Path | None = None, source: str = "case"
+                              ) -> CaseConfig:
+    """Override and validate a case given as the content of a case file (a dict of tables,
+    as ``tomllib.load`` returns it).
+
+    Parameters
+    ----------
+    data : Mapping
+        The case's tables; not changed (the overrides go into a copy).
+    overrides : sequence of str
+        ``"key=value"`` items, as ``--set`` takes them.
+    base_dir : Path, optional
+        Folder that relative paths of the case (``table:FILE``) are taken from; default the
+        current folder.
+    source : str
+        Name of the case in error messages.
+
+    Raises
+    ------
+    InputError
+        A key that is unknown, missing or out of range, named with its value.
+    """
+    if not isinstance(data, Mapping):
+        raise InputError(source, type(data).__name__,
+                         "must be a dict of the case file's tables")
+    data = copy.deepcopy(dict(data))
+    if "paper" in data and "domain" not in data:
+        raise CaseError(source, "is the paper's single-impact validation suite, not an "
+                        "ensemble case: run it with `particle-erosion reproduce`")
+    for item in overrides:
+        if "=" not in item:
+            raise InputError("--set", item, "must be key=value, e.g. injection.parcels=500")
+        key, raw = item.split("=", 1)
+        _set_nested(data, key.strip(), raw.strip())
+    context = {"base_dir": Path.cwd() if base_dir is None else Path(base_dir)}
+    try:
+        return CaseConfig.model_validate(data, context=context)
+    except ValidationError as err:
+        raise _error_from_validation(err, source) from None
