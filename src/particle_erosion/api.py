@@ -22,6 +22,7 @@ import json
 import math
 import numbers
 import os
+import shutil
 import sys
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -258,10 +259,15 @@ def run_case(case: str | os.PathLike | Mapping, overrides=None, out: str | os.Pa
     if figures is None:
         figures = out is not None
     folder = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX)) if out is None else Path(out)
-    outputs = runner.run_case(
-        cfg, folder, base_dir=base_dir, max_steps=steps, figures=bool(figures),
-        progress_factory=None if quiet else _progress_factory(),
-        log=None if quiet else (lambda line: print(line, file=sys.stderr)))
+    try:
+        outputs = runner.run_case(
+            cfg, folder, base_dir=base_dir, max_steps=steps, figures=bool(figures),
+            progress_factory=None if quiet else _progress_factory(),
+            log=None if quiet else (lambda line: print(line, file=sys.stderr)))
+    except BaseException:
+        if out is None:   # a temporary folder no result points to
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     if not quiet:
         print(outputs.summary)
     events, elements, event_units, element_units = _read_tables(outputs.files["hdf5"])
