@@ -131,7 +131,7 @@ def test_a_bad_override_raises_input_error_naming_the_key(case, overrides, key, 
 def test_dict_override_values_become_case_values():
     """Numbers, strings, booleans, lists and NumPy values arrive as ``--set`` would give
     them."""
-    cfg, base = api.load_case("cascade", {
+    cfg, base = api.load_case_config("cascade", {
         "injection.velocity": np.array([70.0, 1.5]), "injection.parcels": np.int64(7),
         "contact.restitution": "0.6,0.8", "walls.1.mirror": False, "name": 'say "hi"',
         "erosion.target": {"density": 2780.0, "vickers_hardness": 150,

@@ -32,6 +32,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from particle_erosion import runner
 from particle_erosion.config import CaseConfig, load_run_config, load_run_config_from_dict
 from particle_erosion.errors import InputError
 from particle_erosion.events import EVENT_COLUMNS
@@ -162,7 +163,8 @@ def override_items(overrides: Mapping | Sequence[str] | str | None) -> list[str]
                      "must be a dict (key -> value) or a list of 'key=value' strings")
 
 
-def load_case(case: str | os.PathLike | Mapping, overrides=None
+def load_case_config(case: str | os.PathLike | Mapping,
+              overrides: Mapping | Sequence[str] | None = None
               ) -> tuple[CaseConfig, Path | None]:
     """Validate ``case`` (a built-in name, a path to a ``.toml`` file or a dict of its
     tables) with ``overrides``; returns the config and the folder its relative paths are
@@ -219,9 +221,10 @@ def _read_tables(run_file: Path) -> tuple[dict, dict, dict, dict]:
     return events, elements, event_units, element_units
 
 
-def run_case(case: str | os.PathLike | Mapping, overrides=None, out: str | os.PathLike | None
-             = None, *, figures: bool | None = None, max_steps: int | None = None,
-             quiet: bool = True) -> CaseResult:
+def run_case(case: str | os.PathLike | Mapping,
+             overrides: Mapping | Sequence[str] | None = None,
+             out: str | os.PathLike | None = None, *, figures: bool | None = None,
+             max_steps: int | None = None, quiet: bool = True) -> CaseResult:
     """Run a case and return its result; writes the outputs of ``particle-erosion run``.
 
     Parameters
@@ -252,9 +255,7 @@ def run_case(case: str | os.PathLike | Mapping, overrides=None, out: str | os.Pa
     InputError
         A case, override or argument that is not allowed, named with its value.
     """
-    from particle_erosion import runner
-
-    cfg, base_dir = load_case(case, overrides)
+    cfg, base_dir = load_case_config(case, overrides)
     steps = _check_max_steps(max_steps)
     if figures is None:
         figures = out is not None
