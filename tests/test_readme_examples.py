@@ -4,6 +4,7 @@ in an empty folder."""
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import textwrap
 from pathlib import Path
@@ -108,6 +109,9 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
         pytest.skip("README.md has no section '## Scripting a run from Python' (a heading "
                     "naming Python and a run or case) whose example this test would run")
     assert code is not None, f"README.md's section {title!r} has no ```python block"
+    if "_frame(" in code and importlib.util.find_spec("pandas") is None:
+        pytest.skip("the README's example makes pandas DataFrames and pandas is not installed "
+                    "(pip install -e '.[test]' installs it)")
     monkeypatch.chdir(tmp_path)
     namespace: dict = {"__name__": "__main__"}
     exec(compile(code, f"README.md ({title})", "exec"), namespace)
