@@ -1,8 +1,9 @@
 """``particle-erosion run``: a case from its file to its outputs.
 
 Writes into the output folder: ``run.h5`` (everything, see :mod:`particle_erosion.io.hdf5`),
-``walls.vtp`` and ``particles.vtp`` for ParaView, the PNG figures, and ``summary.txt`` (the
-terminal summary). A case with ``gas.inlet_velocity > 0`` first computes the gas flow
+``walls.vtp`` and ``particles.vtp`` for ParaView, the PNG figures, ``summary.txt`` (the
+terminal summary) and ``summary.json`` (the same summary as data, :func:`summary_data`). A case with
+``gas.inlet_velocity > 0`` first computes the gas flow
 (:mod:`particle_erosion.gas.flow_case`), or loads it (``gas.flow.file``), then runs the
 particles in it: frozen, or advanced together with it (:mod:`particle_erosion.gas.coupled_run`);
 the flow goes into ``run.h5`` (``/flow``), ``flow.vti`` and ``flow_streamlines.png``.
@@ -18,8 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from particle_erosion.erosion.evaluate import evaluate_models
-from particle_erosion.erosion.maps import element_erosion
+from particle_erosion import __version__
+from particle_erosion.erosion.catalogue import HEADLINE_ORDER, headline_model
+from particle_erosion.erosion.evaluate import applicability, evaluate_models
+from particle_erosion.erosion.maps import element_erosion, exposure_time
 from particle_erosion.erosion.materials import erosion_materials
 from particle_erosion.gas.coupled_run import (
     CoupledRun,
@@ -37,7 +40,9 @@ from particle_erosion.gas.grid import centre_velocity
 from particle_erosion.gas.solver import SolverDivergedError
 from particle_erosion.io import vtk
 from particle_erosion.io.hdf5 import flow_fields, write_run
+from particle_erosion.io.jsonout import write_json
 from particle_erosion.simulation import Simulation
+from particle_erosion.units import MM_PER_M, SECONDS_PER_YEAR
 
 KG_TO_MG = 1e6
 
@@ -51,19 +56,41 @@ class RunOutputs:
     elapsed_s: float
 
 
+def headline_of(sim: Simulation) -> tuple[str, dict[str, str]]:
+    """The model of the run's headline erosion (the first of
+    :data:`~particle_erosion.erosion.catalogue.HEADLINE_ORDER` that applies to the case's target
+    and particle), and why each model before it does not apply."""
+    return headline_model(*erosion_materials(sim.cfg.erosion))
+
+
+def exposure_of(sim: Simulation) -> float:
+    """Time (s) the run stands for: the particles injected over the case's mass flow rate."""
+    return exposure_time(sim.injected_mass(), sim.cfg.injection.mass_flow_rate)
+
+
 def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
-    """Per-element erosion of the run so far, with every model's eroded mass
+    """Per-element erosion of the run so far, of the headline model (:func:`headline_of`),
+    with its rates at the case's mass flow rate, and every applicable model's eroded mass
     (``erosion_kg_<model>``) evaluated on the same impacts."""
     w = sim.walls.primary
     ev = sim.events.columns()
+    per_event = evaluate_models(ev, *erosion_materials(sim.cfg.erosion))
     out = element_erosion(ev, w.n_segments, np.asarray(w.length),
                           sim.cfg.erosion.target_density, sim.cfg.erosion.span,
-                          sim.injected_mass())
+                          sim.injected_mass(), sim.cfg.injection.mass_flow_rate,
+                          erosion=per_event[headline_of(sim)[0]])
     el = np.asarray(ev["element"], dtype=np.int64)
-    for name, eps in evaluate_models(ev, *erosion_materials(sim.cfg.erosion)).items():
+    for name, eps in per_event.items():
         out[f"erosion_kg_{name}"] = np.bincount(el, weights=np.nan_to_num(eps),
                                                 minlength=w.n_segments)
     return out
+
+
+def element_attrs_of(sim: Simulation) -> dict:
+    """Attributes of the element table in ``run.h5``: the headline model and the exposure."""
+    return {"headline_model": headline_of(sim)[0], "exposure_s": exposure_of(sim),
+            "mass_flow_rate_kg_s": sim.cfg.injection.mass_flow_rate,
+            "span_m": sim.cfg.erosion.span, "target_density_kg_m3": sim.cfg.erosion.target_density}
 
 
 def _flow_record(solver, attrs: dict) -> dict:
@@ -77,7 +104,8 @@ def write_outputs(sim: Simulation, out: Path, status: str, figures: bool = True,
     :func:`~particle_erosion.io.hdf5.write_run`."""
     out.mkdir(parents=True, exist_ok=True)
     el = elements_of(sim)
-    files = {"hdf5": write_run(out / "run.h5", sim, el, status, flow=flow)}
+    files = {"hdf5": write_run(out / "run.h5", sim, el, status, flow=flow,
+                               element_attrs=element_attrs_of(sim))}
     if flow is not None:
         g, fl = flow["grid"], flow["fields"]
         uc, vc = centre_velocity(fl["u"], fl["v"])
@@ -92,6 +120,8 @@ def write_outputs(sim: Simulation, out: Path, status: str, figures: bool = True,
          "impacts": el["impacts"], "mean_angle_deg": np.degrees(np.nan_to_num(
              el["mean_angle_rad"])), "mean_speed_m_s": np.nan_to_num(el["mean_speed_m_s"]),
          "erosion_per_kg_mg_per_kg": el["erosion_per_kg_particles"] * KG_TO_MG,
+         "erosion_rate_kg_per_m2_s": np.nan_to_num(el["erosion_rate_kg_per_m2_s"]),
+         "recession_rate_mm_per_year": np.nan_to_num(el["recession_rate_mm_per_year"]),
          "wall_index": np.asarray(w.wall_index)})
     p = sim.p
     here = p.status != 0
@@ -111,56 +141,157 @@ def write_outputs(sim: Simulation, out: Path, status: str, figures: bool = True,
     return files
 
 
-def _grant_tabakoff_note(el: dict) -> str:
-    """Grant & Tabakoff's totals on the same impacts, where the materials allow the model."""
-    if "erosion_kg_grant-tabakoff" not in el:
-        return "; Grant & Tabakoff not applicable to this target and particle"
-    return ("; Grant & Tabakoff on the same impacts: "
-            f"{el['erosion_kg_grant-tabakoff'].sum() * KG_TO_MG:.4e} mg, original form "
-            f"{el['erosion_kg_grant-tabakoff-original'].sum() * KG_TO_MG:.4e} mg")
+def _max(values: np.ndarray) -> float:
+    """Largest finite value (NaN if none)."""
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else float("nan")
+
+
+def _wall_groups(sim: Simulation) -> dict[tuple[str, str], np.ndarray]:
+    """Elements of each (wall family, side): the family is the wall's name before ``[``/``@``."""
+    w = sim.walls.primary
+    base = [n.split("[")[0].split("@")[0] for n in np.asarray(w.names)]
+    groups: dict[tuple[str, str], list[int]] = {}
+    for k in range(w.n_segments):
+        groups.setdefault((base[w.wall_index[k]], str(w.side[k]) or "-"), []).append(k)
+    return {key: np.array(ks) for key, ks in sorted(groups.items())}
+
+
+def _rates(kg: np.ndarray, area: np.ndarray, exposure: float, density: float) -> dict:
+    """Totals and largest rates of one model's per-element eroded mass ``kg``."""
+    rate = kg / area / exposure
+    return {"max_depth_m": _max(kg / (density * area)),
+            "max_erosion_rate_kg_per_m2_s": _max(rate),
+            "max_recession_rate_mm_per_year": _max(rate / density * SECONDS_PER_YEAR * MM_PER_M)}
+
+
+def summary_data(sim: Simulation, elapsed: float, status: str,
+                 el: dict[str, np.ndarray] | None = None) -> dict:
+    """What a run's summary says, as one JSON-ready dict (``summary.json``; the text of
+    ``summary.txt`` is :func:`format_summary` of it). SI units, named in the keys.
+
+    ``el``: the run's element table (:func:`elements_of`), computed if not given.
+    """
+    el = elements_of(sim) if el is None else el
+    cfg = sim.cfg
+    w = sim.walls.primary
+    led = sim.ledger()
+    target, particle = erosion_materials(cfg.erosion)
+    head, passed_over = headline_of(sim)
+    mass = sim.injected_mass()
+    exposure = exposure_of(sim)
+    density, span = cfg.erosion.target_density, cfg.erosion.span
+    area = np.asarray(w.length) * span
+    per_kg = mass if mass > 0.0 else float("nan")
+    models = {}
+    for name in (k.removeprefix("erosion_kg_") for k in el if k.startswith("erosion_kg_")):
+        kg = el[f"erosion_kg_{name}"]
+        models[name] = {"erosion_kg": float(kg.sum()),
+                        "erosion_kg_per_kg_particles": float(kg.sum()) / per_kg,
+                        **_rates(kg, area, exposure, density)}
+    groups = _wall_groups(sim)
+    walls = []
+    for (wall, side), ks in groups.items():
+        walls.append({"wall": wall, "side": side, "elements": int(ks.size),
+                      "impacts": int(el["impacts"][ks].sum()),
+                      "erosion_kg": float(el["erosion_kg"][ks].sum()),
+                      **_rates(el["erosion_kg"][ks], area[ks], exposure, density)})
+    rate = el["erosion_rate_kg_per_m2_s"]
+    k_max = int(np.nanargmax(rate)) if np.any(np.isfinite(rate)) and rate.size else None
+    where = next(({"element": k_max, "wall": wall, "side": side}
+                  for (wall, side), ks in groups.items() if k_max in ks), None)
+    warnings = []
+    if not led.balanced:
+        warnings.append("the particle ledger does not balance: injected != active + exited + "
+                        "deposited + error")
+    if sim.state.out_of_range:
+        warnings.append(f"{sim.state.out_of_range} impact(s) with a normal speed above "
+                        "190.5 m/s, beyond Grant & Tabakoff's correlation: their erosion is NaN "
+                        "and left out of the totals")
+    if sim.state.errors:
+        ids = ", ".join(str(i) for i, _ in sim.state.errors[:10])
+        warnings.append(f"{len(sim.state.errors)} particle(s) in an impossible state "
+                        f"(ids {ids}{'...' if len(sim.state.errors) > 10 else ''}): "
+                        f"{sim.state.errors[0][1]}")
+    if not exposure > 0.0:
+        warnings.append("no particle injected yet: no exposure time, so no rates")
+    weights = np.asarray(sim.events.columns()["weight"], dtype=float)
+    return {
+        "case": cfg.name, "status": status, "package_version": __version__,
+        "steps": int(sim.state.step), "time_s": float(sim.state.time),
+        "wall_time_s": float(elapsed),
+        "ledger_parcels": {
+            "injected": led.injected, "active": led.active,
+            "stalled": int(sim.stalled().sum()), "exited": led.exited,
+            "exited_by_boundary": {k: int(v) for k, v in sim.state.exits.items()},
+            "deposited": led.deposited, "error": led.error, "balanced": led.balanced},
+        "particles_per_parcel": float(sim.plan.weight),
+        "exposure": {"particles_kg": mass, "mass_flow_rate_kg_s": cfg.injection.mass_flow_rate,
+                     "time_s": exposure},
+        "impacts": {"parcels": len(sim.events), "particles": float(weights.sum())},
+        "materials": {"target": target.name, "particle": particle.name,
+                      "target_density_kg_m3": density, "span_m": span},
+        "headline": {"model": head, "order": list(HEADLINE_ORDER),
+                     "passed_over": passed_over, **models[head], "largest_rate_at": where},
+        "models": models,
+        "not_applicable": {n: why for n, why in applicability(target, particle).items()
+                           if why is not None},
+        "walls": walls,
+        "warnings": warnings,
+    }
+
+
+def _mg(kg: float) -> str:
+    return f"{kg * KG_TO_MG:.4e} mg"
+
+
+def format_summary(data: dict) -> str:
+    """The terminal summary (``summary.txt``) of :func:`summary_data`: the headline erosion and
+    the exposure the run stands for first, then particles in and out, impacts and erosion per
+    wall and side, and the warnings."""
+    head, led, exp = data["headline"], data["ledger_parcels"], data["exposure"]
+    mat = data["materials"]
+    why = (f"; {', '.join(head['passed_over'])} not applicable to {mat['particle']} on "
+           f"{mat['target']}" if head["passed_over"] else "")
+    at = head["largest_rate_at"]
+    rate_line = ("no rate (no particle injected)" if at is None else
+                 f"largest rate {head['max_erosion_rate_kg_per_m2_s']:.4e} kg/m^2/s = "
+                 f"{head['max_recession_rate_mm_per_year']:.4e} mm/year of recession "
+                 f"({at['wall']} {at['side']}, element {at['element']})")
+    models = data["models"]
+    others = ", ".join(f"{n} {_mg(models[n]['erosion_kg'])}"
+                       for n in ("work", "grant-tabakoff", "grant-tabakoff-original")
+                       if n in models and n != head["model"])
+    lines = [f"case {data['case']}: {data['status']} after {data['steps']} steps, "
+             f"t = {data['time_s']:.4e} s ({data['wall_time_s']:.1f} s wall)",
+             f"erosion ({head['model']} model{why}): {_mg(head['erosion_kg'])} = "
+             f"{head['erosion_kg_per_kg_particles'] * KG_TO_MG:.4e} mg per kg of particles; "
+             + rate_line,
+             f"exposure: this run stands for {exp['time_s']:.4e} s of the case's "
+             f"{exp['mass_flow_rate_kg_s']:g} kg/s ({exp['particles_kg']:.4e} kg of particles)",
+             f"particles: injected {led['injected']} parcels ({data['particles_per_parcel']:.4g}"
+             f" particles each), in domain {led['active']} (stalled {led['stalled']}), "
+             f"exited {led['exited']} (" + ", ".join(
+                 f"{k} {v}" for k, v in led["exited_by_boundary"].items() if v) + "), "
+             f"deposited {led['deposited']}, error {led['error']}"
+             + ("" if led["balanced"] else "  LEDGER DOES NOT BALANCE"),
+             f"impacts: {data['impacts']['parcels']}" + (
+                 f"; on the same impacts: {others}" if others else "")
+             + "; every model: particle-erosion compare RUN_DIR",
+             f"{'wall':<14}{'side':<15}{'impacts':>9}{'erosion (mg)':>15}{'max depth (um)':>16}"
+             f"{'max mm/year':>13}"]
+    for r in data["walls"]:
+        lines.append(f"{r['wall']:<14}{r['side']:<15}{r['impacts']:>9}"
+                     f"{r['erosion_kg'] * KG_TO_MG:>15.4e}{r['max_depth_m'] * 1e6:>16.4e}"
+                     f"{r['max_recession_rate_mm_per_year']:>13.4e}")
+    for text in data["warnings"]:
+        lines.append(("ERROR: " if "impossible state" in text else "WARNING: ") + text)
+    return "\n".join(lines)
 
 
 def summary_text(sim: Simulation, elapsed: float, status: str) -> str:
-    """The terminal summary: particles in and out, impacts and erosion per blade and side."""
-    el = elements_of(sim)
-    w = sim.walls.primary
-    led = sim.ledger()
-    lines = [f"case {sim.cfg.name}: {status} after {sim.state.step} steps, "
-             f"t = {sim.state.time:.4e} s ({elapsed:.1f} s wall)",
-             f"particles: injected {led.injected} parcels ({sim.plan.weight:.4g} particles "
-             f"each), in domain {led.active} (stalled {int(sim.stalled().sum())}), "
-             f"exited {led.exited} " + "(" + ", ".join(
-                 f"{k} {v}" for k, v in sim.state.exits.items() if v) + f"), deposited "
-             f"{led.deposited}, error {led.error}"
-             + ("" if led.balanced else "  LEDGER DOES NOT BALANCE"),
-             f"exposure: {sim.injected_mass():.4e} kg of particles "
-             f"({sim.injected_mass() / sim.cfg.injection.mass_flow_rate:.4e} s at "
-             f"{sim.cfg.injection.mass_flow_rate:g} kg/s)",
-             f"impacts: {len(sim.events)}; erosion {el['erosion_kg'].sum() * KG_TO_MG:.4e} mg"
-             f" = {el['erosion_kg'].sum() / max(sim.injected_mass(), 1e-300) * KG_TO_MG:.4e}"
-             " mg per kg of particles (work model" + _grant_tabakoff_note(el) + ")",
-             f"{'wall':<14}{'side':<15}{'impacts':>9}{'erosion (mg)':>15}{'max depth (um)':>16}"]
-    names = np.asarray(w.names)
-    base = np.array([n.split("[")[0].split("@")[0] for n in names])
-    groups = {}
-    for k in range(w.n_segments):
-        key = (base[w.wall_index[k]], str(w.side[k]) or "-")
-        groups.setdefault(key, []).append(k)
-    for (wall, side), ks in sorted(groups.items()):
-        ks = np.array(ks)
-        lines.append(f"{wall:<14}{side:<15}{int(el['impacts'][ks].sum()):>9}"
-                     f"{el['erosion_kg'][ks].sum() * KG_TO_MG:>15.4e}"
-                     f"{el['depth_m'][ks].max() * 1e6:>16.4e}")
-    if sim.state.out_of_range:
-        lines.append(f"WARNING: {sim.state.out_of_range} impact(s) with a normal speed above "
-                     "190.5 m/s, beyond Grant & Tabakoff's correlation: their erosion is NaN "
-                     "and left out of the totals")
-    if sim.state.errors:
-        ids = ", ".join(str(i) for i, _ in sim.state.errors[:10])
-        lines.append(f"ERROR: {len(sim.state.errors)} particle(s) in an impossible state "
-                     f"(ids {ids}{'...' if len(sim.state.errors) > 10 else ''}): "
-                     f"{sim.state.errors[0][1]}")
-    return "\n".join(lines)
+    """The terminal summary: :func:`format_summary` of :func:`summary_data`."""
+    return format_summary(summary_data(sim, elapsed, status))
 
 
 def _flow_bodies(sim: Simulation) -> list:
@@ -185,7 +316,8 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
 
     def checkpoint(s: Simulation) -> None:
         rec = _flow_record(solver, flow_attrs) if solver is not None else None
-        write_run(out / "run.h5", s, elements_of(s), "running", flow=rec)
+        write_run(out / "run.h5", s, elements_of(s), "running", flow=rec,
+                  element_attrs=element_attrs_of(s))
 
     try:
         if cfg.gas.inlet_velocity > 0.0:
@@ -230,11 +362,14 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     elapsed = time.perf_counter() - t0
     files = write_outputs(sim, out, status, figures=figures and status != "interrupted",
                           flow=flow)
-    text = summary_text(sim, elapsed, status)
+    data = summary_data(sim, elapsed, status)
+    text = format_summary(data)
     if solver is not None:
         text += "\n" + _flow_summary(solver, flow_attrs, coupled)
+        data["gas"] = _flow_data(solver, flow_attrs)
     (out / "summary.txt").write_text(text + "\n")
     files["summary"] = out / "summary.txt"
+    files["summary_json"] = write_json(out / "summary.json", data)
     return RunOutputs(out, files, text, status, elapsed)
 
 
@@ -250,6 +385,17 @@ def _prepare_flow(cfg, solver, base_dir: Path | None, progress_factory):
         return spin_up(solver, cfg)
     with progress_factory(spinup_steps_estimate(solver, cfg), label="gas flow") as bar:
         return spin_up(solver, cfg, progress=bar.update)
+
+
+def _flow_data(solver, attrs: dict) -> dict:
+    """The gas flow's part of ``summary.json``."""
+    g = solver.grid
+    return {"cells": [g.nx, g.ny], "cell_size_m": [g.dx, g.dy],
+            "inlet_velocity_m_s": attrs["inlet_velocity"], "coupling": attrs["coupling"],
+            "cell_reynolds": attrs["cell_reynolds"], "spinup_steps": attrs["spinup_steps"],
+            "spinup_steady": attrs["spinup_steady"],
+            "spinup_residual": attrs["spinup_residual"],
+            "loaded_from": attrs.get("loaded_from") or None}
 
 
 def _flow_summary(solver, attrs: dict, coupled) -> str:

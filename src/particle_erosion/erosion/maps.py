@@ -1,8 +1,13 @@
 """Erosion per wall element from the impact events (the output users look at).
 
 Per element: eroded mass, erosion depth (mass / (target density x element length x span)),
-number of impacts (parcels, and real particles), mean impact angle and speed, and erosion per
-kilogram of injected particles. Everything in SI (kg, m, rad, m/s); callers convert at the
+number of impacts (parcels, and real particles), mean impact angle and speed, erosion per
+kilogram of injected particles, and the rates a user compares with Fluent's or OpenFOAM's
+erosion rate: the erosion rate (kg/m^2/s, per unit area of the wall of depth ``span``) and the
+recession rate of the wall (m/s and mm/year) at the case's particle mass flow rate. The run
+stands for an exposure of ``injected mass / mass flow rate`` seconds; the rates are the
+element's eroded mass and depth over that time. Everything in SI (kg, m, rad, m/s, kg/m^2/s);
+``recession_rate_mm_per_year`` is the one named conversion; callers convert the rest at the
 edges (mg, um, deg).
 """
 
@@ -10,9 +15,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from particle_erosion.units import MM_PER_M, SECONDS_PER_YEAR
+
+
+def exposure_time(injected_mass: float, mass_flow_rate: float | None) -> float:
+    """Time (s) that ``injected_mass`` (kg) of particles stands for at ``mass_flow_rate``
+    (kg/s); NaN where either is not > 0 (no rate can be given)."""
+    if mass_flow_rate is None or not mass_flow_rate > 0.0 or not injected_mass > 0.0:
+        return float("nan")
+    return float(injected_mass) / float(mass_flow_rate)
+
 
 def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_density: float,
-                    span: float, injected_mass: float) -> dict[str, np.ndarray]:
+                    span: float, injected_mass: float, mass_flow_rate: float | None = None,
+                    erosion: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Aggregate event columns (see :data:`~particle_erosion.events.EVENT_COLUMNS`) per element.
 
     Parameters
@@ -28,10 +44,23 @@ def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_de
         Depth of the 2D wall (m).
     injected_mass : float
         Mass of real particles injected (kg).
+    mass_flow_rate : float, optional
+        The case's particle mass flow rate (kg/s); without it the rates are NaN.
+    erosion : ndarray, optional
+        Eroded mass of each event (kg, parcel weight included) of the model the table is for
+        (default the events' own ``erosion``, the work model's).
+
+    Returns
+    -------
+    dict
+        ``erosion_kg``, ``depth_m``, ``impacts``, ``impacts_real``, ``mean_angle_rad``,
+        ``mean_speed_m_s``, ``erosion_per_kg_particles`` (kg/kg), ``erosion_rate_kg_per_m2_s``,
+        ``recession_rate_m_s`` and ``recession_rate_mm_per_year``, one value per element.
     """
     el = np.asarray(events["element"], dtype=np.int64)
     w = np.asarray(events["weight"], dtype=float)
-    ero = np.nan_to_num(np.asarray(events["erosion"], dtype=float))
+    ero = np.nan_to_num(np.asarray(events["erosion"] if erosion is None else erosion,
+                                   dtype=float))
     mass = np.bincount(el, weights=ero, minlength=n_elements)
     impacts = np.bincount(el, minlength=n_elements)
     real = np.bincount(el, weights=w, minlength=n_elements)
@@ -39,6 +68,9 @@ def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_de
         angle = np.bincount(el, weights=w * events["angle"], minlength=n_elements) / real
         speed = np.bincount(el, weights=w * events["speed"], minlength=n_elements) / real
     area = length * span
+    exposure = exposure_time(injected_mass, mass_flow_rate)
+    rate = mass / area / exposure
+    recession = rate / target_density
     return {
         "erosion_kg": mass,
         "depth_m": mass / (target_density * area),
@@ -47,4 +79,7 @@ def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_de
         "mean_angle_rad": angle,
         "mean_speed_m_s": speed,
         "erosion_per_kg_particles": mass / injected_mass if injected_mass > 0 else mass * 0.0,
+        "erosion_rate_kg_per_m2_s": rate,
+        "recession_rate_m_s": recession,
+        "recession_rate_mm_per_year": recession * SECONDS_PER_YEAR * MM_PER_M,
     }

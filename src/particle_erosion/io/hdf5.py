@@ -1,14 +1,20 @@
 """The run file: HDF5 with particles, impact events, per-element erosion, walls, the ledger,
 sample trajectories, and the resolved configuration and package version.
 
-Layout (SI units; each dataset's ``unit`` attribute names its unit)::
+Layout (SI units; every numeric dataset's ``units`` attribute names its unit, ``"1"`` for a
+dimensionless number or a count; ``unit`` is the same, the name earlier files used)::
 
     /                 attrs: package_version, case_name, status ('complete' | 'interrupted'
                       | 'running'), time_s, steps, config_json
     /walls            a, b, normal (n, 2); length, surface_distance; wall_index; side; names
-    /elements         erosion_kg, depth_m, impacts, impacts_real, mean_angle_rad,
-                      mean_speed_m_s, erosion_per_kg_particles, and erosion_kg_<model> for
-                      every model of particle_erosion.erosion.evaluate on the same impacts
+    /elements         attrs: headline_model (the model of erosion_kg and of the columns
+                      after it, see particle_erosion.erosion.catalogue.headline_model),
+                      exposure_s, mass_flow_rate_kg_s; erosion_kg, depth_m, impacts,
+                      impacts_real, mean_angle_rad, mean_speed_m_s, erosion_per_kg_particles,
+                      erosion_rate_kg_per_m2_s, recession_rate_m_s,
+                      recession_rate_mm_per_year (see particle_erosion.erosion.maps), and
+                      erosion_kg_<model> for every model of particle_erosion.erosion.evaluate
+                      that applies, on the same impacts
     /events/<column>  one dataset per column of the event table
     /particles        x, v, diameter, mass, status, t_inject, impacts, exit_side
     /ledger           time, injected, active, exited, deposited, error
@@ -36,12 +42,33 @@ import numpy as np
 from particle_erosion import __version__
 from particle_erosion.events import EVENT_COLUMNS
 
-ELEMENT_UNITS = {"erosion_kg": "kg", "depth_m": "m", "impacts": "", "impacts_real": "",
-                 "mean_angle_rad": "rad", "mean_speed_m_s": "m/s",
-                 "erosion_per_kg_particles": "kg/kg"}
+DIMENSIONLESS = "1"
+"""The ``units`` of a dimensionless number or a count."""
+
+ELEMENT_UNITS = {"erosion_kg": "kg", "depth_m": "m", "impacts": DIMENSIONLESS,
+                 "impacts_real": DIMENSIONLESS, "mean_angle_rad": "rad", "mean_speed_m_s": "m/s",
+                 "erosion_per_kg_particles": "kg/kg", "erosion_rate_kg_per_m2_s": "kg/(m^2 s)",
+                 "recession_rate_m_s": "m/s", "recession_rate_mm_per_year": "mm/year"}
+"""Units of the element table's columns (``erosion_kg_<model>``: kg)."""
+
+FLOW_UNITS = {"u": "m/s", "v": "m/s", "p": "Pa", "eps_f": DIMENSIONLESS,
+              "solid_fraction": DIMENSIONLESS}
+
+WALL_UNITS = {"a": "m", "b": "m", "normal": DIMENSIONLESS, "length": "m",
+              "surface_distance": "m", "wall_index": DIMENSIONLESS}
+
+PARTICLE_UNITS = {"x": "m", "v": "m/s", "diameter": "m", "mass": "kg", "status": DIMENSIONLESS,
+                  "t_inject": "s", "impacts": DIMENSIONLESS, "exit_side": DIMENSIONLESS}
+
+LEDGER_UNITS = {"time": "s", "injected": DIMENSIONLESS, "active": DIMENSIONLESS,
+                "exited": DIMENSIONLESS, "deposited": DIMENSIONLESS, "error": DIMENSIONLESS}
 
 
-FLOW_UNITS = {"u": "m/s", "v": "m/s", "p": "Pa", "eps_f": "", "solid_fraction": ""}
+def set_units(dataset: h5py.Dataset, unit: str) -> h5py.Dataset:
+    """Name ``dataset``'s unit in its ``units`` (and ``unit``) attribute; ``""`` becomes
+    ``"1"`` (dimensionless)."""
+    dataset.attrs["units"] = dataset.attrs["unit"] = unit or DIMENSIONLESS
+    return dataset
 
 
 def write_flow_group(f: h5py.File | h5py.Group, grid, fields: dict, attrs: dict | None = None
@@ -62,7 +89,7 @@ def write_flow_group(f: h5py.File | h5py.Group, grid, fields: dict, attrs: dict 
         if name in g:
             del g[name]
         d = g.create_dataset(name, data=np.asarray(arr, dtype=float))
-        d.attrs["unit"] = FLOW_UNITS.get(name, "")
+        set_units(d, FLOW_UNITS.get(name, ""))
     return g
 
 
@@ -80,11 +107,13 @@ def read_flow_group(f: h5py.File | h5py.Group) -> tuple[object, dict, dict]:
     return StaggeredGrid.from_attrs(g.attrs), {k: v[()] for k, v in g.items()}, dict(g.attrs)
 
 
-def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = None) -> Path:
+def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = None,
+              element_attrs: dict | None = None) -> Path:
     """Write the whole state of ``sim`` (a :class:`~particle_erosion.simulation.Simulation`).
 
     ``flow``, for a run in a computed gas flow: ``{"grid": StaggeredGrid, "fields": {name:
-    array}, "attrs": {...}}`` (see :func:`flow_fields`) written as the group ``/flow``."""
+    array}, "attrs": {...}}`` (see :func:`flow_fields`) written as the group ``/flow``.
+    ``element_attrs``: attributes of ``/elements`` (``headline_model``, ``exposure_s``...)."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
     p = sim.p
@@ -98,31 +127,35 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
         f.attrs["config_json"] = sim.cfg.model_dump_json()
         g = f.create_group("walls")
         for name in ("a", "b", "normal", "length", "surface_distance", "wall_index"):
-            g.create_dataset(name, data=np.asarray(getattr(walls, name)))
+            set_units(g.create_dataset(name, data=np.asarray(getattr(walls, name))),
+                      WALL_UNITS[name])
         g.create_dataset("side", data=np.asarray(walls.side, dtype="S"))
         g.create_dataset("names", data=np.asarray(walls.names, dtype="S"))
         g = f.create_group("elements")
+        for key, val in (element_attrs or {}).items():
+            g.attrs[key] = val
         for name, arr in elements.items():
             d = g.create_dataset(name, data=arr)
-            d.attrs["unit"] = ELEMENT_UNITS.get(name, "kg" if name.startswith("erosion_kg")
-                                                else "")
+            set_units(d, ELEMENT_UNITS.get(name, "kg" if name.startswith("erosion_kg")
+                                           else ""))
         g = f.create_group("events")
         cols = sim.events.columns()
         for name, _dtype, unit, meaning in EVENT_COLUMNS:
-            d = g.create_dataset(name, data=cols[name])
-            d.attrs["unit"] = unit
+            d = set_units(g.create_dataset(name, data=cols[name]), unit)
             d.attrs["description"] = meaning
         g = f.create_group("particles")
         for name in ("x", "v", "diameter", "mass", "status", "t_inject", "impacts",
                      "exit_side"):
-            g.create_dataset(name, data=getattr(p, name))
+            set_units(g.create_dataset(name, data=getattr(p, name)), PARTICLE_UNITS[name])
         g = f.create_group("ledger")
         led = sim.state.ledgers or [sim.ledger()]
         for name in ("time", "injected", "active", "exited", "deposited", "error"):
-            g.create_dataset(name, data=np.array([getattr(x, name) for x in led]))
+            set_units(g.create_dataset(name, data=np.array([getattr(x, name) for x in led])),
+                      LEDGER_UNITS[name])
         traj = (np.stack(sim.trajectories) if sim.trajectories
                 else np.zeros((0, sim.trajectory_ids.size, 2)))
-        f.create_dataset("trajectories/xy", data=traj.astype(np.float32), compression="gzip")
+        set_units(f.create_dataset("trajectories/xy", data=traj.astype(np.float32),
+                                   compression="gzip"), "m")
         g = f.create_group("domain")
         d = sim.domain
         g.attrs["x"] = (d.xmin, d.xmax)
@@ -135,8 +168,8 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
         g.attrs["mass_flow_rate"] = sim.cfg.injection.mass_flow_rate
         g.attrs["injected_mass_kg"] = sim.injected_mass()
         g = f.create_group("errors")
-        g.create_dataset("particle", data=np.array([e[0] for e in sim.state.errors],
-                                                    dtype=np.int64))
+        set_units(g.create_dataset("particle", data=np.array([e[0] for e in sim.state.errors],
+                                                              dtype=np.int64)), DIMENSIONLESS)
         g.create_dataset("reason", data=np.array([e[1] for e in sim.state.errors], dtype="S"))
         if flow is not None:
             write_flow_group(f, flow["grid"], flow["fields"], flow.get("attrs"))
