@@ -8,6 +8,7 @@ vacuum (the work model equals Grant & Tabakoff's correlation there; DNV's speed 
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import numpy as np
@@ -110,7 +111,8 @@ def test_compare_cli_writes_tables_and_figures(cascade_run, capsys, tmp_path):
         assert (out / name).stat().st_size > 0, name
     rows = _rows(out / TOTALS_FILE)
     assert set(rows[0]) == {"model", "wall", "side", "impacts", "erosion_mg",
-                            "erosion_mg_per_kg", "max_depth_um", "max_rate_mm_per_year"}
+                            "erosion_mg_per_kg", "max_depth_um", "max_rate_mm_per_year",
+                            "max_erosion_rate_kg_per_m2_s"}
     assert {r["model"] for r in rows} == set(MODELS)
     header = next(csv.reader(open(out / ELEMENTS_FILE)))
     assert "erosion_mg_finnie" in header and "depth_um_bitter" in header
@@ -152,8 +154,9 @@ def test_compare_other_target_leaves_out_what_does_not_apply(cascade_run, tmp_pa
     assert main(["compare", str(cascade_run), "--target", "ti-6al-4v", "--out",
                  str(tmp_path), "--no-figures"]) == 0
     assert "dnv" in capsys.readouterr().out
-    text = (tmp_path / TOTALS_FILE).read_text()
-    assert "# dnv: not applicable" in text and "# grant-tabakoff: not applicable" in text
+    assert "#" not in (tmp_path / TOTALS_FILE).read_text()
+    skipped = json.loads((tmp_path / "compare.json").read_text())["not_applicable"]
+    assert "dnv" in skipped and "grant-tabakoff" in skipped
     assert {r["model"] for r in _rows(tmp_path / TOTALS_FILE)} == {"finnie", "oka", "ecrc",
                                                                    "archard"}
     assert not (tmp_path / SURFACE_FIGURE).exists()

@@ -266,10 +266,16 @@ def verify_command(out: Path, quick: bool, names: tuple[str, ...]) -> None:
 
 
 @cli.command()
-def models() -> None:
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def models(as_json: bool) -> None:
     """List the erosion models, their constants, the rebound correlations and the materials."""
-    from particle_erosion.erosion.catalogue import models_text
+    from particle_erosion.erosion.catalogue import models_data, models_text
 
+    if as_json:
+        from particle_erosion.io.jsonout import dumps
+
+        click.echo(dumps(models_data()))
+        return
     click.echo(models_text())
 
 
@@ -287,18 +293,32 @@ def _names(text: str | None) -> tuple[str, ...] | None:
 @click.option("--models", "model_names", default=None, metavar="A,B,...",
               help="Models to evaluate (default: every applicable one).")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object (compare.json and the files written).")
 def compare(run_dir: Path, out: Path | None, target: str | None, particle: str | None,
-            model_names: str | None, no_figures: bool) -> None:
+            model_names: str | None, no_figures: bool, as_json: bool) -> None:
     """Evaluate every applicable erosion model on a finished run's impacts (RUN_DIR/run.h5).
 
-    Writes compare_totals.csv, compare_elements.csv, compare_along_surface.png and
-    compare_totals.png; no trajectory is re-run.
+    Writes compare_totals.csv, compare_elements.csv, compare.json, compare_along_surface.png
+    and compare_totals.png; no trajectory is re-run.
     """
-    from particle_erosion.compare import compare_run, run_file_of, summary_text, write_comparison
+    from particle_erosion.compare import (
+        compare_run,
+        comparison_data,
+        run_file_of,
+        summary_text,
+        write_comparison,
+    )
 
     c = compare_run(run_dir, target, particle, _names(model_names))
     folder = out or run_file_of(run_dir).parent / "compare"
     files = write_comparison(c, folder, figures=not no_figures)
+    if as_json:
+        from particle_erosion.io.jsonout import dumps
+
+        click.echo(dumps({**comparison_data(c), "outputs": {k: str(p) for k, p in
+                                                            files.items()}}))
+        return
     click.echo(summary_text(c))
     click.echo(f"outputs in {folder}/: " + ", ".join(sorted(p.name for p in files.values())))
 
@@ -321,18 +341,25 @@ def compare(run_dir: Path, out: Path | None, target: str | None, particle: str |
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),
               default=Path("sweep_out"), show_default=True, help="Output folder.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figure.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object (sweep.json and the files written).")
 def sweep(angles: str, speeds: str, target: str, particle: str, diameter: float, restitution,
-          model_names: str | None, out: Path, no_figures: bool) -> None:
+          model_names: str | None, out: Path, no_figures: bool, as_json: bool) -> None:
     """Flat-plate sweep: every model's erosion per kg of particles against angle and speed.
 
-    Writes sweep.csv and sweep.png (absolute and normalised, one column per speed).
+    Writes sweep.csv, sweep.json and sweep.png (absolute and normalised, one column per speed).
     """
-    from particle_erosion.sweep import parse_range, run_sweep, summary_text, write_sweep
+    from particle_erosion.sweep import parse_range, run_sweep, summary_text, sweep_data, write_sweep
 
     a = parse_range(angles, "--angles", 0.0, 90.0, "deg")
     v = parse_range(speeds, "--speeds", 0.0, 1.0e4, "m/s")
     res = run_sweep(a, v, target, particle, diameter, restitution, _names(model_names))
     files = write_sweep(res, out, figures=not no_figures)
+    if as_json:
+        from particle_erosion.io.jsonout import dumps
+
+        click.echo(dumps({**sweep_data(res), "outputs": {k: str(p) for k, p in files.items()}}))
+        return
     click.echo(summary_text(res))
     click.echo(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in files.values())))
 

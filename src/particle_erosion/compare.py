@@ -9,10 +9,16 @@ on the command line). Written into the output folder:
     one row per model and per wall family and side (and ``all``): parcel impacts,
     ``erosion_mg``, ``erosion_mg_per_kg`` (per kg of particles injected), ``max_depth_um`` and,
     when the run's mass flow rate is known, ``max_rate_mm_per_year`` (the deepest element's
-    recession rate at that flow rate);
+    recession rate at that flow rate) and ``max_erosion_rate_kg_per_m2_s`` (the largest
+    element's erosion rate, per unit area of the wall of depth ``erosion.span``);
 ``compare_elements.csv``
     per wall element: wall, side, surface distance, and ``erosion_mg_<model>``,
-    ``depth_um_<model>`` for each model;
+    ``depth_um_<model>``, ``erosion_rate_kg_per_m2_s_<model>`` and
+    ``recession_rate_mm_per_year_<model>`` for each model;
+``compare.json``
+    what the CSV files cannot say: the case, the materials, the exposure, the models that do
+    not apply and why, the headline model, and the totals (:func:`comparison_data`; what
+    ``compare --json`` prints);
 ``compare_along_surface.png``
     erosion depth (um) of each model along the blade surfaces (mean over the rows of each blade
     family; :func:`particle_erosion.plot_run.surface_profile`);
@@ -20,6 +26,7 @@ on the command line). Written into the output folder:
     each model's total erosion per kg of particles, and its split over the walls and sides.
 
 Inside everything is SI (kg, m, s); the files show mg, um and mm/year, named in the headers.
+Each CSV file has one header line and no comment lines (``pandas.read_csv(path)`` reads it).
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from particle_erosion.erosion.catalogue import headline_model, particle_data, target_data
 from particle_erosion.erosion.evaluate import applicability, check_models, evaluate_models
 from particle_erosion.erosion.materials import (
     ParticleMaterial,
@@ -44,12 +52,20 @@ from particle_erosion.erosion.materials import (
 )
 from particle_erosion.errors import InputError
 from particle_erosion.io.hdf5 import read_run
-from particle_erosion.units import MG_PER_KG, MM_PER_M, UM_PER_M, depth_rate_mm_per_year
+from particle_erosion.io.jsonout import write_json
+from particle_erosion.units import (
+    MG_PER_KG,
+    MM_PER_M,
+    SECONDS_PER_YEAR,
+    UM_PER_M,
+    depth_rate_mm_per_year,
+)
 
 PathLike = str | os.PathLike[str]
 
 TOTALS_FILE = "compare_totals.csv"
 ELEMENTS_FILE = "compare_elements.csv"
+JSON_FILE = "compare.json"
 SURFACE_FIGURE = "compare_along_surface.png"
 TOTALS_FIGURE = "compare_totals.png"
 
@@ -104,7 +120,14 @@ class Comparison:
     injected_mass_kg: float
     mass_flow_rate: float | None
     n_events: int
+    span: float = 1.0
     totals: list[dict] = field(default_factory=list)
+
+    def rate_kg_per_m2_s(self, name: str) -> np.ndarray:
+        """Model ``name``'s erosion rate per element (kg/m^2/s) at the run's mass flow rate
+        (NaN without one): eroded mass / (length x span) / exposure."""
+        exposure = self.exposure_s or math.nan
+        return self.element_kg[name] / (self.length * self.span) / exposure
 
     @property
     def exposure_s(self) -> float | None:
@@ -188,7 +211,7 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
         wall_names=names, wall_index=wall_index,
         injected_mass_kg=float(inj.get("injected_mass_kg", math.nan)),
         mass_flow_rate=float(mdot) if mdot is not None and float(mdot) > 0.0 else None,
-        n_events=int(el.size))
+        n_events=int(el.size), span=span)
     out.totals = totals_rows(out)
     return out
 
@@ -218,6 +241,9 @@ def totals_rows(c: Comparison) -> list[dict]:
                    "max_depth_um": deepest * UM_PER_M}
             row["max_rate_mm_per_year"] = (float(depth_rate_mm_per_year(deepest, exposure))
                                            if exposure else math.nan)
+            row["max_erosion_rate_kg_per_m2_s"] = (
+                float(c.rate_kg_per_m2_s(name)[m].max()) if exposure and np.any(m)
+                else math.nan)
             rows.append(row)
     return rows
 
@@ -229,12 +255,6 @@ def write_tables(c: Comparison, out_dir: PathLike) -> dict[str, Path]:
     files = {}
     path = out / TOTALS_FILE
     with path.open("w", newline="") as fh:
-        fh.write(f"# case {c.case_name}: {c.n_events} parcel impacts from {c.run_file}; "
-                 f"target {c.target.name}, particle {c.particle.name}; "
-                 f"{c.injected_mass_kg:.6g} kg of particles injected"
-                 + (f" at {c.mass_flow_rate:g} kg/s" if c.mass_flow_rate else "") + "\n")
-        for name, why in c.not_applicable.items():
-            fh.write(f"# {name}: not applicable ({why})\n")
         writer = csv.DictWriter(fh, fieldnames=list(c.totals[0]) if c.totals else ["model"])
         writer.writeheader()
         for row in c.totals:
@@ -246,15 +266,48 @@ def write_tables(c: Comparison, out_dir: PathLike) -> dict[str, Path]:
         writer = csv.writer(fh)
         writer.writerow(["element", "wall", "side", "surface_distance_mm", "length_um",
                          "impacts"] + [f"erosion_mg_{n}" for n in c.models]
-                        + [f"depth_um_{n}" for n in c.models])
+                        + [f"depth_um_{n}" for n in c.models]
+                        + [f"erosion_rate_kg_per_m2_s_{n}" for n in c.models]
+                        + [f"recession_rate_mm_per_year_{n}" for n in c.models])
+        rate = {n: c.rate_kg_per_m2_s(n) for n in c.models}
+        mm_per_year = {n: rate[n] / c.target.density * SECONDS_PER_YEAR * MM_PER_M
+                       for n in c.models}
         for j in range(c.family.size):
             writer.writerow([j, c.wall_names[c.wall_index[j]], c.side[j],
                              f"{c.surface_distance[j] * MM_PER_M:.6g}",
                              f"{c.length[j] * UM_PER_M:.6g}", int(c.impacts[j])]
                             + [f"{c.element_kg[n][j] * MG_PER_KG:.6g}" for n in c.models]
-                            + [f"{c.depth_m[n][j] * UM_PER_M:.6g}" for n in c.models])
+                            + [f"{c.depth_m[n][j] * UM_PER_M:.6g}" for n in c.models]
+                            + [f"{rate[n][j]:.6g}" for n in c.models]
+                            + [f"{mm_per_year[n][j]:.6g}" for n in c.models])
     files["elements_csv"] = path
+    files["json"] = write_json(out / JSON_FILE, comparison_data(c))
     return files
+
+
+def comparison_data(c: Comparison) -> dict:
+    """The comparison as one JSON-ready dict (``compare.json``, ``compare --json``): the case,
+    the materials, the exposure, which models apply (and why the others do not), the model a
+    run's headline comes from, and per model the totals over all walls and per wall and side
+    (the rows of ``compare_totals.csv``, in SI units)."""
+    head, _ = headline_model(c.target, c.particle)
+    rows = []
+    for r in c.totals:
+        rows.append({"model": r["model"], "wall": r["wall"], "side": r["side"],
+                     "impacts": r["impacts"], "erosion_kg": r["erosion_mg"] / MG_PER_KG,
+                     "erosion_kg_per_kg_particles": r["erosion_mg_per_kg"] / MG_PER_KG,
+                     "max_depth_m": r["max_depth_um"] / UM_PER_M,
+                     "max_erosion_rate_kg_per_m2_s": r["max_erosion_rate_kg_per_m2_s"],
+                     "max_recession_rate_mm_per_year": r["max_rate_mm_per_year"]})
+    return {"case": c.case_name, "run_file": str(c.run_file), "parcel_impacts": c.n_events,
+            "target": target_data(c.target), "particle": particle_data(c.particle),
+            "span_m": c.span,
+            "exposure": {"particles_kg": c.injected_mass_kg,
+                         "mass_flow_rate_kg_s": c.mass_flow_rate, "time_s": c.exposure_s},
+            "models": list(c.models), "not_applicable": dict(c.not_applicable),
+            "headline_model": head,
+            "totals": {r["model"]: r for r in rows if r["wall"] == ALL},
+            "walls": [r for r in rows if r["wall"] != ALL]}
 
 
 def _model_colours(models) -> dict[str, str]:

@@ -14,7 +14,13 @@ Written into the output folder:
     the model's largest value at that speed, so the curves compare in shape);
 ``sweep.png``
     one column per speed: absolute (mg/kg, log scale) above, normalised below, every model on
-    the same axes.
+    the same axes;
+``sweep.json``
+    the materials, the diameter, the restitution, the models that do not apply and why, and
+    every model's erosion per kg of particles (:func:`sweep_data`; what ``sweep --json``
+    prints).
+
+``sweep.csv`` has one header line and no comment lines (``pandas.read_csv(path)`` reads it).
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from particle_erosion.contact.model import ContactModel
+from particle_erosion.erosion.catalogue import particle_data, target_data
 from particle_erosion.erosion.evaluate import applicability, check_models, evaluate_models
 from particle_erosion.erosion.materials import (
     ParticleMaterial,
@@ -38,6 +45,7 @@ from particle_erosion.erosion.materials import (
 from particle_erosion.erosion.work_model import work_erosion
 from particle_erosion.errors import InputError
 from particle_erosion.impact import ImpactSetup, simulate_impact
+from particle_erosion.io.jsonout import write_json
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import RestitutionModel, parse_restitution
 from particle_erosion.units import MG_PER_KG
@@ -46,6 +54,7 @@ PathLike = str | os.PathLike[str]
 
 CSV_FILE = "sweep.csv"
 FIGURE_FILE = "sweep.png"
+JSON_FILE = "sweep.json"
 
 DEFAULT_DIAMETER = 40e-6
 """m: the cascade's particle (the paper's Section IX); only Oka's model depends on it."""
@@ -183,11 +192,6 @@ def write_csv(res: SweepResult, path: PathLike) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
-        fh.write(f"# flat plate: {res.particle.name}, {res.diameter * 1e6:g} um, on "
-                 f"{res.target.name}; restitution {res.restitution}; normalised = erosion / "
-                 "the model's largest at that speed\n")
-        for name, why in res.not_applicable.items():
-            fh.write(f"# {name}: not applicable ({why})\n")
         w = csv.writer(fh)
         w.writerow(["model", "speed_m_s", "angle_deg", "erosion_mg_per_kg", "normalised"])
         for name, e in res.erosion.items():
@@ -251,10 +255,32 @@ def plot_sweep(res: SweepResult, path: PathLike) -> Path:
 def write_sweep(res: SweepResult, out_dir: PathLike, figures: bool = True) -> dict[str, Path]:
     """``sweep.csv`` and (optionally) ``sweep.png`` into ``out_dir``."""
     out = Path(out_dir)
-    files = {"csv": write_csv(res, out / CSV_FILE)}
+    files = {"csv": write_csv(res, out / CSV_FILE),
+             "json": write_json(out / JSON_FILE, sweep_data(res))}
     if figures:
         files["png"] = plot_sweep(res, out / FIGURE_FILE)
     return files
+
+
+def sweep_data(res: SweepResult) -> dict:
+    """The sweep as one JSON-ready dict (``sweep.json``, ``sweep --json``), SI units in the
+    keys: per model, the erosion per kg of particles (kg/kg) at every speed (rows) and angle
+    (columns), and at each speed the angle of the largest erosion."""
+    models = {}
+    for name, e in res.erosion.items():
+        peaks = []
+        for i, s in enumerate(res.speeds):
+            row = e[i]
+            j = int(np.nanargmax(row)) if np.any(np.isfinite(row)) else None
+            peaks.append({"speed_m_s": float(s),
+                          "peak_angle_deg": None if j is None else float(res.angles_deg[j]),
+                          "peak_kg_per_kg": None if j is None else float(row[j])})
+        models[name] = {"erosion_kg_per_kg": e, "normalised": res.normalised(name),
+                        "peaks": peaks}
+    return {"target": target_data(res.target), "particle": particle_data(res.particle),
+            "diameter_m": res.diameter, "restitution": res.restitution,
+            "angles_deg": res.angles_deg, "speeds_m_s": res.speeds,
+            "not_applicable": dict(res.not_applicable), "models": models}
 
 
 def summary_text(res: SweepResult) -> str:
