@@ -59,6 +59,8 @@ def models_text() -> str:
     for m in MODEL_INFO.values():
         lines += [f"{m.name}", f"    reference:  {m.reference}",
                   f"    constants:  {m.parameters}", f"    inputs:     {m.inputs}"]
+    lines += ["", "A run's headline erosion: the first of " + ", ".join(HEADLINE_ORDER)
+              + " that applies to the case's target and particle."]
     lines += ["", "Applicable models per target (particle: quartz sand):"]
     width = max(len(k) for k in TARGETS)
     for key, t in TARGETS.items():
