@@ -24,6 +24,7 @@ from particle_erosion.erosion.evaluate import applicability
 from particle_erosion.erosion.materials import PARTICLES, TARGETS
 from particle_erosion.sweep import CSV_FILE
 from particle_erosion.units import SECONDS_PER_YEAR
+from particle_erosion.validation import tables_summary
 from particle_erosion.validation import write_csv as write_validation_csv
 
 PARCELS = "injection.parcels=60"
@@ -69,7 +70,7 @@ def test_summary_json_of_a_run(alu_run):
     per wall/side rows and warnings, all from the same data as run.h5 and summary.txt."""
     s = _strict_json((alu_run / "summary.json").read_text())
     for key in ("case", "status", "steps", "time_s", "ledger_parcels", "exposure", "impacts",
-                "headline", "models", "walls", "warnings", "not_applicable"):
+                "headline", "models", "walls", "warnings", "errors", "not_applicable"):
         assert key in s, key
     assert s["case"] == "cascade" and s["status"] == "complete"
     led, _ = _h5(alu_run / "run.h5", "ledger")
@@ -98,7 +99,7 @@ def test_summary_json_of_a_run(alu_run):
     assert sum(r["erosion_kg"] for r in s["walls"]) == pytest.approx(head["erosion_kg"],
                                                                       rel=1e-12, abs=0)
     assert sum(r["impacts"] for r in s["walls"]) == s["impacts"]["parcels"]
-    assert s["warnings"] == []
+    assert s["warnings"] == [] and s["errors"] == []
 
 
 def test_summary_text_states_the_exposure_and_the_largest_rate(alu_run):
@@ -113,16 +114,43 @@ def test_summary_text_states_the_exposure_and_the_largest_rate(alu_run):
             f"{s['exposure']['mass_flow_rate_kg_s']:g} kg/s") in lines[2]
 
 
+def test_summary_text_is_the_json_formatted(alu_run):
+    """summary.txt is format_summary of summary.json's data (wall time aside): the same numbers;
+    its warnings and errors at the end."""
+    from particle_erosion.runner import format_summary
+
+    s = json.loads((alu_run / "summary.json").read_text())
+    text = (alu_run / "summary.txt").read_text().rstrip("\n")
+    assert format_summary(s) == text
+    s["warnings"], s["errors"] = ["w1"], ["e1"]
+    assert format_summary(s).splitlines()[-2:] == ["WARNING: w1", "ERROR: e1"]
+
+
 def test_summary_json_without_rates_is_plain_json(tmp_path):
-    """Stopped before any particle is injected: no exposure, so the rates are null (never NaN,
-    which JSON does not allow) and a warning says why."""
+    """Before any particle is injected there is no exposure, so no rate: null in summary.json
+    (never NaN, which JSON does not allow), a warning, and the text says so."""
+    from particle_erosion.config import load_run_config
+    from particle_erosion.io.jsonout import dumps
+    from particle_erosion.runner import format_summary, summary_data
+    from particle_erosion.simulation import Simulation
+
+    cfg, _ = load_run_config("cascade", [PARCELS])
+    data = summary_data(Simulation(cfg), 0.0, "not started")
+    s = _strict_json(dumps(data))
+    assert s["exposure"]["particles_kg"] == 0.0 and s["exposure"]["time_s"] is None
+    assert s["headline"]["max_erosion_rate_kg_per_m2_s"] is None
+    assert s["headline"]["largest_rate_at"] is None
+    assert any("no rates" in w for w in s["warnings"])
+    assert "no rate (no particle injected)" in format_summary(data).splitlines()[1]
+
+
+def test_summary_of_a_run_without_erosion_names_no_element(tmp_path):
+    """Stopped after one step (particles in, no impact yet): rates 0, no element named."""
     _run(tmp_path, "--max-steps", "1")
     s = _strict_json((tmp_path / "summary.json").read_text())
-    assert s["status"] == "stopped at max_steps" and s["steps"] == 1
-    if s["exposure"]["particles_kg"] == 0.0:
-        assert s["exposure"]["time_s"] is None
-        assert s["headline"]["max_erosion_rate_kg_per_m2_s"] is None
-        assert any("no rates" in w for w in s["warnings"])
+    assert s["status"] == "stopped at max_steps" and s["impacts"]["parcels"] == 0
+    assert s["exposure"]["time_s"] > 0.0 and s["headline"]["largest_rate_at"] is None
+    assert "no erosion" in (tmp_path / "summary.txt").read_text().splitlines()[1]
 
 
 # --- the headline from a model that applies -----------------------------------------------------
@@ -298,6 +326,16 @@ def test_validation_csv_writer(tmp_path):
     cols = check_csv(path, {"closure"})
     np.testing.assert_array_equal(cols["plate_angle_deg"], [20.0, 45.0])
     assert cols["exact_mg"][0] == 1.5e-9 and math.isnan(cols["exact_mg"][1])
+
+
+def test_reproduce_summary_of_the_tables():
+    """reproduce's summary.json: per table the file, the rows and each error column's largest
+    magnitude (None where a column has no value)."""
+    tables = {"table1": (["target", "paper_e_n", "paper_error_pct", "exact_error_pct"],
+                         [[0.5, 0.49, -2.0, None], [0.9, 0.91, 1.5, None]])}
+    assert tables_summary(tables) == {"table1": {
+        "file": "table1.csv", "rows": 2,
+        "max_abs_error_pct": {"paper_error_pct": 2.0, "exact_error_pct": None}}}
 
 
 # --- --json of models, compare and sweep --------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import pytest
 
@@ -33,6 +34,11 @@ def test_reproduce_writes_every_file(reproduced):
     for i in range(1, 7):
         assert f"Table {i}" in report
     assert "ours, paper integrator" in report and "ours, exact" in report
+    summary = json.loads((reproduced / "summary.json").read_text())
+    assert sorted(summary["tables"]) == [f"table{i}" for i in range(1, 7)]
+    worst = summary["tables"]["table1"]["max_abs_error_pct"]["exact_error_pct"]
+    assert worst == pytest.approx(max(abs(float(r["exact_error_pct"]))
+                                      for r in read(reproduced / "table1.csv")), rel=1e-9, abs=0)
 
 
 def test_table1_paper_integrator_reproduces_paper(reproduced):

@@ -2,8 +2,8 @@
 
 Writes into the output folder: ``run.h5`` (everything, see :mod:`particle_erosion.io.hdf5`),
 ``walls.vtp`` and ``particles.vtp`` for ParaView, the PNG figures, ``summary.txt`` (the
-terminal summary) and ``summary.json`` (the same summary as data, :func:`summary_data`). A case with
-``gas.inlet_velocity > 0`` first computes the gas flow
+terminal summary) and ``summary.json`` (the same summary as data, :func:`summary_data`).
+A case with ``gas.inlet_velocity > 0`` first computes the gas flow
 (:mod:`particle_erosion.gas.flow_case`), or loads it (``gas.flow.file``), then runs the
 particles in it: frozen, or advanced together with it (:mod:`particle_erosion.gas.coupled_run`);
 the flow goes into ``run.h5`` (``/flow``), ``flow.vti`` and ``flow_streamlines.png``.
@@ -168,7 +168,12 @@ def _rates(kg: np.ndarray, area: np.ndarray, exposure: float, density: float) ->
 def summary_data(sim: Simulation, elapsed: float, status: str,
                  el: dict[str, np.ndarray] | None = None) -> dict:
     """What a run's summary says, as one JSON-ready dict (``summary.json``; the text of
-    ``summary.txt`` is :func:`format_summary` of it). SI units, named in the keys.
+    ``summary.txt`` is :func:`format_summary` of it). SI units, named in the keys: ``case``,
+    ``status``, ``steps``, ``time_s``, ``ledger_parcels``, ``exposure`` (``particles_kg``,
+    ``mass_flow_rate_kg_s``, ``time_s``), ``impacts``, ``materials``, ``headline`` (the model
+    of :func:`headline_of` and its totals and largest rates), ``models`` (the same for every
+    applicable model), ``not_applicable``, ``walls`` (per wall family and side), ``warnings``
+    and ``errors``.
 
     ``el``: the run's element table (:func:`elements_of`), computed if not given.
     """
@@ -197,7 +202,7 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
                       "erosion_kg": float(el["erosion_kg"][ks].sum()),
                       **_rates(el["erosion_kg"][ks], area[ks], exposure, density)})
     rate = el["erosion_rate_kg_per_m2_s"]
-    k_max = int(np.nanargmax(rate)) if np.any(np.isfinite(rate)) and rate.size else None
+    k_max = int(np.nanargmax(rate)) if np.any(np.isfinite(rate) & (rate > 0.0)) else None
     where = next(({"element": k_max, "wall": wall, "side": side}
                   for (wall, side), ks in groups.items() if k_max in ks), None)
     warnings = []
@@ -208,11 +213,12 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
         warnings.append(f"{sim.state.out_of_range} impact(s) with a normal speed above "
                         "190.5 m/s, beyond Grant & Tabakoff's correlation: their erosion is NaN "
                         "and left out of the totals")
+    errors = []
     if sim.state.errors:
         ids = ", ".join(str(i) for i, _ in sim.state.errors[:10])
-        warnings.append(f"{len(sim.state.errors)} particle(s) in an impossible state "
-                        f"(ids {ids}{'...' if len(sim.state.errors) > 10 else ''}): "
-                        f"{sim.state.errors[0][1]}")
+        errors.append(f"{len(sim.state.errors)} particle(s) in an impossible state "
+                      f"(ids {ids}{'...' if len(sim.state.errors) > 10 else ''}): "
+                      f"{sim.state.errors[0][1]}")
     if not exposure > 0.0:
         warnings.append("no particle injected yet: no exposure time, so no rates")
     weights = np.asarray(sim.events.columns()["weight"], dtype=float)
@@ -238,6 +244,7 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
                            if why is not None},
         "walls": walls,
         "warnings": warnings,
+        "errors": errors,
     }
 
 
@@ -254,7 +261,8 @@ def format_summary(data: dict) -> str:
     why = (f"; {', '.join(head['passed_over'])} not applicable to {mat['particle']} on "
            f"{mat['target']}" if head["passed_over"] else "")
     at = head["largest_rate_at"]
-    rate_line = ("no rate (no particle injected)" if at is None else
+    rate_line = ("no rate (no particle injected)" if exp["time_s"] is None
+                 or not exp["time_s"] > 0.0 else "no erosion" if at is None else
                  f"largest rate {head['max_erosion_rate_kg_per_m2_s']:.4e} kg/m^2/s = "
                  f"{head['max_recession_rate_mm_per_year']:.4e} mm/year of recession "
                  f"({at['wall']} {at['side']}, element {at['element']})")
@@ -284,8 +292,8 @@ def format_summary(data: dict) -> str:
         lines.append(f"{r['wall']:<14}{r['side']:<15}{r['impacts']:>9}"
                      f"{r['erosion_kg'] * KG_TO_MG:>15.4e}{r['max_depth_m'] * 1e6:>16.4e}"
                      f"{r['max_recession_rate_mm_per_year']:>13.4e}")
-    for text in data["warnings"]:
-        lines.append(("ERROR: " if "impossible state" in text else "WARNING: ") + text)
+    lines += [f"WARNING: {text}" for text in data["warnings"]]
+    lines += [f"ERROR: {text}" for text in data["errors"]]
     return "\n".join(lines)
 
 

@@ -2,8 +2,9 @@
 
 :func:`run_validation` simulates every case of ``cases/paper_validation.toml`` with the
 ``paper`` integrator (to reproduce the paper), the ``exact`` integrator (what the model can do)
-and the ``verlet`` baseline, and :func:`write_outputs` writes the tables as CSV, a markdown
-report that puts the paper's numbers beside ours, and the figures.
+and the ``verlet`` baseline, and :func:`write_outputs` writes the tables as CSV (one header line,
+units in the column names), a markdown report that puts the paper's numbers beside ours, the
+figures, and ``summary.json`` (each table's largest errors, :func:`tables_summary`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from particle_erosion.contact.collision_time import collision_time_elastic
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.erosion.grant_tabakoff import grant_tabakoff_erosion
 from particle_erosion.impact import ImpactResult, ImpactSetup, gas_by_name, simulate_impact
+from particle_erosion.io.jsonout import write_json
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import ConstantRestitution, GrantTabakoffRestitution
 
@@ -272,6 +274,20 @@ def write_csv(path: Path, header: list[str], rows: list[list]) -> Path:
     return path
 
 
+def tables_summary(tables: dict[str, tuple[list[str], list[list]]]) -> dict:
+    """What ``reproduce``'s ``summary.json`` says of Tables 1-6 (:func:`table_rows`): per table
+    its CSV file, row count, and the largest magnitude of every ``*_error_pct`` column."""
+    out = {}
+    for name, (header, rows) in tables.items():
+        worst = {}
+        for j, col in enumerate(header):
+            if col.endswith("_error_pct"):
+                vals = [abs(float(r[j])) for r in rows if r[j] is not None]
+                worst[col] = max(vals) if vals else None
+        out[name] = {"file": f"{name}.csv", "rows": len(rows), "max_abs_error_pct": worst}
+    return out
+
+
 # -- report -------------------------------------------------------------------------------------
 def _fmt(v, digits: int = 4) -> str:
     if v is None or (isinstance(v, float) and math.isnan(v)):
@@ -419,6 +435,9 @@ def write_outputs(res: ValidationResults, out: Path) -> dict[str, Path]:
     written: dict[str, Path] = {}
     for name, (header, rows) in tables.items():
         written[name] = write_csv(out / f"{name}.csv", header, rows)
+    written["summary_json"] = write_json(out / "summary.json", {
+        "package_version": __version__, "impacts": len(res.suite) + len(res.angles)
+        + len(res.timestep), "tables": tables_summary(tables)})
 
     particle = Particle(case.particle.diameter, case.particle.density)
     simulated = {}
