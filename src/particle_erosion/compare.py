@@ -100,6 +100,8 @@ class Comparison:
     mass_flow_rate : float or None
         Particle mass flow rate of the run (kg/s); None if not recorded.
     n_events : int
+    span : float
+        Depth of the 2D walls (m), the run's ``erosion.span``.
     """
 
     run_file: Path
