@@ -58,6 +58,25 @@ def test_load_run_reads_the_tiny_run(run_file):
     assert data.particle_diameter == pytest.approx(40e-6)
 
 
+def test_cascade_keeps_the_papers_labels(run_file, tmp_path, monkeypatch):
+    """The paper's cascade: Fig. 5a/5b titles and file names, LE marks, rows."""
+    titles = []
+
+    def keep_titles(fig, path):
+        titles.append("\n".join([ax.get_title() for ax in fig.axes]
+                                + ([fig._suptitle.get_text()] if fig._suptitle else [])))
+        return path
+
+    monkeypatch.setattr(plot_run, "_save", keep_titles)
+    assert plot_run.load_run(run_file).paper_case
+    files = plot_run.plot_all(run_file, tmp_path)
+    assert files["fig5a_domain"].name == "fig5a_domain.png"
+    assert files["fig5b_erosion"].name == "fig5b_erosion.png"
+    assert titles[0].startswith("Fig. 5a: domain of the cascade case")
+    assert titles[1].startswith("Fig. 5b: erosion per wall element")
+    assert "rotor: 3 rows" in titles[2] and "each row of the cascade" in titles[2]
+
+
 def test_plot_all_with_almost_no_impacts(tmp_path):
     """A run stopped after a few steps (no erosion yet) still gives every figure."""
     cfg, _ = load_run_config("cascade", ["injection.parcels=40"])

@@ -1,4 +1,4 @@
-"""Figure of a run's gas flow: speed, streamlines, blades and sample particle paths.
+"""Figure of a run's gas flow: speed, streamlines, walls and sample particle paths.
 
 Reads the ``/flow`` group of ``run.h5`` (see :mod:`particle_erosion.io.hdf5`); the staggered
 velocities are averaged to cell centres for the colour map and the streamlines.
@@ -16,7 +16,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
 
 from particle_erosion.gas.grid import centre_velocity  # noqa: E402
 from particle_erosion.io.hdf5 import read_flow_group  # noqa: E402
@@ -26,9 +25,11 @@ from particle_erosion.plot_run import (  # noqa: E402
     _periodic_shifts,
     _save,
     _set_limits,
-    _wall_outlines,
     break_periodic_jumps,
+    draw_wall,
+    is_domain_wall,
     load_run,
+    wall_vertices,
 )
 
 FLOW_FIGURE = "flow_streamlines.png"
@@ -40,6 +41,9 @@ STREAMLINE_DENSITY = 1.4
 
 def plot_flow(h5_path: PathLike, path: PathLike) -> Path:
     """Gas speed (colour), streamlines, walls and the run's sample particle paths.
+
+    Closed walls are filled grey, open polylines drawn as grey lines (see
+    :func:`~particle_erosion.plot_run.draw_wall`).
 
     Parameters
     ----------
@@ -67,15 +71,12 @@ def plot_flow(h5_path: PathLike, path: PathLike) -> Path:
     ax.streamplot(grid.xc * MM_PER_M, grid.yc * MM_PER_M, uc.T, vc.T, color="white",
                   linewidth=0.6, density=STREAMLINE_DENSITY, arrowsize=0.7, zorder=2)
     rect = _draw_domain(ax, data, labels=False)
-    for poly in _wall_outlines(data):
-        if len(poly) < 2:
+    for name, (poly, closed) in zip(data.names, wall_vertices(data), strict=True):
+        if len(poly) < 2 or is_domain_wall(name):
             continue
-        ax.add_patch(Polygon(poly * MM_PER_M, closed=True, facecolor="0.75",
-                             edgecolor="black", linewidth=0.8, zorder=3))
+        draw_wall(ax, poly * MM_PER_M, closed, "0.75")
         for shift in _periodic_shifts(data):
-            ghost = Polygon((poly + shift) * MM_PER_M, closed=True, facecolor="0.75",
-                            edgecolor="black", linewidth=0.5, zorder=3)
-            ax.add_patch(ghost)
+            ghost = draw_wall(ax, (poly + shift) * MM_PER_M, closed, "0.75", linewidth=0.5)
             ghost.set_clip_path(rect)
     traj = data.trajectories
     for j in range(traj.shape[1]):

@@ -2,17 +2,23 @@
 
 :func:`plot_all` reads a run file (layout: :mod:`particle_erosion.io.hdf5`) and writes
 
-* ``fig5a_domain.png`` -- Fig. 5a: the domain rectangle with each side labelled by its kind,
-  the blades (filled, named) with their periodic images, and the sample trajectories.
-* ``fig5b_erosion.png`` -- Fig. 5b: the blade surfaces coloured by the eroded mass of each
-  element (mg, logarithmic colour scale; elements with no erosion in grey).
-* ``erosion_along_surface.png`` -- erosion depth (um) against the distance from the leading
-  edge along each side, one panel per blade family: each row of the cascade as a thin line
-  and the mean over the rows in bold.
+* ``domain.png`` -- the domain rectangle with each side labelled by its kind, the walls
+  (closed ones filled, open polylines as lines; named) with their periodic images, and the
+  sample trajectories.
+* ``erosion_map.png`` -- the walls coloured by the eroded mass of each element (mg,
+  logarithmic colour scale; elements with no erosion in grey).
+* ``erosion_along_surface.png`` -- erosion depth (um) along each wall, one panel per wall
+  family: for an airfoil against the distance from the leading edge along each side (each row
+  of a cascade as a thin line, the mean over the rows in bold); for any other wall against
+  the arc length from its first point.
 * ``erosion_histogram.png`` -- histogram of the eroded mass per element (log-spaced bins,
-  stacked by blade family),
+  stacked by wall family),
   annotated with the measures of spot damage against even wear of
   :func:`erosion_concentration`.
+
+For the paper's own case (the built-in ``cascade``, see :func:`is_paper_case`) the first two
+are ``fig5a_domain.png`` and ``fig5b_erosion.png`` and carry the paper's figure labels; any
+other case gets neutral titles with its name.
 
 Everything is SI inside; lengths are shown in mm, eroded mass in mg and depth in um. The
 non-interactive ``Agg`` backend is selected on import.
@@ -20,6 +26,7 @@ non-interactive ``Agg`` backend is selected on import.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import warnings
@@ -34,7 +41,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Polygon, Rectangle  # noqa: E402
@@ -63,7 +70,26 @@ FIGURE_FILES = {
     "erosion_along_surface": "erosion_along_surface.png",
     "erosion_histogram": "erosion_histogram.png",
 }
-"""Key of :func:`plot_all`'s result -> file name of the figure."""
+"""Key of :func:`plot_all`'s result -> file name of the figure, for the paper's cascade."""
+
+CASE_FIGURE_FILES = {
+    "domain": "domain.png",
+    "erosion_map": "erosion_map.png",
+    "erosion_along_surface": "erosion_along_surface.png",
+    "erosion_histogram": "erosion_histogram.png",
+}
+"""Key of :func:`plot_all`'s result -> file name of the figure, for any other case."""
+
+PAPER_CASE = "cascade"
+"""Name of the built-in case that reproduces the paper's Fig. 5."""
+
+DOMAIN_WALL_PREFIX = "domain-"
+"""Name prefix of the walls made of the domain's sides of kind ``'wall'`` (the duct walls)."""
+
+EROSION_CMAP = ListedColormap(plt.get_cmap("plasma")(np.linspace(0.0, 0.85, 256)),
+                              name="erosion")
+"""Colour map of the erosion map: dark blue (least) to orange (most eroded), never black or
+grey, so that no element looks like a wall side (black) or an element without erosion."""
 
 SIDE_STYLE = {
     "inlet": {"color": "tab:green", "linestyle": "-", "linewidth": 2.5},
@@ -129,6 +155,10 @@ class RunData:
         Mass of real particles injected (kg).
     particle_diameter : float
         Median diameter of the injected parcels (m), NaN if none.
+    closed : ndarray of bool, shape (n_walls,)
+        Whether each wall is a closed polygon (else an open polyline).
+    paper_case : bool
+        Whether the run is the paper's cascade (:func:`is_paper_case`).
     """
 
     a: np.ndarray
@@ -152,6 +182,8 @@ class RunData:
     n_events: int
     injected_mass_kg: float
     particle_diameter: float
+    closed: np.ndarray
+    paper_case: bool
 
     @property
     def width(self) -> float:
@@ -173,6 +205,67 @@ class RunData:
         """Family name of each element."""
         fam = np.array([family_of(n) for n in self.names], dtype=object)
         return fam[self.wall_index]
+
+
+def closed_walls(a: ArrayLike, b: ArrayLike, wall_index: ArrayLike, n_walls: int
+                 ) -> np.ndarray:
+    """Whether each wall is closed: its last segment ends where its first one starts.
+
+    A run file keeps the segments, not the walls' ``closed`` flags. A closed wall's last
+    segment ends exactly at its first vertex; an open polyline's cannot (its ends would touch,
+    which :class:`~particle_erosion.geometry.walls.Wall` refuses).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n, 2)
+        Start and end of each segment (m), the segments of each wall in order.
+    wall_index : array_like, shape (n,)
+        Wall of each segment.
+    n_walls : int
+        Number of walls.
+
+    Returns
+    -------
+    ndarray of bool, shape (n_walls,)
+    """
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
+    wall_index = np.asarray(wall_index)
+    out = np.zeros(n_walls, dtype=bool)
+    for k in range(n_walls):
+        m = np.flatnonzero(wall_index == k)
+        out[k] = m.size >= 3 and bool(np.array_equal(b[m[-1]], a[m[0]]))
+    return out
+
+
+def is_paper_case(config: dict) -> bool:
+    """Whether a run's configuration is the paper's cascade (Fig. 5).
+
+    True when the case is named ``'cascade'`` and has the walls and the domain of the
+    built-in ``cascade`` case; other settings (parcels, gas, backend) may differ. A copy of the
+    case with other walls, or a user's own case, is not the paper's and gets neutral labels.
+
+    Parameters
+    ----------
+    config : dict
+        The case configuration as stored in a run file (``config_json``, parsed).
+
+    Returns
+    -------
+    bool
+    """
+    if config.get("name") != PAPER_CASE:
+        return False
+    from particle_erosion.config import load_run_config
+
+    reference = json.loads(load_run_config(PAPER_CASE)[0].model_dump_json())
+    return all(config.get(key) == reference[key] for key in ("walls", "domain"))
+
+
+def figure_files(paper_case: bool) -> dict[str, str]:
+    """Key -> file name of the figures of :func:`plot_all` (:data:`FIGURE_FILES` for the
+    paper's cascade, :data:`CASE_FIGURE_FILES` for any other case)."""
+    return dict(FIGURE_FILES if paper_case else CASE_FIGURE_FILES)
 
 
 def load_run(h5_path: PathLike) -> RunData:
@@ -197,15 +290,20 @@ def load_run(h5_path: PathLike) -> RunData:
     attrs = run.get("attrs", {})
     diameter = np.asarray(run.get("particles", {}).get("diameter", np.zeros(0)), dtype=float)
     diameter = diameter[np.isfinite(diameter) & (diameter > 0.0)]
+    a = np.asarray(w["a"], dtype=float).reshape(-1, 2)
+    b = np.asarray(w["b"], dtype=float).reshape(-1, 2)
+    wall_index = np.asarray(w["wall_index"], dtype=np.int64)
+    names = [_text(n) for n in np.atleast_1d(w["names"])]
+    config = json.loads(_text(attrs["config_json"])) if "config_json" in attrs else {}
     return RunData(
-        a=np.asarray(w["a"], dtype=float).reshape(-1, 2),
-        b=np.asarray(w["b"], dtype=float).reshape(-1, 2),
+        a=a,
+        b=b,
         normal=np.asarray(w["normal"], dtype=float).reshape(-1, 2),
         length=np.asarray(w["length"], dtype=float),
         surface_distance=np.asarray(w["surface_distance"], dtype=float),
-        wall_index=np.asarray(w["wall_index"], dtype=np.int64),
+        wall_index=wall_index,
         side=np.array([_text(s) for s in np.atleast_1d(w["side"])], dtype=object),
-        names=[_text(n) for n in np.atleast_1d(w["names"])],
+        names=names,
         erosion_kg=np.asarray(el["erosion_kg"], dtype=float),
         depth_m=np.asarray(el["depth_m"], dtype=float),
         impacts=np.asarray(el["impacts"], dtype=np.int64),
@@ -220,6 +318,8 @@ def load_run(h5_path: PathLike) -> RunData:
         injected_mass_kg=float(run.get("injection", {}).get("attrs", {}).get(
             "injected_mass_kg", math.nan)),
         particle_diameter=float(np.median(diameter)) if diameter.size else math.nan,
+        closed=closed_walls(a, b, wall_index, len(names)),
+        paper_case=is_paper_case(config),
     )
 
 
@@ -311,9 +411,56 @@ def erosion_concentration(erosion: ArrayLike, top_fraction: float = TOP_FRACTION
 # --------------------------------------------------------------------------------------------
 
 
-def _wall_outlines(data: RunData) -> list[np.ndarray]:
-    """Vertices of each wall (m): the start points of its segments, in order."""
-    return [data.a[data.wall_index == k] for k in range(len(data.names))]
+def wall_vertices(data: RunData) -> list[tuple[np.ndarray, bool]]:
+    """Vertices (m) of each wall and whether it is closed.
+
+    A closed wall's vertices are the start points of its segments (the polygon closes
+    itself); an open polyline's are the start points and the end of its last segment, so that
+    a line through them draws every segment.
+    """
+    out = []
+    for k in range(len(data.names)):
+        m = data.wall_index == k
+        pts = data.a[m]
+        if not data.closed[k] and pts.size:
+            pts = np.vstack([pts, data.b[m][-1]])
+        out.append((pts, bool(data.closed[k])))
+    return out
+
+
+def is_domain_wall(name: str) -> bool:
+    """Whether a wall is one of the domain's sides of kind ``'wall'`` (a duct wall)."""
+    return name.startswith(DOMAIN_WALL_PREFIX)
+
+
+def draw_wall(ax: Axes, points_mm: np.ndarray, closed: bool, facecolor, edgecolor="black",
+              linewidth: float = 0.8, zorder: float = 3, **kwargs):
+    """Draw one wall: a closed one as a filled polygon, an open one as a line.
+
+    Parameters
+    ----------
+    ax : Axes
+    points_mm : ndarray, shape (n, 2)
+        Vertices (mm), from :func:`wall_vertices`.
+    closed : bool
+        Polygon (filled with ``facecolor``, outlined with ``edgecolor``) or polyline (a line
+        of colour ``facecolor``, three times ``linewidth`` wide, through all ``n`` vertices).
+    **kwargs
+        Passed on to the patch or the line (``alpha``, ``hatch`` for a polygon).
+
+    Returns
+    -------
+    matplotlib.patches.Polygon or matplotlib.lines.Line2D
+    """
+    if closed:
+        return ax.add_patch(Polygon(points_mm, closed=True, facecolor=facecolor,
+                                    edgecolor=edgecolor, linewidth=linewidth, zorder=zorder,
+                                    **kwargs))
+    kwargs.pop("hatch", None)
+    (line,) = ax.plot(points_mm[:, 0], points_mm[:, 1], color=facecolor,
+                      linewidth=3.0 * linewidth, solid_capstyle="round",
+                      solid_joinstyle="round", zorder=zorder, **kwargs)
+    return line
 
 
 def _family_colour(data: RunData) -> dict[str, str]:
@@ -383,7 +530,11 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def plot_domain(data: RunData, path: PathLike) -> Path:
-    """Fig. 5a: domain sides by kind, blades (and periodic images), sample trajectories.
+    """Domain sides by kind, walls (and periodic images), sample trajectories (Fig. 5a).
+
+    Closed walls are filled, open polylines drawn as lines; the domain's own sides of kind
+    ``'wall'`` are drawn as sides. The title is the paper's for its cascade
+    (:attr:`RunData.paper_case`), else neutral with the case's name.
 
     Parameters
     ----------
@@ -399,19 +550,18 @@ def plot_domain(data: RunData, path: PathLike) -> Path:
     fig, ax = plt.subplots(figsize=(8.0, 7.0))
     rect = _draw_domain(ax, data)
     colours = _family_colour(data)
-    outlines = _wall_outlines(data)
-    for k, (name, poly) in enumerate(zip(data.names, outlines, strict=True)):
-        if len(poly) < 2:
+    shown: dict[str, bool] = {}
+    for k, (name, (poly, closed)) in enumerate(zip(data.names, wall_vertices(data),
+                                                     strict=True)):
+        if len(poly) < 2 or is_domain_wall(name):
             continue
         colour = colours[family_of(name)]
+        shown.setdefault(family_of(name), closed)
         poly_mm = poly * MM_PER_M
-        ax.add_patch(Polygon(poly_mm, closed=True, facecolor=colour, edgecolor="black",
-                             linewidth=0.8, zorder=3))
+        draw_wall(ax, poly_mm, closed, colour)
         for shift in _periodic_shifts(data):
-            ghost = Polygon(poly_mm + shift * MM_PER_M, closed=True, facecolor=colour,
-                            edgecolor="black", linewidth=0.5, alpha=0.35, hatch="///",
-                            zorder=3)
-            ax.add_patch(ghost)
+            ghost = draw_wall(ax, poly_mm + shift * MM_PER_M, closed, colour, linewidth=0.5,
+                              alpha=0.35, hatch="///")
             ghost.set_clip_path(rect)
         centre = poly_mm.mean(axis=0)
         ax.annotate(name, centre, xytext=(0, -12 if k % 2 else 12),
@@ -429,23 +579,30 @@ def plot_domain(data: RunData, path: PathLike) -> Path:
                 zorder=2)
         n_drawn += 1
     _set_limits(ax, data, margin=0.08)
-    handles = [Patch(facecolor=c, edgecolor="black", label=f) for f, c in colours.items()]
-    handles.append(Patch(facecolor="0.8", edgecolor="black", hatch="///", alpha=0.5,
-                         label="periodic image"))
+    handles = [Patch(facecolor=colours[f], edgecolor="black", label=f) if closed
+               else Line2D([], [], color=colours[f], linewidth=2.4, label=f)
+               for f, closed in shown.items()]
+    if _periodic_shifts(data):
+        handles.append(Patch(facecolor="0.8", edgecolor="black", hatch="///", alpha=0.5,
+                             label="periodic image"))
     handles.append(Line2D([], [], color="0.3", linewidth=0.7,
                           label=f"sample trajectories ({n_drawn})"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
               frameon=False)
-    ax.set_title(f"Fig. 5a: domain of the {data.case_name or 'cascade'} case")
+    if data.paper_case:
+        ax.set_title(f"Fig. 5a: domain of the {data.case_name} case")
+    else:
+        ax.set_title(f"Domain of the {data.case_name or 'run'} case")
     return _save(fig, Path(path))
 
 
 def plot_erosion_map(data: RunData, path: PathLike) -> Path:
-    """Fig. 5b: each wall element coloured by its eroded mass (mg, log scale; zero: grey).
+    """Each wall element coloured by its eroded mass (mg, log scale; zero: grey) (Fig. 5b).
 
-    The view is cropped to the blades. Each element is drawn as a thick line moved outward
+    The view is cropped to the walls. Each element is drawn as a thick line moved outward
     along its normal by about half the line width, so that the suction and pressure sides of
-    a thin blade stay apart; the blade itself is filled light grey underneath.
+    a thin blade stay apart; a closed wall is filled light grey underneath. The colour map
+    (:data:`EROSION_CMAP`) has no black, the colour of the domain's wall sides.
 
     Parameters
     ----------
@@ -470,10 +627,10 @@ def plot_erosion_map(data: RunData, path: PathLike) -> Path:
     fig_w = 7.5
     fig, ax = plt.subplots(figsize=(fig_w, min(max(0.8 * fig_w * aspect, 4.0), 11.0)))
     _draw_domain(ax, data, labels=False)
-    for poly in _wall_outlines(data):
-        if len(poly) >= 3:
-            ax.add_patch(Polygon(poly * MM_PER_M, closed=True, facecolor="0.9",
-                                 edgecolor="0.6", linewidth=0.3, zorder=2))
+    for poly, closed in wall_vertices(data):
+        if closed:
+            draw_wall(ax, poly * MM_PER_M, True, "0.9", edgecolor="0.6", linewidth=0.3,
+                      zorder=2)
     offset = 0.003 * span  # mm, about half of the line width at this figure size
     seg = (np.stack([data.a, data.b], axis=1) * MM_PER_M
            + offset * data.normal[:, None, :])
@@ -487,7 +644,7 @@ def plot_erosion_map(data: RunData, path: PathLike) -> Path:
         if vmax <= vmin:
             vmin, vmax = vmin / 2.0, vmax * 2.0
         order = np.argsort(ero_mg[hit])  # most eroded drawn last, on top
-        lc = LineCollection(seg[hit][order], cmap="inferno_r",
+        lc = LineCollection(seg[hit][order], cmap=EROSION_CMAP,
                             norm=LogNorm(vmin=vmin, vmax=vmax), linewidths=2.5, zorder=4,
                             capstyle="butt")
         lc.set_array(ero_mg[hit][order])
@@ -510,7 +667,9 @@ def plot_erosion_map(data: RunData, path: PathLike) -> Path:
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2,
               fontsize=8, frameon=False)
     total_mg = float(ero_mg.sum())
-    ax.set_title("Fig. 5b: erosion per wall element\n"
+    head = ("Fig. 5b: erosion per wall element" if data.paper_case
+            else f"Erosion per wall element, {data.case_name or 'run'} case")
+    ax.set_title(f"{head}\n"
                  f"total {total_mg:.3g} mg from {data.n_events} parcel impacts "
                  f"({float(data.impacts_real.sum()):.3g} real-particle impacts)\n"
                  f"{int(hit.sum())} of {hit.size} elements eroded", fontsize=10)
@@ -564,28 +723,78 @@ def _profile_bin_width(data: RunData) -> float:
     return 0.02 * float(top.max()) if top.size else 1.0e-5
 
 
-def _side_rows(data: RunData, family: str, side: str) -> list[tuple[str, np.ndarray]]:
-    """Element indices of ``side`` for each row (wall) of ``family``, LE first."""
+def _side_rows(data: RunData, family: str, side: str | None
+               ) -> list[tuple[str, np.ndarray]]:
+    """Element indices of ``side`` (``None``: every element) for each row (wall) of
+    ``family``, in order of surface distance (LE first on an airfoil)."""
     rows = []
     for k, name in enumerate(data.names):
         if family_of(name) != family:
             continue
-        m = np.flatnonzero((data.wall_index == k) & (data.side == side))
+        on = data.wall_index == k
+        if side is not None:
+            on &= data.side == side
+        m = np.flatnonzero(on)
         if m.size:
             rows.append((name, m[np.argsort(data.surface_distance[m], kind="stable")]))
     return rows
 
 
-def plot_along_surface(data: RunData, path: PathLike, bin_width: float | None = None) -> Path:
-    """Erosion depth (um) against the distance from the LE, one panel per blade family.
+def is_airfoil_family(data: RunData, family: str) -> bool:
+    """Whether the walls of ``family`` are airfoils: elements labelled suction or pressure
+    side, whose surface distance runs from the leading edge."""
+    on = data.element_family == family
+    return bool(np.any(np.isin(data.side[on], [side for side, _c in _SURFACE_SIDES])))
 
-    The suction side is drawn at positive and the pressure side at negative surface distance,
-    so that the LE is at 0 and the TE at either end. The depth is averaged over bins of
-    ``bin_width`` along the surface (:func:`surface_profile`): the elements are much shorter at
+
+def _draw_rows(ax: Axes, data: RunData, rows: list[tuple[str, np.ndarray]], width: float,
+               sign: float, colour: str, label: str, unit: str
+               ) -> tuple[int, tuple[float, int] | None]:
+    """Binned depth profile of each row (thin, when there are several) and their mean (bold).
+
+    Returns the number of rows and ``(depth, element)`` of the deepest element."""
+    if not rows:
+        return 0, None
+    end = max(float(np.max(data.surface_distance[m] + 0.5 * data.length[m]))
+              for _n, m in rows)
+    edges = np.arange(0.0, end + width, width)
+    if edges.size < 2:
+        edges = np.array([0.0, end])
+    profiles = []
+    peak: tuple[float, int] | None = None
+    for i, (_name, m) in enumerate(rows):
+        prof = surface_profile(data.surface_distance[m], data.length[m], data.depth_m[m], edges)
+        profiles.append(prof)
+        if len(rows) > 1:
+            x, y = _signed_stairs(edges, prof, sign)
+            ax.stairs(y * UM_PER_M, x * MM_PER_M, color=colour, linewidth=0.6, alpha=0.5,
+                      baseline=None, label=f"{label}, each {unit}" if i == 0 else None)
+        j = m[int(np.argmax(data.depth_m[m]))]
+        if peak is None or data.depth_m[j] > peak[0]:
+            peak = (float(data.depth_m[j]), int(j))
+    with warnings.catch_warnings():  # bins that no row covers: NaN, no warning
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mean = np.nanmean(np.vstack(profiles), axis=0)
+    x, y = _signed_stairs(edges, mean, sign)
+    ax.stairs(y * UM_PER_M, x * MM_PER_M, color=colour, linewidth=2.0, baseline=None,
+              label=f"{label}, mean of {len(rows)} {unit}s" if len(rows) > 1 else label)
+    return len(rows), peak
+
+
+def plot_along_surface(data: RunData, path: PathLike, bin_width: float | None = None) -> Path:
+    """Erosion depth (um) along every wall, one panel per wall family.
+
+    On an airfoil (elements labelled suction and pressure side) the depth is drawn against
+    the distance from the leading edge (LE): the suction side at positive and the pressure
+    side at negative distance, so that the LE is at 0 and the trailing edge at either end;
+    the TE base elements are left out (they are on neither side). On any other wall (an open
+    polyline, a closed polygon without sides, a duct wall of the domain) it is drawn against
+    the arc length from the wall's first point. The depth is averaged over bins of
+    ``bin_width`` along the surface (:func:`surface_profile`): elements are much shorter at
     the LE and TE than at mid-chord, and a few impacts on a sub-micron element there would
-    otherwise show as spikes of depth. Each row of the cascade (``name[0]``, ``name[1]``, ...)
-    is a thin line, the mean over the rows a bold one; the largest per-element depth is given
-    in the panel. The TE base elements are left out (they are on neither side).
+    otherwise show as spikes of depth. Each row of a repeated wall (``name[0]``,
+    ``name[1]``, ...) is a thin line and the mean over the rows a bold one; the largest
+    per-element depth is given in the panel.
 
     Parameters
     ----------
@@ -602,56 +811,50 @@ def plot_along_surface(data: RunData, path: PathLike, bin_width: float | None = 
     """
     width = bin_width if bin_width is not None else _profile_bin_width(data)
     families = data.families or [""]
+    unit = "row" if data.paper_case else "copy"
     fig, axes = plt.subplots(len(families), 1, figsize=(9.0, 3.6 * len(families) + 0.6),
                              squeeze=False)
     for ax, family in zip(axes[:, 0], families, strict=True):
+        airfoil = is_airfoil_family(data, family)
         n_rows = 0
         peak: tuple[float, int] | None = None
-        for side, colour in _SURFACE_SIDES:
-            sign = 1.0 if side == "suction" else -1.0
-            rows = _side_rows(data, family, side)
-            if not rows:
-                continue
-            n_rows = max(n_rows, len(rows))
-            end = max(float(np.max(data.surface_distance[m] + 0.5 * data.length[m]))
-                      for _n, m in rows)
-            edges = np.arange(0.0, end + width, width)
-            if edges.size < 2:
-                edges = np.array([0.0, end])
-            profiles = []
-            for i, (_name, m) in enumerate(rows):
-                prof = surface_profile(data.surface_distance[m], data.length[m],
-                                       data.depth_m[m], edges)
-                profiles.append(prof)
-                x, y = _signed_stairs(edges, prof, sign)
-                ax.stairs(y * UM_PER_M, x * MM_PER_M, color=colour, linewidth=0.6,
-                          alpha=0.5, baseline=None,
-                          label=f"{side}, each row" if i == 0 else None)
-                j = m[int(np.argmax(data.depth_m[m]))]
-                if peak is None or data.depth_m[j] > peak[0]:
-                    peak = (float(data.depth_m[j]), int(j))
-            with warnings.catch_warnings():  # bins that no row covers: NaN, no warning
-                warnings.simplefilter("ignore", RuntimeWarning)
-                mean = np.nanmean(np.vstack(profiles), axis=0)
-            x, y = _signed_stairs(edges, mean, sign)
-            ax.stairs(y * UM_PER_M, x * MM_PER_M, color=colour, linewidth=2.0, baseline=None,
-                      label=f"{side}, mean of {len(rows)} rows")
+        if airfoil:
+            for side, colour in _SURFACE_SIDES:
+                sign = 1.0 if side == "suction" else -1.0
+                n, top = _draw_rows(ax, data, _side_rows(data, family, side), width, sign,
+                                    colour, side, unit)
+                n_rows = max(n_rows, n)
+                if top is not None and (peak is None or top[0] > peak[0]):
+                    peak = top
+            ax.axvline(0.0, color="0.4", linewidth=0.8, linestyle=":")
+            ax.text(0.0, 0.97, "LE", transform=ax.get_xaxis_transform(), ha="center",
+                    va="top", fontsize=8, color="0.3",
+                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+            ax.set_xlabel("distance from the LE along the surface (mm): "
+                          "pressure side < 0 < suction side")
+        else:
+            rows = _side_rows(data, family, None)
+            n_rows, peak = _draw_rows(ax, data, rows, width, 1.0, "tab:purple",
+                                      "erosion depth", unit)
+            start = data.a[rows[0][1][0]] * MM_PER_M if rows else np.zeros(2)
+            ax.set_xlabel("distance along the wall (mm), from its first point at "
+                          f"({start[0]:.4g}, {start[1]:.4g}) mm")
         fam_el = data.element_family == family
         ero_mg = float(data.erosion_kg[fam_el].sum() * MG_PER_KG)
-        ax.axvline(0.0, color="0.4", linewidth=0.8, linestyle=":")
-        ax.text(0.0, 0.97, "LE", transform=ax.get_xaxis_transform(), ha="center", va="top",
-                fontsize=8, color="0.3", bbox={"facecolor": "white", "edgecolor": "none",
-                                               "pad": 1.0})
         if peak is not None and peak[0] > 0.0:
             j = peak[1]
+            where = data.names[data.wall_index[j]] + (f" {data.side[j]}" if airfoil else "")
             ax.text(0.99, 0.97, f"largest per-element depth {peak[0] * UM_PER_M:.3g} um\n"
-                    f"({data.names[data.wall_index[j]]} {data.side[j]}, "
-                    f"s = {data.surface_distance[j] * MM_PER_M:.4f} mm, "
+                    f"({where}, s = {data.surface_distance[j] * MM_PER_M:.4f} mm, "
                     f"element {data.length[j] * UM_PER_M:.2f} um long)",
                     transform=ax.transAxes, ha="right", va="top", fontsize=7,
                     bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.9})
-        ax.set_title(f"{family}: {n_rows} rows, {int(data.impacts[fam_el].sum())} parcel "
-                     f"impacts, {ero_mg:.3g} mg eroded", fontsize=10)
+        if data.paper_case:
+            head = f"{family}: {n_rows} rows"
+        else:
+            head = family + (f": {n_rows} copies" if n_rows > 1 else "")
+        ax.set_title(f"{head}, {int(data.impacts[fam_el].sum())} parcel impacts, "
+                     f"{ero_mg:.3g} mg eroded", fontsize=10)
         ax.set_ylabel("erosion depth (um)")
         ax.set_ylim(bottom=0.0)
         ax.margins(y=0.25)
@@ -660,11 +863,13 @@ def plot_along_surface(data: RunData, path: PathLike, bin_width: float | None = 
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="upper left", ncol=2)
-        ax.set_xlabel("distance from the LE along the surface (mm): "
-                      "pressure side < 0 < suction side")
-    fig.suptitle("Erosion depth along the blade surfaces, averaged over "
-                 f"{width * MM_PER_M:.3g} mm of surface\n(thin: each row of the cascade, "
-                 "bold: mean over the rows; TE base not shown)", fontsize=10)
+    if data.paper_case:
+        fig.suptitle("Erosion depth along the blade surfaces, averaged over "
+                     f"{width * MM_PER_M:.3g} mm of surface\n(thin: each row of the cascade, "
+                     "bold: mean over the rows; TE base not shown)", fontsize=10)
+    else:
+        fig.suptitle(f"Erosion depth along the walls of the {data.case_name or 'run'} case, "
+                     f"averaged over {width * MM_PER_M:.3g} mm of surface", fontsize=10)
     fig.tight_layout()
     return _save(fig, Path(path))
 
@@ -757,12 +962,15 @@ def plot_all(h5_path: PathLike, out_dir: PathLike) -> dict[str, Path]:
     Returns
     -------
     dict
-        Short name -> PNG path: ``'fig5a_domain'``, ``'fig5b_erosion'``,
-        ``'erosion_along_surface'``, ``'erosion_histogram'`` (see :data:`FIGURE_FILES`).
+        Short name -> PNG path (:func:`figure_files`): ``'fig5a_domain'``,
+        ``'fig5b_erosion'`` for the paper's cascade, ``'domain'``, ``'erosion_map'`` for any
+        other case, and ``'erosion_along_surface'``, ``'erosion_histogram'``.
     """
     data = load_run(h5_path)
     out = Path(out_dir)
     writers = {"fig5a_domain": plot_domain, "fig5b_erosion": plot_erosion_map,
+               "domain": plot_domain, "erosion_map": plot_erosion_map,
                "erosion_along_surface": plot_along_surface,
                "erosion_histogram": plot_histogram}
-    return {key: writers[key](data, out / name) for key, name in FIGURE_FILES.items()}
+    return {key: writers[key](data, out / name)
+            for key, name in figure_files(data.paper_case).items()}
