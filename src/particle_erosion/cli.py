@@ -224,14 +224,15 @@ def run_command(case: str, out: Path | None, overrides: tuple[str, ...], max_ste
     and particles.vtp for ParaView, PNG figures and summary.txt into the output folder.
     """
     from particle_erosion.config import load_run_config
+    from particle_erosion.progress import RunProgress
     from particle_erosion.runner import run_case
 
     cfg, path = load_run_config(case, overrides)
     out = out or Path("results") / cfg.name
 
-    def bar(total: int, label: str = "particles"):
-        return click.progressbar(length=total, label=f"{cfg.name}: {label}", file=sys.stderr,
-                                 show_eta=True)
+    def bar(total: int, label: str = "particle steps"):
+        # its time estimate starts at the first step, after the kernels' one-off load
+        return RunProgress(total, f"{cfg.name}: {label}", file=sys.stderr)
 
     def log(line: str) -> None:
         click.echo(line, err=True)
