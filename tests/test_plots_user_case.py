@@ -228,6 +228,9 @@ def _cascade_config(overrides=()) -> dict:
 def test_is_paper_case():
     assert plot_run.is_paper_case(_cascade_config())
     assert plot_run.is_paper_case(_cascade_config(["injection.parcels=40"]))
+    older = _cascade_config()
+    del older["walls"][0]["points"]  # a run file from before a key with a default
+    assert plot_run.is_paper_case(older)
     renamed = _cascade_config()
     renamed["name"] = "my_cascade"
     assert not plot_run.is_paper_case(renamed)

@@ -256,8 +256,14 @@ def is_paper_case(config: dict) -> bool:
     """
     if config.get("name") != PAPER_CASE:
         return False
-    from particle_erosion.config import load_run_config
+    from pydantic import ValidationError
 
+    from particle_erosion.config import CaseConfig, load_run_config
+
+    try:  # with this version's defaults, as the reference gets them
+        config = json.loads(CaseConfig.model_validate(config).model_dump_json())
+    except (ValidationError, ValueError):
+        return False
     reference = json.loads(load_run_config(PAPER_CASE)[0].model_dump_json())
     return all(config.get(key) == reference[key] for key in ("walls", "domain"))
 
