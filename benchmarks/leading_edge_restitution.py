@@ -32,6 +32,8 @@ RHO = 2650.0
 SPEED = 76.2
 LE = (-0.75e-3, 0.0)
 TARGETS = (0.6, 0.8)
+OFFSETS = (-15e-6, -8e-6, -3e-6, 0.0, 3e-6, 8e-6, 15e-6, 25e-6)
+"""Heights (m) of the paths above the leading edge (also tests/test_reference_curved_walls.py's)."""
 
 
 def case(y0: float, steps_per_contact: float) -> CaseConfig:
@@ -65,7 +67,7 @@ def main() -> None:
     ap.add_argument("--json")
     args = ap.parse_args()
     model = ContactModel(closure="mp", restitution=ConstantRestitution(*TARGETS))
-    offsets = np.array([-15e-6, -8e-6, -3e-6, 0.0, 3e-6, 8e-6, 15e-6, 25e-6])
+    offsets = np.array(OFFSETS)
     rows = []
     t0 = time.perf_counter()
     print(f"# {D * 1e6:g} um at {SPEED} m/s into the LE of a NACA 6405 blade (chord 1 mm, "
