@@ -23,9 +23,12 @@ to first order in ``h``. ``J`` is estimated by the flat-wall impulses per unit m
 that changes sign), the feedback of the error on the rest of the contact, and how much of the
 contact the normal actually turns at ``omega``: on a polygon it turns only in the vertices'
 regions, a fraction ``(r - delta) / (R + r - delta)`` of a circle of radius ``R``'s contact.
-The measured ratio of the error to ``(h / 2) omega J`` is at most 0.26 on the leading edge and
-0.10 on the circle, the same at ``steps_per_contact`` 10, 30 and 90 (first order); ``C`` is
-set at about twice the larger, :data:`C_BOUND`, so that pieces twice as long as the rule fail.
+The measured ratio of the error to ``(h / 2) omega J`` is at most 0.26 on the leading edge (a
+nose radius of 2.75 um, far below the particle's radius: the normal turns at nearly ``omega``)
+and 0.10 on the circle (radius three particle radii: the normal turns in the vertices' regions,
+about a quarter of the contact), the same at ``steps_per_contact`` 10, 30 and 90 (first
+order). ``C`` is set for each at about twice its largest ratio (:data:`C_BOUND`), so that
+pieces 2.5 times as long as the rule fail.
 
 **The reference's own error** converges at first order in its sub-step ``t_col / n_sub``
 (the contact's end is found to a sub-step); it is estimated by the difference to the reference
@@ -69,8 +72,8 @@ as a fraction of the impact speed (printed to two digits of a per cent)."""
 README_DIGITS = 0.5e-4
 """Half the last printed digit of :data:`README_WORST`."""
 
-C_BOUND = 0.5
-"""The constant ``C`` of the module docstring's bound."""
+C_BOUND = {"leading_edge": 0.5, "circle": 0.2}
+"""The constant ``C`` of the module docstring's bound, for each geometry."""
 
 STEPS_PER_CONTACT = (10, 30)
 
@@ -200,5 +203,6 @@ def test_curved_wall_rebounds_within_the_first_order_bound(backend, geometry, st
     """Every rebound within ``C (h / 2) omega J`` of the reference (module docstring), at
     ``steps_per_contact`` 10 and 30 with the same ``C``."""
     e = engine_errors(geometry, backend, steps)
-    assert np.all(e[:, 0] <= C_BOUND * e[:, 1]), e
-    assert np.max(e[:, 0] / e[:, 1]) > 0.1 * C_BOUND  # not vacuous: the normals turn
+    c = C_BOUND[geometry]
+    assert np.all(e[:, 0] <= c * e[:, 1]), e[:, 0] / e[:, 1]
+    assert np.max(e[:, 0] / e[:, 1]) > 0.2 * c  # not vacuous: the normals turn
