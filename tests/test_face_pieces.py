@@ -175,7 +175,16 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
     steps_per_contact`` everywhere, both against a reference of pieces three times shorter:
     the same elements; the long pieces' errors in the rebound and the normal work within 15 %
     of the short pieces' (their worst within 2 %); the impacts that only meet one face the
-    same to round-off; and several times fewer pieces."""
+    same to round-off; and several times fewer pieces.
+
+    And in absolute terms, the long pieces' errors against the reference: the rebound velocity
+    within 6e-4 of the impact speed on average and 5e-3 at worst (measured 3.96e-4 and
+    4.31e-3), the normal work within 8e-4 of the impact's kinetic energy on average and 1e-2
+    at worst (measured 5.27e-4 and 7.43e-3): margins of 1.16-1.5. With the face's time 4x
+    longer the errors are 4.0e-3 / 2.7e-2 and 3.2e-3 / 4.7e-2, with 4x its extension
+    (``t_col / steps_per_contact``) 1.2e-3 / 1.0e-2 and 1.9e-3 / 1.8e-2: each of the four
+    bounds fails under either. (The normal work's largest *relative* error, 0.2, is a grazing
+    impact's, whose normal work is 0.6 % of its energy, the same with both rules.)"""
 
     def first_impacts(steps_per_contact, short):
         cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0",
@@ -189,7 +198,7 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
         order = np.lexsort((ev["t_onset"], ev["particle"]))
         first = order[np.r_[True, np.diff(ev["particle"][order]) != 0]]
         return {k: np.asarray(ev[k])[first] for k in ("particle", "element", "vx_out", "vy_out",
-                                                      "speed", "steps", "work_normal")}
+                                                      "speed", "steps", "work_normal", "mass")}
 
     ref = first_impacts(90, short=True)
     fast = first_impacts(30, short=False)
@@ -202,6 +211,12 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
         return dv / ref["speed"], np.abs(got["work_normal"] / ref["work_normal"] - 1.0)
 
     (dv_fast, dw_fast), (dv_slow, dw_slow) = errors(fast), errors(slow)
+    energy = 0.5 * ref["mass"] * ref["speed"] ** 2
+    de_fast = np.abs(fast["work_normal"] - ref["work_normal"]) / energy
+    assert np.mean(dv_fast) <= 6e-4 and np.max(dv_fast) <= 5e-3, (np.mean(dv_fast),
+                                                                   np.max(dv_fast))
+    assert np.mean(de_fast) <= 8e-4 and np.max(de_fast) <= 1e-2, (np.mean(de_fast),
+                                                                   np.max(de_fast))
     assert 0.0 < np.mean(dv_fast) <= 1.15 * np.mean(dv_slow)
     assert np.max(dv_fast) <= 1.02 * np.max(dv_slow)
     assert 0.0 < np.mean(dw_fast) <= 1.15 * np.mean(dw_slow)
