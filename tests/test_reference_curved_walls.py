@@ -33,8 +33,9 @@ pieces 2.5 times as long as the rule fail.
 **The reference's own error** converges at first order in its sub-step ``t_col / n_sub``
 (the contact's end is found to a sub-step); it is estimated by the difference to the reference
 at half the sub-steps, which bounds it whether its error shrinks monotonically or alternates in
-sign (both seen). At :data:`N_SUB` it is at most 3e-4 of the impact speed, below 2 % of the
-bound in every case here; where an error is compared with a figure it is allowed for.
+sign (both seen). At :data:`N_SUB` it is at most 3e-4 of the impact speed, under a tenth of
+every case's bound ``C (h / 2) omega J`` here; where an error is compared with a figure it is
+allowed for.
 
 **The README's figure**, "0.83 % at ``steps_per_contact = 30``" (largest rebound-velocity error
 as a fraction of the impact speed over the eight heights of

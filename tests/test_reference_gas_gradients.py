@@ -32,12 +32,12 @@ position is the exact integral of its velocity),
 
 to first order in ``h``. ``q``, ``J`` and ``r'`` are evaluated along the reference path
 (``J`` and ``r'`` by central differences of the sampler and of the drag law). Measured on
-both backends (identical here), the errors are 0.84-0.90 of the first-order terms, ``G`` is
-2.0-2.2, and halving the step halves them (ratios 1.994-2.000; asserted within 2.5 %): a field
-or drag law differing from the reference's would leave an error that does not vanish with the
-step. The errors' being near the first-order term (asserted above half of it) shows the paths
-do cross the gradients; a second-order flight would fail that, and the bound would then be
-restated.
+both backends (the same to the digits quoted), the errors are 0.84-0.90 of the first-order
+terms, ``G`` is 2.0-2.2, and halving the step halves them (ratios 1.994-2.000; asserted
+within 2.5 %): a field or drag law differing from the reference's would leave an error that
+does not vanish with the step. The errors' being near the first-order term (asserted above
+half of it) shows the paths do cross the gradients; a second-order flight would fail that,
+and the bound would then be restated.
 """
 
 from __future__ import annotations
