@@ -216,12 +216,19 @@ def reproduce(out: Path, quiet: bool) -> None:
     lambda f, v: int(require_positive(f, v))), help="Stop after this many time steps.")
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
+@click.option("--resume", is_flag=True,
+              help="Continue the stopped run in --out (Ctrl-C, --max-steps, a crash) from the "
+                   "checkpoint in its run.h5, with the same CASE and --set options; the "
+                   "results equal those of a run that never stopped.")
 def run_command(case: str, out: Path | None, overrides: tuple[str, ...], max_steps: int | None,
-        quiet: bool, no_figures: bool) -> None:
+        quiet: bool, no_figures: bool, resume: bool) -> None:
     """Run CASE (a built-in name, see `particle-erosion cases`, or a .toml file).
 
     Writes run.h5 (particles, impact events, per-element erosion, configuration), walls.vtp
-    and particles.vtp for ParaView, PNG figures and summary.txt into the output folder.
+    and particles.vtp for ParaView, PNG figures and summary.txt into the output folder, and
+    tracks.vtp where the case asks for tracks (``[output.tracks]``, e.g. ``--set
+    output.tracks.sample=50``). A run that stops keeps a checkpoint in run.h5: ``--resume``
+    continues it (a run coupled to its gas flow cannot be resumed).
     """
     from particle_erosion.config import load_run_config
     from particle_erosion.runner import run_case
@@ -238,7 +245,7 @@ def run_command(case: str, out: Path | None, overrides: tuple[str, ...], max_ste
 
     result = run_case(cfg, out, base_dir=path.parent, max_steps=max_steps,
                       progress_factory=None if quiet else bar, figures=not no_figures,
-                      log=None if quiet else log)
+                      log=None if quiet else log, resume=resume)
     if not quiet:
         click.echo(result.summary)
         click.echo(f"outputs in {result.folder}/: " + ", ".join(

@@ -447,6 +447,20 @@ class RunConfig(Strict):
     stall_speed: NonNegative = 0.01
 
 
+class TracksConfig(Strict):
+    """Full trajectories of some parcels, written as VTK polylines (``tracks.vtp``): every
+    ``every``-th time step, for ``sample`` parcels spread evenly over the injection order and
+    the parcel ids ``particles`` (:mod:`particle_erosion.tracks`). Off by default."""
+
+    every: Annotated[int, Field(gt=0)] = 10
+    sample: Annotated[int, Field(ge=0)] = 0
+    particles: list[Annotated[int, Field(ge=0)]] = []
+
+
+class OutputConfig(Strict):
+    tracks: TracksConfig = TracksConfig()
+
+
 class CaseConfig(Strict):
     """A whole ensemble case."""
 
@@ -460,6 +474,7 @@ class CaseConfig(Strict):
     contact: ContactConfig = ContactConfig()
     erosion: ErosionConfig = ErosionConfig()
     walls: list[Wall] = []
+    output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")
     def _gas_flow(self) -> CaseConfig:

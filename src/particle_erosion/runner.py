@@ -35,8 +35,9 @@ from particle_erosion.gas.flow_case import (
 )
 from particle_erosion.gas.grid import centre_velocity
 from particle_erosion.gas.solver import SolverDivergedError
+from particle_erosion.io import checkpoint as ckpt
 from particle_erosion.io import vtk
-from particle_erosion.io.hdf5 import flow_fields, write_run
+from particle_erosion.io.hdf5 import flow_fields, read_flow_group, write_run
 from particle_erosion.simulation import Simulation
 
 KG_TO_MG = 1e6
@@ -168,13 +169,39 @@ def _flow_bodies(sim: Simulation) -> list:
     return [w for w in sim.walls.primary.walls if w.closed]
 
 
+def _resume_point(cfg, out: Path) -> tuple[dict, dict]:
+    """The checkpoint in ``out/run.h5`` to resume ``cfg`` from, and the attributes of its
+    frozen flow (``/flow``); :class:`~particle_erosion.io.checkpoint.ResumeError` if none."""
+    path = out / "run.h5"
+    if cfg.gas.inlet_velocity > 0.0 and cfg.gas.flow.coupling != "frozen":
+        raise ckpt.ResumeError(path, f"gas.flow.coupling = {cfg.gas.flow.coupling!r}: a run "
+                               "coupled to its gas flow cannot be resumed (the gas solver's "
+                               "state is not checkpointed); start it again without --resume")
+    snap, _ = ckpt.read_for_resume(path, cfg)
+    flow_attrs: dict = {}
+    if cfg.gas.inlet_velocity > 0.0:
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            if "flow" not in f:
+                raise ckpt.ResumeError(path, "holds no gas flow (/flow) to resume in")
+            flow_attrs = read_flow_group(f)[2]
+    return snap, flow_attrs
+
+
 def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | None = None,
-             progress_factory=None, figures: bool = True, log=None) -> RunOutputs:
+             progress_factory=None, figures: bool = True, log=None,
+             resume: bool = False) -> RunOutputs:
     """Run a case and write its outputs; Ctrl-C stops it and keeps what was computed.
 
     ``log(line)`` receives progress lines (the gas flow's computation); default: none.
+    ``resume``: go on from the checkpoint in ``out/run.h5`` of a run of the same case that
+    stopped (:mod:`particle_erosion.io.checkpoint`; ``max_steps`` then counts the steps from
+    there); the results are those of a run that never stopped. A frozen gas flow is reloaded
+    from the run file; a coupled one is refused.
     """
     t0 = time.perf_counter()
+    snap, saved_flow = _resume_point(cfg, out) if resume else (None, {})
     sim = Simulation(cfg, base_dir)
     out.mkdir(parents=True, exist_ok=True)
     status = "complete"
@@ -182,10 +209,13 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     solver = None
     flow_attrs: dict = {}
     coupled = None
+    resumable = cfg.gas.inlet_velocity == 0.0 or cfg.gas.flow.coupling == "frozen"
+    started = False
 
     def checkpoint(s: Simulation) -> None:
         rec = _flow_record(solver, flow_attrs) if solver is not None else None
-        write_run(out / "run.h5", s, elements_of(s), "running", flow=rec)
+        write_run(out / "run.h5", s, elements_of(s), "running", flow=rec,
+                  extra=(lambda f: ckpt.write_group(f, s.snapshot())) if resumable else None)
 
     try:
         if cfg.gas.inlet_velocity > 0.0:
@@ -194,14 +224,21 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
                           "coupling": cfg.gas.flow.coupling, "spinup_steps": 0,
                           "spinup_steady": False, "spinup_residual": float("nan"),
                           "cell_reynolds": float("nan"), "loaded_from": ""}
-            report = _prepare_flow(cfg, solver, base_dir, progress_factory)
-            flow_attrs = {"inlet_velocity": cfg.gas.inlet_velocity,
-                          "coupling": cfg.gas.flow.coupling, "spinup_steps": report.steps,
-                          "spinup_steady": report.steady, "spinup_residual": report.residual,
-                          "cell_reynolds": report.cell_reynolds,
-                          "loaded_from": report.loaded_from or ""}
-            if log is not None:
-                log(report.line())
+            if snap is not None:  # the frozen flow the run began in, as it was saved
+                load_flow(solver, out / "run.h5", cfg.gas.inlet_velocity)
+                flow_attrs = {k: saved_flow.get(k, v) for k, v in flow_attrs.items()}
+                if log is not None:
+                    log(f"gas flow reloaded from {out / 'run.h5'}")
+            else:
+                report = _prepare_flow(cfg, solver, base_dir, progress_factory)
+                flow_attrs = {"inlet_velocity": cfg.gas.inlet_velocity,
+                              "coupling": cfg.gas.flow.coupling, "spinup_steps": report.steps,
+                              "spinup_steady": report.steady,
+                              "spinup_residual": report.residual,
+                              "cell_reynolds": report.cell_reynolds,
+                              "loaded_from": report.loaded_from or ""}
+                if log is not None:
+                    log(report.line())
             periodic = domain_periodic(sim.domain)
             if cfg.gas.flow.coupling == "frozen":
                 sim.set_carrier(carrier_of(solver, periodic))
@@ -211,6 +248,9 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
                 coupled = CoupledRun(sim, solver, cfg.gas.flow.coupling,
                                      cfg.gas.flow.filter_width, cfg.erosion.span,
                                      cfg.gas.flow.resolved_stress)
+        if snap is not None:
+            sim.restore(snap)
+        started = True
         runner = coupled.run if coupled is not None else sim.run
         if progress_factory is None:
             runner(max_steps=max_steps, on_output=checkpoint)
@@ -230,6 +270,10 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     elapsed = time.perf_counter() - t0
     files = write_outputs(sim, out, status, figures=figures and status != "interrupted",
                           flow=flow)
+    if started and resumable and status != "complete":
+        ckpt.add_to_file(files["hdf5"], sim.snapshot())
+    if sim.tracks.on:
+        files["tracks_vtp"] = vtk.write_tracks(out / "tracks.vtp", sim.track_lines())
     text = summary_text(sim, elapsed, status)
     if solver is not None:
         text += "\n" + _flow_summary(solver, flow_attrs, coupled)

@@ -60,6 +60,7 @@ from particle_erosion.geometry.query import FACE, VERTEX, contact_features, swep
 from particle_erosion.injection import InjectionPlan, plan_injection
 from particle_erosion.particles import ACTIVE, ERROR, EXITED, K_SLOTS, PENDING, ParticleArrays
 from particle_erosion.restitution import parse_restitution
+from particle_erosion.tracks import TrackRecorder, polylines, track_ids
 
 MAX_PIECES_PER_STEP = 100_000
 """Guard on the pieces (flights, contact pieces) one step may take."""
@@ -116,6 +117,14 @@ INTEGRATOR_CODES = {"exact": 0, "paper": 1, "verlet": 2}
 
 KEEP, SINK = 1, 2
 """Roles of a slot in :meth:`Simulation._reevaluate`."""
+
+PARTICLE_STATE = ("x", "v", "status", "t_inject", "exit_side", "in_contact", "c_slots",
+                  "c_element", "c_wall", "c_steps", "cf", "c_normal", "c_stretch", "c_v_in",
+                  "c_n_in", "c_x_in", "impacts", "u_gas", "eps_f")
+"""The :class:`~particle_erosion.particles.ParticleArrays` a checkpoint keeps (the diameters
+and masses come again from the injection plan)."""
+
+LEDGER_FIELDS = ("time", "injected", "active", "exited", "deposited", "error")
 
 
 @contextlib.contextmanager
@@ -410,6 +419,16 @@ class Simulation:
         """(step, particles still moving after it), as the fused Numba steps count them."""
         self.trajectory_ids = np.arange(min(cfg.run.trajectories, self.p.n))
         self.trajectories: list[np.ndarray] = []
+        tr = cfg.output.tracks
+        self.tracks = TrackRecorder(track_ids(tr.every, tr.sample, tr.particles, self.p.n),
+                                    tr.every)
+        """The tracks (``output.tracks``), recorded between steps."""
+        self.next_output = cfg.run.output_interval or math.inf
+        """Time (s) of the next output of :meth:`drive` (a ledger and ``on_output``)."""
+        self.output_ledgers = 0
+        """How many of ``state.ledgers`` were taken at output times (the others: at the ends
+        of runs that stopped, which a resumed run leaves out)."""
+        self._log_re_restored: np.ndarray | None = None
 
     # -- set-up ----------------------------------------------------------------------------------
     def _choose_dt(self, speed: float | None = None) -> float:
@@ -1298,6 +1317,8 @@ class Simulation:
                                         18.0 * g.viscosity / (self.plan.density * d * d)])
         self._act_buf = np.zeros(n, dtype=np.int64)
         self._log_re = np.full((n, 3), np.nan)  # run_steps' ln Re, kept between its calls
+        if self._log_re_restored is not None:
+            self._log_re[:] = self._log_re_restored
         self._err = np.zeros((n + 1, 2), dtype=np.int64)
         self._plan_clear = (self.grid.lower_bound(self.plan.position)
                             >= self.p.radius).astype(np.int64)
@@ -1411,6 +1432,8 @@ class Simulation:
             self.trajectories.append(np.where(
                 (p.status[self.trajectory_ids] == ACTIVE)[:, None], p.x[self.trajectory_ids],
                 np.nan))
+        if self.tracks.due(self.state.step):
+            self.tracks.record(self.state.step, t1, p.x, p.v, p.status)
 
     def _boundaries(self) -> None:
         p = self.p
@@ -1535,7 +1558,97 @@ class Simulation:
                     traj[done - 1][np.isin(self.trajectory_ids, flagged)] = np.nan
         if self.trajectory_ids.size:
             self.trajectories.extend(traj[:done].copy())
+        if done and self.tracks.due(self.state.step):
+            self.tracks.record(self.state.step, self.state.time, p.x, p.v, p.status)
         return int(done)
+
+    def track_lines(self) -> list[dict]:
+        """The recorded tracks as polylines (:func:`~particle_erosion.tracks.polylines`)."""
+        d = self.domain
+        period = (d.xmax - d.xmin if d.left == "periodic" else None,
+                  d.ymax - d.ymin if d.bottom == "periodic" else None)
+        return polylines(self.tracks, self.plan.time, self.plan.position, self.plan.velocity,
+                         period)
+
+    # -- restart ---------------------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """The complete state of the run between two steps, as plain arrays and scalars
+        (copies): what :meth:`restore` needs to go on exactly as this run would.
+
+        Keys: ``scalars`` (time, step, dt, next output time, next parcel to inject, particle
+        steps, impacts out of range, exits per side, the fused path's count of moving
+        particles, whether the uniform gas was sampled, the output ledgers' count); ``arrays``
+        (the particle arrays of :data:`PARTICLE_STATE`, the time left in the step and the
+        contacts' lead, the particles in the domain in their order, the compiled path's
+        carried ``ln Re``, the sample trajectories); ``events`` (every column), ``ledgers``,
+        ``errors`` (particle ids and reasons) and ``tracks``. The injection plan (its random
+        draws included) and the walls are rebuilt from the configuration; a frozen gas flow is
+        set again by the caller.
+        """
+        st = self.state
+        p = self.p
+        moving = self._moving if self._moving is not None else (-1, -1)
+        scalars = {"time": st.time, "step": st.step, "dt": self.dt,
+                   "next_output": self.next_output, "next_inject": self._next_inject,
+                   "particle_steps": st.particle_steps, "out_of_range": st.out_of_range,
+                   "uniform_sampled": self._uniform_sampled, "moving_step": moving[0],
+                   "moving_count": moving[1], "output_ledgers": self.output_ledgers,
+                   **{f"exits_{side}": n for side, n in st.exits.items()}}
+        arrays = {f"p_{name}": np.array(getattr(p, name)) for name in PARTICLE_STATE}
+        log_re = getattr(self, "_log_re", self._log_re_restored)
+        arrays.update(
+            remaining=self.remaining.copy(), lead=self._lead.copy(),
+            active=self._active.copy(),
+            log_re=np.array(log_re) if log_re is not None else np.full((p.n, 3), np.nan),
+            trajectories=(np.array(self.trajectories, dtype=float) if self.trajectories
+                          else np.zeros((0, self.trajectory_ids.size, 2))))
+        led = st.ledgers[:self.output_ledgers]
+        return {
+            "scalars": scalars, "arrays": arrays,
+            "events": {k: v.copy() for k, v in self.events.columns().items()},
+            "ledgers": {f: np.array([getattr(x, f) for x in led],
+                                    dtype=float if f == "time" else np.int64)
+                        for f in LEDGER_FIELDS},
+            "errors": {"particle": np.array([e[0] for e in st.errors], dtype=np.int64),
+                       "reason": np.array([e[1] for e in st.errors], dtype=object)},
+            "tracks": self.tracks.arrays()}
+
+    def restore(self, snap: dict) -> None:
+        """Go on from a :meth:`snapshot` (of a run of the same configuration): afterwards
+        the run continues exactly as the one it was taken from. Set a computed gas flow
+        (:meth:`set_carrier`, :meth:`set_stress`) before."""
+        sc, ar = snap["scalars"], snap["arrays"]
+        p = self.p
+        for name in PARTICLE_STATE:
+            getattr(p, name)[...] = ar[f"p_{name}"]
+        self.remaining[:] = ar["remaining"]
+        self._lead = np.array(ar["lead"], dtype=float)
+        self._active = np.array(ar["active"], dtype=np.int64)
+        self._log_re_restored = np.array(ar["log_re"], dtype=float)
+        if hasattr(self, "_log_re"):
+            self._log_re[:] = self._log_re_restored
+        self.trajectories = list(np.array(ar["trajectories"], dtype=float))
+        self.dt = float(sc["dt"])
+        self.next_output = float(sc["next_output"])
+        self._next_inject = int(sc["next_inject"])
+        self._uniform_sampled = bool(sc["uniform_sampled"])
+        self._moving = ((int(sc["moving_step"]), int(sc["moving_count"]))
+                        if int(sc["moving_step"]) >= 0 else None)
+        self.output_ledgers = int(sc["output_ledgers"])
+        ev = snap["events"]
+        self.events = EventTable()
+        if len(ev["particle"]):
+            self.events.append(**ev)
+        led = snap["ledgers"]
+        self.state = RunState(
+            step=int(sc["step"]), time=float(sc["time"]),
+            ledgers=[Ledger(float(led["time"][i]), *(int(led[f][i]) for f in LEDGER_FIELDS[1:]))
+                     for i in range(len(led["time"]))],
+            errors=[(int(i), str(r)) for i, r in zip(snap["errors"]["particle"],
+                                                      snap["errors"]["reason"], strict=True)],
+            exits={side: int(sc[f"exits_{side}"]) for side in SIDES},
+            out_of_range=int(sc["out_of_range"]), particle_steps=int(sc["particle_steps"]))
+        self.tracks.load(snap["tracks"])
 
     def _gas_grid_args(self) -> tuple:
         """``run_steps``'s gas-grid arguments: (flag, parameters, u, v, eps_f)."""
@@ -1586,16 +1699,21 @@ class Simulation:
 
         With the Numba backend and a uniform gas, whole steps run in one compiled call
         (:func:`~particle_erosion.kernels_numba.run_steps`): up to the next inside-solid check,
-        output time, progress tick or full event buffer; the steps are those of :meth:`step`.
+        output time, progress tick, recorded step of the tracks or full event buffer; the steps
+        are those of :meth:`step`.
         """
         chunk = FUSED_STEPS if progress is None else max(1, int(progress_every))
         fused = self.backend == "numba" and self.stress is None and (
             self.carrier.uniform or isinstance(self.carrier, GridCarrier))
+        every = self.tracks.every if self.tracks.on else 0
 
         def advance(budget: int, next_out: float) -> int:
             if fused:
+                k_max = min(chunk, budget)
+                if every:  # the call ends on the next recorded step
+                    k_max = min(k_max, every - self.state.step % every)
                 with deferred_interrupt():
-                    k = self._fused_steps(min(chunk, budget), next_out)
+                    k = self._fused_steps(k_max, next_out)
                 if k:
                     return k
             self.step()
@@ -1609,20 +1727,29 @@ class Simulation:
         some steps (at most ``budget``) and returns how many, until finished or ``max_steps``;
         ``progress(n)`` after each advance, a ledger and ``on_output(sim)`` at every output
         interval, and a last ledger. :meth:`run` and the coupled runs
-        (:class:`~particle_erosion.gas.coupled_run.CoupledRun`) share it."""
-        limit = max_steps if max_steps is not None else self.cfg.run.max_steps
+        (:class:`~particle_erosion.gas.coupled_run.CoupledRun`) share it.
+
+        ``max_steps`` counts the steps of this call; ``run.max_steps`` those of the whole run
+        (a resumed run included). Ctrl-C is held back over an advance and its output
+        bookkeeping, so that an interrupted run stops between two steps with its outputs done:
+        its state is a checkpoint (:meth:`snapshot`).
+        """
+        limit = (max_steps if max_steps is not None
+                 else max(self.cfg.run.max_steps - self.state.step, 0))
         every = self.cfg.run.output_interval
-        next_out = every if every else math.inf
         done = 0
         while done < limit and not self.finished:
-            k = advance(limit - done, next_out)
-            done += k
+            with deferred_interrupt():
+                k = advance(limit - done, self.next_output)
+                done += k
+                output = self.state.time >= self.next_output
+                if output:
+                    self.state.ledgers.append(self.ledger())
+                    self.output_ledgers = len(self.state.ledgers)
+                    self.next_output += every
             if progress is not None:
                 progress(k)
-            if self.state.time >= next_out:
-                self.state.ledgers.append(self.ledger())
-                if on_output is not None:
-                    on_output(self)
-                next_out += every
+            if output and on_output is not None:
+                on_output(self)
         self.state.ledgers.append(self.ledger())
         return self.state

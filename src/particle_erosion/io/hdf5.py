@@ -80,11 +80,13 @@ def read_flow_group(f: h5py.File | h5py.Group) -> tuple[object, dict, dict]:
     return StaggeredGrid.from_attrs(g.attrs), {k: v[()] for k, v in g.items()}, dict(g.attrs)
 
 
-def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = None) -> Path:
+def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = None,
+              extra=None) -> Path:
     """Write the whole state of ``sim`` (a :class:`~particle_erosion.simulation.Simulation`).
 
     ``flow``, for a run in a computed gas flow: ``{"grid": StaggeredGrid, "fields": {name:
-    array}, "attrs": {...}}`` (see :func:`flow_fields`) written as the group ``/flow``."""
+    array}, "attrs": {...}}`` (see :func:`flow_fields`) written as the group ``/flow``.
+    ``extra(f)``, if given, writes more into the open file (the checkpoint)."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
     p = sim.p
@@ -140,6 +142,8 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
         g.create_dataset("reason", data=np.array([e[1] for e in sim.state.errors], dtype="S"))
         if flow is not None:
             write_flow_group(f, flow["grid"], flow["fields"], flow.get("attrs"))
+        if extra is not None:
+            extra(f)
     os.replace(tmp, path)
     return path
 

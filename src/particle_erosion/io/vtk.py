@@ -1,6 +1,6 @@
 """VTK XML files that ParaView opens: PolyData (``.vtp``) for walls as line cells with erosion as
-cell data and particles as vertices with point data; ImageData (``.vti``) for gas fields on the
-uniform grid, as cell data.
+cell data, particles as vertices with point data, particle tracks as polylines; ImageData
+(``.vti``) for gas fields on the uniform grid, as cell data.
 
 The format is small and documented (VTK's "XML File Formats"); the files are written in ASCII
 so that they can be checked by eye and parsed by any XML reader.
@@ -73,6 +73,37 @@ def write_walls(path: Path, a: np.ndarray, b: np.ndarray, cell_data: dict) -> Pa
 def write_particles(path: Path, x: np.ndarray, point_data: dict) -> Path:
     """Particle positions as vertices."""
     return write_polydata(path, x, point_data=point_data)
+
+
+def write_tracks(path: Path, lines: list[dict]) -> Path:
+    """Particle tracks as polylines (PolyData ``Lines``, one cell of many points each).
+
+    ``lines``: one dict a polyline with ``id`` (the parcel), ``time`` (m,) (s), ``x`` and
+    ``v`` (m, 2) (m, m/s), as :func:`particle_erosion.tracks.polylines` gives them. Point data
+    ``time_s``, ``velocity_m_s`` and ``speed_m_s``; cell data ``id``.
+    """
+    x = (np.vstack([ln["x"] for ln in lines]) if lines else np.zeros((0, 2)))
+    v = (np.vstack([ln["v"] for ln in lines]) if lines else np.zeros((0, 2)))
+    t = (np.concatenate([ln["time"] for ln in lines]) if lines else np.zeros(0))
+    sizes = np.array([len(ln["time"]) for ln in lines], dtype=np.int64)
+    pts = _points3(np.asarray(x, dtype=float))
+    point_data = {"time_s": t, "velocity_m_s": _points3(v), "speed_m_s": np.hypot(*v.T)}
+    parts = ['<?xml version="1.0"?>',
+             '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian">',
+             "<PolyData>",
+             f'<Piece NumberOfPoints="{pts.shape[0]}" NumberOfVerts="0" '
+             f'NumberOfLines="{sizes.size}" NumberOfStrips="0" NumberOfPolys="0">',
+             "<Points>", _data_array("Points", pts, 3), "</Points>",
+             "<Lines>", _data_array("connectivity", np.arange(pts.shape[0])),
+             _data_array("offsets", np.cumsum(sizes)), "</Lines>", "<PointData>"]
+    parts += [_data_array(name, arr, 3 if np.ndim(arr) == 2 else 1)
+              for name, arr in point_data.items()]
+    parts += ["</PointData>", "<CellData>",
+              _data_array("id", np.array([ln["id"] for ln in lines], dtype=np.int64)),
+              "</CellData>", "</Piece>", "</PolyData>", "</VTKFile>"]
+    path = Path(path)
+    path.write_text("\n".join(parts) + "\n")
+    return path
 
 
 def write_image_data(path: Path, origin: tuple[float, float], spacing: tuple[float, float],
