@@ -1563,12 +1563,17 @@ class Simulation:
         return int(done)
 
     def track_lines(self) -> list[dict]:
-        """The recorded tracks as polylines (:func:`~particle_erosion.tracks.polylines`)."""
+        """The recorded tracks and the parcels' state now (the run's last step, if not a
+        recorded one) as polylines (:func:`~particle_erosion.tracks.polylines`)."""
         d = self.domain
         period = (d.xmax - d.xmin if d.left == "periodic" else None,
                   d.ymax - d.ymin if d.bottom == "periodic" else None)
-        return polylines(self.tracks, self.plan.time, self.plan.position, self.plan.velocity,
-                         period)
+        rec = self.tracks
+        if rec.on and (not rec.step or rec.step[-1] != self.state.step):
+            rec = TrackRecorder(rec.ids, rec.every)
+            rec.load(self.tracks.arrays())
+            rec.record(self.state.step, self.state.time, self.p.x, self.p.v, self.p.status)
+        return polylines(rec, self.plan.time, self.plan.position, self.plan.velocity, period)
 
     # -- restart ---------------------------------------------------------------------------------
     def snapshot(self) -> dict:
