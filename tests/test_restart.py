@@ -4,6 +4,7 @@ resumed is refused in one line."""
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import h5py
@@ -14,6 +15,7 @@ from particle_erosion import __version__, runner
 from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.runner import run_case
+from particle_erosion.simulation import Simulation
 
 CASES = Path(__file__).parent / "cases"
 PLATE = str(CASES / "plate.toml")
@@ -133,13 +135,44 @@ class InterruptAfter:
 
 
 def test_resume_after_ctrl_c(tmp_path):
-    """Ctrl-C at step 75 (with output times): resumed, the same file as the whole run."""
+    """Ctrl-C at step 71 (with output times; a contact's lead runs across that step's end):
+    resumed, the same file as the whole run."""
     cfg, _ = load_run_config(PLATE, ["run.output_interval=3e-6"])
     whole = run_case(cfg, tmp_path / "whole", figures=False)
     cut = run_case(cfg, tmp_path / "cut", figures=False,
-                   progress_factory=lambda total: InterruptAfter(75))
+                   progress_factory=lambda total: InterruptAfter(71))
     assert cut.status == "interrupted"
-    assert checkpoint_step(cut.files["hdf5"]) == 75
+    assert checkpoint_step(cut.files["hdf5"]) == 71
+    resumed = run_case(cfg, tmp_path / "cut", figures=False, resume=True)
+    assert_same_run(whole.files["hdf5"], resumed.files["hdf5"])
+
+
+class QuietBar(InterruptAfter):
+    def update(self, k: int) -> None:
+        self.steps += k
+
+
+def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch):
+    """SIGINT arriving during the 50th compiled call is held back until the call and its
+    bookkeeping are done: the run stops at step 50 with a checkpoint that resumes to the
+    whole run."""
+    cfg, _ = load_run_config(PLATE)
+    whole = run_case(cfg, tmp_path / "whole", figures=False)
+    fused = Simulation._fused_steps
+    calls = []
+
+    def hit(self, k_max, next_out):
+        calls.append(k_max)
+        if len(calls) == 50:
+            signal.raise_signal(signal.SIGINT)
+        return fused(self, k_max, next_out)
+
+    monkeypatch.setattr(Simulation, "_fused_steps", hit)
+    cut = run_case(cfg, tmp_path / "cut", figures=False,
+                   progress_factory=lambda total: QuietBar(0))
+    monkeypatch.setattr(Simulation, "_fused_steps", fused)
+    assert cut.status == "interrupted" and calls == [1] * 50
+    assert checkpoint_step(cut.files["hdf5"]) == 50
     resumed = run_case(cfg, tmp_path / "cut", figures=False, resume=True)
     assert_same_run(whole.files["hdf5"], resumed.files["hdf5"])
 
@@ -154,10 +187,12 @@ def test_cascade_resume_periodic_sides_and_drag(tmp_path):
     assert_same_run(tmp_path / "whole" / "run.h5", tmp_path / "cut" / "run.h5")
 
 
-def test_frozen_flow_run_resumes_in_the_saved_flow(tmp_path):
-    """A run in a frozen computed flow: the flow is reloaded from run.h5 (no spin-up), and the
-    resumed run ends as the whole one; the summary still reports the original spin-up."""
-    cfg, path = load_run_config("cascade", SMALL_FLOW)
+@pytest.mark.parametrize("stress", ["false", "true"])
+def test_frozen_flow_run_resumes_in_the_saved_flow(stress, tmp_path):
+    """A run in a frozen computed flow (with the resolved stress: the per-step compiled path):
+    the flow is reloaded from run.h5 (no spin-up), and the resumed run ends as the whole one;
+    the summary still reports the original spin-up."""
+    cfg, path = load_run_config("cascade", SMALL_FLOW + [f"gas.flow.resolved_stress={stress}"])
     whole = run_case(cfg, tmp_path / "whole", base_dir=path.parent, figures=False)
     cut = run_case(cfg, tmp_path / "cut", base_dir=path.parent, figures=False, max_steps=90)
     assert cut.status == "stopped at max_steps"
