@@ -3,6 +3,7 @@ dict or as ``--set`` strings; its tables against ``run.h5`` read with h5py."""
 
 from __future__ import annotations
 
+import json
 import re
 import sys
 import tomllib
@@ -66,8 +67,10 @@ def test_events_and_elements_are_those_of_the_run_file(by_name):
     n_impacts = int(re.search(r"impacts: (\d+)", by_name.summary).group(1))
     assert by_name.events["particle"].size == n_impacts > 0
     assert int(by_name.elements["impacts"].sum()) == n_impacts
-    mg = float(re.search(r"erosion ([0-9.e+-]+) mg", by_name.summary).group(1))
-    assert by_name.elements["erosion_kg"].sum() * 1e6 == pytest.approx(mg, rel=1e-3)
+    summary = json.loads(by_name.files["summary_json"].read_text())
+    assert summary["impacts"]["parcels"] == n_impacts
+    assert by_name.elements["erosion_kg"].sum() == pytest.approx(
+        summary["headline"]["erosion_kg"], rel=1e-12, abs=0.0)
 
 
 def test_a_path_with_list_overrides_gives_the_same_run(by_name, tmp_path):

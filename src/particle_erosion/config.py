@@ -588,6 +588,26 @@ class RunConfig(Strict):
     domain and not waited for."""
 
 
+class TracksConfig(Strict):
+    """Full trajectories of some parcels, written as VTK polylines (``tracks.vtp``): every
+    ``every``-th time step, for ``sample`` parcels spread evenly over the injection order and
+    the parcel ids ``particles`` (:mod:`particle_erosion.tracks`). Off by default."""
+
+    every: Annotated[int, Field(gt=0)] = Field(10, json_schema_extra={"unit": "1"})
+    """A track point every this many time steps."""
+    sample: Annotated[int, Field(ge=0)] = Field(0, json_schema_extra={"unit": "1"})
+    """Parcels tracked, spread evenly over the injection order (0: none)."""
+    particles: list[Annotated[int, Field(ge=0)]] = Field([], json_schema_extra={"unit": "1"})
+    """Parcel ids (injection order, from 0) tracked besides the sample."""
+
+
+class OutputConfig(Strict):
+    """Outputs beyond the standard ones."""
+
+    tracks: TracksConfig = TracksConfig()
+    """Full trajectories of chosen or sampled parcels (``tracks.vtp``)."""
+
+
 class CaseConfig(Strict):
     """A whole ensemble case."""
 
@@ -606,6 +626,8 @@ class CaseConfig(Strict):
     walls: list[Wall] = []
     """The walls the particles hit (``[[walls]]``, one table per wall); their segments are
     the erosion elements."""
+    output: OutputConfig = OutputConfig()
+    """Optional outputs beyond the standard ones: full trajectories (``[output.tracks]``)."""
 
     @model_validator(mode="after")
     def _gas_flow(self) -> CaseConfig:
