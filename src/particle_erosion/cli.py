@@ -15,7 +15,8 @@ from pathlib import Path
 
 import click
 
-from particle_erosion import __version__
+from particle_erosion import __version__, startup_guard  # the guard first: Ctrl-C on loading
+from particle_erosion.config import MAX_OVERLAP_FRACTION
 from particle_erosion.contact.integrators import INTEGRATORS
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.erosion.grant_tabakoff import EROSION_FORMS
@@ -30,6 +31,8 @@ from particle_erosion.impact import (
 )
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import parse_restitution
+
+startup_guard.release()   # the imports are done: Ctrl-C is KeyboardInterrupt again
 
 PROG = "particle-erosion"
 
@@ -88,9 +91,11 @@ def cli() -> None:
                    "'table:FILE.csv' (angle_deg,e_n,e_t, interpolated) or constant 'EN[,ET]' "
                    "in (0, 1].")
 @click.option("--max-overlap", type=float, default=None,
-              callback=_positive("fraction of the diameter"),
-              help="Maximum overlap as a fraction of the diameter; t_col = pi*f*d/v_0n per "
-                   "impact (Eq. 54). Default 0.1.")
+              callback=_checked(lambda f, v: require_in_range(
+                  f, v, 0.0, MAX_OVERLAP_FRACTION, high_open=True, unit="of the diameter")),
+              help="Maximum overlap as a fraction of the diameter, in (0, 0.5): at 0.5 the "
+                   "centre reaches the wall; t_col = pi*f*d/v_0n per impact (Eq. 54). "
+                   "Default 0.1.")
 @click.option("--overlap-rule", type=click.Choice(["elastic", "general"]), default="elastic",
               show_default=True,
               help="How the overlap limit sets t_col: Eq. 54 (elastic) or Eq. 53 (general).")
@@ -206,9 +211,26 @@ def reproduce(out: Path, quiet: bool) -> None:
             click.echo(f"  {written[name]}")
 
 
+def creatable_folder(field: str, path: Path) -> Path:
+    """``path`` if it is a folder or one can be made there (tried, then removed again), else
+    :class:`InputError` saying why (an existing file on the way, no permission, ...)."""
+    missing = [q for q in (path, *path.parents) if not q.exists()]
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        on_way = next((q for q in path.parents if q.is_file()), None)
+        why = f"{on_way} is a file" if on_way is not None else (err.strerror or str(err))
+        raise InputError(field, str(path), f"must be a folder that can be created ({why})"
+                         ) from None
+    for q in missing:   # deepest first: leave nothing behind before the case is checked
+        q.rmdir()
+    return path
+
+
 @cli.command("run")
 @click.argument("case")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              callback=_checked(lambda f, v: creatable_folder(f, v)),
               help="Output folder (default: results/<case name>).")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
               help="Override a case value, e.g. --set injection.parcels=500 (repeatable).")
@@ -249,6 +271,21 @@ def run_command(case: str, out: Path | None, overrides: tuple[str, ...], max_ste
         click.echo(f"{PROG}: {result.status}; what was computed is in {result.folder}/",
                    err=True)
         raise SystemExit(1)
+    in_error = particles_in_error(result.files["hdf5"])
+    if in_error:
+        click.echo(f"{PROG}: {in_error} particle(s) ended in error (an impossible state, "
+                   f"see {result.folder / 'summary.txt'}); the results are incomplete", err=True)
+        raise SystemExit(1)
+
+
+def particles_in_error(run_file: Path) -> int:
+    """How many particles of a run file ended with the error status."""
+    import h5py
+
+    from particle_erosion.particles import ERROR
+
+    with h5py.File(run_file, "r") as f:
+        return int((f["particles/status"][...] == ERROR).sum())
 
 
 @cli.command("verify")
@@ -287,8 +324,10 @@ def _names(text: str | None) -> tuple[str, ...] | None:
 @click.option("--models", "model_names", default=None, metavar="A,B,...",
               help="Models to evaluate (default: every applicable one).")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
+@click.option("--allow-incomplete", is_flag=True,
+              help="Compare a run that was interrupted, is still running or failed.")
 def compare(run_dir: Path, out: Path | None, target: str | None, particle: str | None,
-            model_names: str | None, no_figures: bool) -> None:
+            model_names: str | None, no_figures: bool, allow_incomplete: bool) -> None:
     """Evaluate every applicable erosion model on a finished run's impacts (RUN_DIR/run.h5).
 
     Writes compare_totals.csv, compare_elements.csv, compare_along_surface.png and
@@ -296,7 +335,8 @@ def compare(run_dir: Path, out: Path | None, target: str | None, particle: str |
     """
     from particle_erosion.compare import compare_run, run_file_of, summary_text, write_comparison
 
-    c = compare_run(run_dir, target, particle, _names(model_names))
+    c = compare_run(run_dir, target, particle, _names(model_names),
+                    allow_incomplete=allow_incomplete)
     folder = out or run_file_of(run_dir).parent / "compare"
     files = write_comparison(c, folder, figures=not no_figures)
     click.echo(summary_text(c))
@@ -358,9 +398,13 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         click.echo(f"{PROG}: error: {err}", err=True)
         return 2
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo(f"{PROG}: interrupted", err=True)
-        return 130
+        return startup_guard.EXIT_INTERRUPTED
+    except OSError as err:   # a path that cannot be read or written
+        where = f"{err.filename}: " if err.filename else ""
+        click.echo(f"{PROG}: error: {where}{err.strerror or err}", err=True)
+        return 2
     except SystemExit as err:
         return int(err.code or 0)
     except click.ClickException as err:

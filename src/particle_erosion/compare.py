@@ -129,9 +129,25 @@ def run_file_of(run_dir: PathLike) -> Path:
     return f
 
 
+FINISHED_STATUSES = ("complete", "stopped at max_steps")
+"""Run statuses ``compare`` takes as they are: the run ended, or stopped where it was asked to
+(``--max-steps``); any other (``running``, ``interrupted``, a failure) needs
+``allow_incomplete``."""
+
+
+def check_run_status(run_file: Path, status: str, allow_incomplete: bool) -> None:
+    """Refuse a run that did not finish (see :data:`FINISHED_STATUSES`)."""
+    if status not in FINISHED_STATUSES and not allow_incomplete:
+        raise InputError("RUN_DIR", str(run_file),
+                         f"is an incomplete run (status {status!r}): its impacts stop where "
+                         "it stopped; finish the run, or pass --allow-incomplete to compare "
+                         "what it has")
+
+
 def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
                 particle: str | ParticleMaterial | None = None,
-                models: tuple[str, ...] | None = None) -> Comparison:
+                models: tuple[str, ...] | None = None, *,
+                allow_incomplete: bool = False) -> Comparison:
     """Evaluate every applicable model on the impact events of a finished run.
 
     Parameters
@@ -143,6 +159,8 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
         aluminium and quartz sand if it names none).
     models : tuple of str, optional
         Models to evaluate (default all; those without constants for the pair are left out).
+    allow_incomplete : bool
+        Also compare a run whose status is not one of :data:`FINISHED_STATUSES`.
     """
     f = run_file_of(run_dir)
     try:
@@ -153,6 +171,7 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
         if group not in run:
             raise InputError("RUN_DIR", str(f), f"is not a run file (no /{group})")
     attrs = run.get("attrs", {})
+    check_run_status(f, _text(attrs.get("status", "unknown")), allow_incomplete)
     cfg = json.loads(_text(attrs.get("config_json", "{}")) or "{}")
     erosion_cfg = cfg.get("erosion", {}) or {}
     run_target, run_particle = erosion_materials(erosion_cfg)

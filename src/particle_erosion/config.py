@@ -31,8 +31,18 @@ NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Vec2 = tuple[float, float]
 
 
+MAX_OVERLAP_FRACTION = 0.5
+"""Upper bound (exclusive) of an overlap as a fraction of the diameter (dimensionless): at an
+overlap of one radius the particle's centre reaches the wall, where the wall's normal at the
+centre is undefined, and beyond it the centre is past the wall, so the contact would push the
+particle through it. The soft-sphere model needs overlaps far smaller (the paper's 0.1)."""
+
+
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Base of every table of a case: unknown keys are errors, and so is a non-finite number
+    (``nan``, ``inf``: TOML literals, also through ``--set``) in any float key."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # -- particles -----------------------------------------------------------------------------------
@@ -161,6 +171,16 @@ class PolylineWall(Strict):
     points: list[Vec2]
     closed: bool = False
     repeat: Repeat = Repeat()
+
+    @model_validator(mode="after")
+    def _enough_points(self) -> PolylineWall:
+        need = 3 if self.closed else 2
+        if len(self.points) < need:
+            raise ValueError(
+                f"wall {self.name!r}: points has {len(self.points)} point(s); "
+                f"{'a closed polygon' if self.closed else 'an open polyline'} needs at "
+                f"least {need} [x, y] points")
+        return self
 
 
 Wall = Annotated[NacaWall | FileWall | PolylineWall, Field(discriminator="type")]
@@ -300,7 +320,9 @@ class ContactConfig(Strict):
     restitution: str | RestitutionTableConfig = "grant-tabakoff"
     """``'grant-tabakoff'``, ``'forder'``, ``'EN[,ET]'``, ``'table:FILE.csv'`` (relative to the
     case file) or an inline table ``{angle_deg = [...], e_n = [...], e_t = [...]}``."""
-    max_overlap_fraction: Positive = 0.1
+    max_overlap_fraction: Annotated[float, Field(gt=0, lt=MAX_OVERLAP_FRACTION)] = 0.1
+    """Largest overlap of a contact as a fraction of the particle's diameter, in
+    ``(0, MAX_OVERLAP_FRACTION)``."""
     integrator: Literal["exact", "paper", "verlet"] = "exact"
     """``exact`` (closed-form pieces, any step) or, for comparison, ``paper`` (the first-order
     scheme of Section VIII) and ``verlet`` (velocity Verlet), both sub-stepped at
@@ -478,24 +500,61 @@ class CaseConfig(Strict):
                        for s in ("left", "right", "bottom", "top")):
                 raise ValueError("gas.inlet_velocity: a computed flow needs a domain side of "
                                  "kind 'inlet'")
+            open_walls = [w.name for w in self.walls
+                          if isinstance(w, PolylineWall | FileWall) and not w.closed]
+            if open_walls:
+                raise ValueError(
+                    f"gas.inlet_velocity: {g.inlet_velocity:g} m/s computes a gas flow, whose "
+                    "solver holds only closed walls (polygons) at rest, and the gas would "
+                    f"flow through the open wall(s) {open_walls}: make them closed walls "
+                    "(closed = true, a polygon with some thickness), make the duct's walls "
+                    "domain sides of kind 'wall', or set gas.inlet_velocity = 0")
         return self
 
     @model_validator(mode="after")
     def _injector_inside(self) -> CaseConfig:
-        x0, x1 = self.domain.x
-        y0, y1 = self.domain.y
-        px, py = self.injection.position
-        h = 0.5 * self.injection.width
-        if not (x0 <= px <= x1 and y0 <= py - h + 1e-15 and py + h <= y1 + 1e-15):
-            raise ValueError(
-                f"injection.position/width: injector {list(self.injection.position)} of width "
-                f"{self.injection.width:g} m is not inside the domain x={list(self.domain.x)}, "
-                f"y={list(self.domain.y)}")
+        check_injector_inside(self.injection, self.domain)
         names = [w.name for w in self.walls]
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise ValueError(f"walls.name: {sorted(dup)} used more than once")
         return self
+
+
+INSIDE_TOL_REL = 1e-12
+"""An injector's end may lie this far (times the domain's larger side) outside a bound and
+still count as on it (round-off of ``position +- width / 2``; dimensionless)."""
+
+
+def injector_ends(inj: InjectionConfig) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The two ends (m) of the injector line: ``position -+ width / 2`` along the direction
+    :func:`particle_erosion.injection.plan_injection` lays it, ``(-v_y, v_x) / |v|`` (along
+    ``y`` for a zero velocity)."""
+    vx, vy = inj.velocity
+    speed = math.hypot(vx, vy)
+    ax, ay = (-vy / speed, vx / speed) if speed > 0.0 else (0.0, 1.0)
+    h = 0.5 * inj.width
+    px, py = inj.position
+    return (px - h * ax, py - h * ay), (px + h * ax, py + h * ay)
+
+
+def check_injector_inside(inj: InjectionConfig, dom: DomainConfig) -> None:
+    """Raise ``ValueError`` naming the end and the bound where the injector line leaves the
+    domain; a line on the domain's boundary (an inlet side) is inside."""
+    (x0, x1), (y0, y1) = dom.x, dom.y
+    tol = INSIDE_TOL_REL * max(x1 - x0, y1 - y0)
+    for which, (ex, ey) in zip(("first", "second"), injector_ends(inj), strict=True):
+        for coord, value, bound, name, outside in (
+                ("x", ex, x0, "xmin", ex < x0 - tol), ("x", ex, x1, "xmax", ex > x1 + tol),
+                ("y", ey, y0, "ymin", ey < y0 - tol), ("y", ey, y1, "ymax", ey > y1 + tol)):
+            if outside:
+                raise ValueError(
+                    f"injection.position/width: the injector line from position "
+                    f"{list(inj.position)} with width {inj.width:g} m, laid perpendicular to "
+                    f"velocity {list(inj.velocity)}, has its {which} end at "
+                    f"({ex:.6g}, {ey:.6g}), {coord} = {value:.6g} beyond the domain's {name} "
+                    f"= {bound:g}; both ends must lie in x = {list(dom.x)}, y = {list(dom.y)} "
+                    "(the boundary included)")
 
 
 def _set_nested(data: dict, dotted: str, raw: str) -> None:
@@ -577,6 +636,9 @@ def load_run_config(name_or_path: str, overrides: list[str] | tuple[str, ...] = 
             data = tomllib.load(f)
     except tomllib.TOMLDecodeError as err:
         raise InputError(str(path), "TOML", f"is not valid TOML: {err}") from None
+    except UnicodeDecodeError as err:
+        raise CaseError(str(path), f"is not a text file (byte {err.start} is not UTF-8): a "
+                        "case file is TOML text") from None
     if "paper" in data and "domain" not in data:
         raise CaseError(path.name, "is the paper's single-impact validation suite, not an "
                         "ensemble case: run it with `particle-erosion reproduce`")
