@@ -344,3 +344,21 @@ def test_injector_outside_says_which_end_and_bound(capsys, tmp_path, sets, words
     line = run_plate(capsys, tmp_path, *sets)
     for w in ["injection.position/width", *words]:
         assert w in line, line
+
+
+@pytest.mark.parametrize(("setting", "words"), [
+    ("walls.5.name=x", ["--set walls.5.name", "'5' must index the 1 entries"]),
+    ("walls.x.name=x", ["--set walls.x.name", "'x' must index"]),
+    ("=3", ["--set", "'=3'", "dotted key"]),
+    ("injection..parcels=3", ["--set", "dotted key"]),
+])
+def test_set_with_a_bad_key_path(capsys, tmp_path, setting, words):
+    line = run_plate(capsys, tmp_path, setting)
+    for w in words:
+        assert w in line, line
+
+
+def test_set_appends_a_wall(tmp_path):
+    cfg, _ = load_run_config(PLATE, ['walls.1={type="polyline", name="b", '
+                                     'points=[[0.0, 0.0], [1e-4, 0.0]]}'])
+    assert [w.name for w in cfg.walls] == ["plate", "b"]

@@ -559,12 +559,22 @@ def check_injector_inside(inj: InjectionConfig, dom: DomainConfig) -> None:
 
 def _set_nested(data: dict, dotted: str, raw: str) -> None:
     keys = dotted.split(".")
+    if not all(keys):
+        raise InputError("--set", f"{dotted}={raw}", "must be key=value with a dotted key, "
+                         "e.g. injection.parcels=500")
     node = data
+
+    def child_index(node: list, k: str) -> int:
+        if not k.isdigit() or int(k) >= len(node):
+            raise InputError(f"--set {dotted}", raw, f"{k!r} must index the {len(node)} "
+                             f"entries of the list (0 to {len(node) - 1})")
+        return int(k)
+
     for k in keys[:-1]:
-        if k.isdigit() and isinstance(node, list):
-            node = node[int(k)]
-            continue
-        node = node.setdefault(k, {})
+        if isinstance(node, list):
+            node = node[child_index(node, k)]
+        else:
+            node = node.setdefault(k, {})
         if not isinstance(node, dict | list):
             raise InputError(f"--set {dotted}", raw, f"{k!r} is not a table")
     try:
@@ -572,8 +582,10 @@ def _set_nested(data: dict, dotted: str, raw: str) -> None:
     except tomllib.TOMLDecodeError:
         value = raw  # a bare string
     last = keys[-1]
-    if isinstance(node, list) and last.isdigit():
-        node[int(last)] = value
+    if isinstance(node, list) and last == str(len(node)):
+        node.append(value)   # walls.N = {...} adds a wall
+    elif isinstance(node, list):
+        node[child_index(node, last)] = value
     else:
         node[last] = value
 
@@ -651,4 +663,22 @@ def load_run_config(name_or_path: str, overrides: list[str] | tuple[str, ...] = 
         cfg = CaseConfig.model_validate(data, context={"base_dir": path.parent})
     except ValidationError as err:
         raise _error_from_validation(err, path.name) from None
+    check_walls_reach_domain(cfg, path.parent)
     return cfg, path
+
+
+def check_walls_reach_domain(cfg: CaseConfig, base_dir: Path) -> None:
+    """Refuse, naming it, a wall (or a repeat of one) wholly outside the domain: the
+    particles never reach it. (Checked for case files; a ``CaseConfig`` built in code may
+    hold such a wall, as tests do to have a wall that nothing hits.)"""
+    from particle_erosion.geometry.case_walls import _body_walls
+
+    (x0, x1), (y0, y1) = cfg.domain.x, cfg.domain.y
+    for spec in cfg.walls:
+        for w in _body_walls(spec, base_dir):
+            lo, hi = w.points.min(axis=0), w.points.max(axis=0)
+            if hi[0] < x0 or lo[0] > x1 or hi[1] < y0 or lo[1] > y1:
+                raise InputError(f"walls[{w.name!r}]", f"[{lo[0]:g}, {hi[0]:g}] x "
+                                 f"[{lo[1]:g}, {hi[1]:g}] m", "lies wholly outside the domain "
+                                 f"x = {list(cfg.domain.x)}, y = {list(cfg.domain.y)}: a wall "
+                                 "must reach into it")

@@ -102,13 +102,6 @@ def build_case_walls(cfg: CaseConfig, domain: Domain, margin: float,
     """
     base_dir = base_dir or Path.cwd()
     walls = [w for spec in cfg.walls for w in _body_walls(spec, base_dir)]
-    for w in walls:
-        if not _bbox_overlaps(w.points, domain, 0.0):
-            lo, hi = w.points.min(axis=0), w.points.max(axis=0)
-            raise InputError(f"walls[{w.name!r}]", f"[{lo[0]:g}, {hi[0]:g}] x [{lo[1]:g}, "
-                             f"{hi[1]:g}] m", "lies wholly outside the domain "
-                             f"[{domain.xmin:g}, {domain.xmax:g}] x [{domain.ymin:g}, "
-                             f"{domain.ymax:g}] m: a wall must reach into it")
     walls += _side_walls(domain)
     if not walls:
         raise InputError("walls", "none", "a case needs at least one wall or a domain side "
