@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 import pytest
 
-from particle_erosion import injection
+from particle_erosion import errors
 from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.errors import InputError
@@ -76,10 +76,26 @@ def test_a_billion_parcels_is_refused_before_allocating(capsys, tmp_path):
 
 def test_parcels_beyond_the_memory_limit_are_refused(capsys, tmp_path, monkeypatch):
     """With 1 MiB available, 2000 parcels (2 MiB at BYTES_PER_PARCEL) do not fit."""
-    monkeypatch.setattr(injection, "available_memory", lambda: 2**20)
+    monkeypatch.setattr(errors, "available_memory", lambda: 2**20)
     line = run_plate(capsys, tmp_path, "injection.parcels=2000")
     assert "injection.parcels: 2000" in line and "at most 512 parcels" in line, line
     check_parcel_memory(512, 2**20)   # the limit itself fits
+
+
+CLOSED_WALL = ["walls.0.closed=true", "walls.0.points=[[0.0, 0.0], [1e-4, 0.0], [0.0, 1e-4]]"]
+GAS_FLOW = ['gas.model="stagnant"', "gas.inlet_velocity=10.0", *CLOSED_WALL]
+
+
+def test_a_gas_grid_beyond_the_memory_limit_is_refused(capsys, tmp_path, monkeypatch):
+    """With 1 MiB available, 64 x 64 cells (2.5 MiB at BYTES_PER_CELL) do not fit."""
+    monkeypatch.setattr(errors, "available_memory", lambda: 2**20)
+    line = run_plate(capsys, tmp_path, *GAS_FLOW, "gas.flow.cells=[64, 64]")
+    assert "gas.flow.cells: [64, 64]" in line and "4096 cells" in line, line
+
+
+def test_a_huge_gas_grid_is_refused(capsys, tmp_path):
+    line = run_plate(capsys, tmp_path, *GAS_FLOW, "gas.flow.cell_size=1e-9")
+    assert "gas.flow.cell_size: 1e-09" in line and "GiB" in line, line
 
 
 def _setup_bytes(n: int) -> int:

@@ -8,6 +8,12 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+from pathlib import Path
+
+MEMORY_FRACTION = 0.5
+"""Largest fraction of the machine's available memory one run's arrays may take
+(:func:`require_fits_in_memory`)."""
 
 
 class InputError(ValueError):
@@ -67,6 +73,40 @@ def require_in_range(
     if below or above:
         raise InputError(field, value, interval)
     return float(value)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation: ``MemAvailable`` of ``/proc/meminfo``
+    (Linux), else the free physical pages (``os.sysconf``); None where neither is known."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def require_fits_in_memory(field: str, value: object, count: int, bytes_each: int,
+                           what: str, available: int | None = None) -> None:
+    """Raise :class:`InputError` naming ``field`` when ``count`` items (``what``, e.g.
+    ``"parcel"``) of ``bytes_each`` bytes exceed :data:`MEMORY_FRACTION` of ``available``
+    bytes (default :func:`available_memory`; nothing is checked where that is unknown)."""
+    available = available_memory() if available is None else available
+    if available is None:
+        return
+    need = count * bytes_each
+    limit = MEMORY_FRACTION * available
+    if need > limit:
+        raise InputError(
+            field, value,
+            f"needs about {need / 2**30:.3g} GiB ({count} {what}s of {bytes_each} B), above "
+            f"the limit of {limit / 2**30:.3g} GiB ({MEMORY_FRACTION:g} of the "
+            f"{available / 2**30:.3g} GiB of memory available): at most "
+            f"{int(limit // bytes_each)} {what}s here")
 
 
 def require_choice(field: str, value: str, choices: list[str] | tuple[str, ...]) -> str:

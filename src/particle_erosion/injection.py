@@ -12,9 +12,7 @@ random generator: the same seed gives the same particles.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy.integrate import quad
@@ -26,7 +24,7 @@ from particle_erosion.config import (
     LogNormalDiameter,
     ParticlesConfig,
 )
-from particle_erosion.errors import InputError
+from particle_erosion.errors import require_fits_in_memory
 
 BYTES_PER_PARCEL = 1024
 """Memory a run takes per parcel (bytes), for the size check made before anything is
@@ -35,41 +33,12 @@ arrays and their contact slots, the compiled path's workspace and event buffer; 
 ``tracemalloc``, tested in ``tests/test_input_guards.py``), and the rest leaves room for the
 impact events the run records."""
 
-MEMORY_FRACTION = 0.5
-"""Largest fraction of the machine's available memory a run's parcels may take."""
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation: ``MemAvailable`` of ``/proc/meminfo``
-    (Linux), else the free physical pages (``os.sysconf``); None where neither is known."""
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def check_parcel_memory(parcels: int, available: int | None = None) -> None:
     """Refuse, naming ``injection.parcels``, a parcel count whose memory
-    (:data:`BYTES_PER_PARCEL` each) exceeds :data:`MEMORY_FRACTION` of ``available`` bytes
-    (default: :func:`available_memory`; no check where that is unknown)."""
-    available = available_memory() if available is None else available
-    if available is None:
-        return
-    need = parcels * BYTES_PER_PARCEL
-    limit = MEMORY_FRACTION * available
-    if need > limit:
-        raise InputError(
-            "injection.parcels", parcels,
-            f"needs about {need / 2**30:.3g} GiB ({BYTES_PER_PARCEL} B per parcel), above "
-            f"the limit of {limit / 2**30:.3g} GiB ({MEMORY_FRACTION:g} of the "
-            f"{available / 2**30:.3g} GiB of memory available): at most "
-            f"{int(limit // BYTES_PER_PARCEL)} parcels here")
+    (:data:`BYTES_PER_PARCEL` each) does not fit (:func:`~particle_erosion.errors.
+    require_fits_in_memory`)."""
+    require_fits_in_memory("injection.parcels", parcels, parcels, BYTES_PER_PARCEL, "parcel",
+                           available)
 
 
 def _number_pdf(dist, d: np.ndarray) -> np.ndarray:

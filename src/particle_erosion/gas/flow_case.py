@@ -32,7 +32,7 @@ from pathlib import Path
 
 import h5py
 
-from particle_erosion.errors import InputError
+from particle_erosion.errors import InputError, require_fits_in_memory
 from particle_erosion.gas import boundaries as gb
 from particle_erosion.gas.grid import StaggeredGrid
 from particle_erosion.gas.solver import FlowSolver, FluidProperties, TimeStepControl
@@ -40,6 +40,12 @@ from particle_erosion.gas.solver import FlowSolver, FluidProperties, TimeStepCon
 DEFAULT_CELLS_ACROSS = 120
 """Cells across the shorter side of the domain when neither ``cells`` nor ``cell_size`` is
 given."""
+
+BYTES_PER_CELL = 640
+"""Memory a computed flow takes per grid cell (bytes), for the size check made before the
+solver is built: a solver's set-up and steps peak at about 320 B per cell (its fields, the
+Runge-Kutta stages and the pressure solve; measured with ``tracemalloc``), doubled for the
+coupling's fields and the copies written to the outputs."""
 
 INWARD = {"left": (1.0, 0.0), "right": (-1.0, 0.0), "bottom": (0.0, 1.0), "top": (0.0, -1.0)}
 """Inward unit normal of each side."""
@@ -128,6 +134,10 @@ def build_solver(cfg, bodies) -> FlowSolver:
         raise InputError("gas.inlet_velocity", g.inlet_velocity,
                          "needs a domain side of kind 'inlet'")
     grid = flow_grid(cfg.domain, f)
+    key, given = (("gas.flow.cells", list(f.cells)) if f.cells is not None else
+                  ("gas.flow.cell_size", f.cell_size if f.cell_size is not None else
+                   f"the default, 1/{DEFAULT_CELLS_ACROSS} of the shorter side"))
+    require_fits_in_memory(key, given, grid.nx * grid.ny, BYTES_PER_CELL, "cell")
     re_h = cell_reynolds(grid, g.inlet_velocity, g.density, g.viscosity)
     if f.advection == "central" and re_h > f.max_cell_reynolds:
         h_max = f.max_cell_reynolds * g.viscosity / (g.density * g.inlet_velocity)
