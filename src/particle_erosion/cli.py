@@ -230,7 +230,7 @@ def creatable_folder(field: str, path: Path) -> Path:
 @cli.command("run")
 @click.argument("case")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              callback=_checked(lambda f, v: creatable_folder(f, v)),
+              callback=_checked(creatable_folder),
               help="Output folder (default: results/<case name>).")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
               help="Override a case value, e.g. --set injection.parcels=500 (repeatable).")
