@@ -135,11 +135,11 @@ def test_dict_override_values_become_case_values():
     """Numbers, strings, booleans, lists and NumPy values arrive as ``--set`` would give
     them."""
     cfg, base = api.load_case_config("cascade", {
-        "injection.velocity": np.array([70.0, 1.5]), "injection.parcels": np.int64(7),
+        "injection.velocity": np.array([70.0, 0.0]), "injection.parcels": np.int64(7),
         "contact.restitution": "0.6,0.8", "walls.1.mirror": False, "name": 'say "hi"',
         "erosion.target": {"density": 2780.0, "vickers_hardness": 150,
                            "brinell_hardness": 140}})
-    assert cfg.injection.velocity == (70.0, 1.5)
+    assert cfg.injection.velocity == (70.0, 0.0)
     assert cfg.injection.parcels == 7
     assert cfg.contact.restitution == "0.6,0.8"
     assert cfg.walls[1].mirror is False

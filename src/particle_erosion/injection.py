@@ -24,6 +24,21 @@ from particle_erosion.config import (
     LogNormalDiameter,
     ParticlesConfig,
 )
+from particle_erosion.errors import require_fits_in_memory
+
+BYTES_PER_PARCEL = 1024
+"""Memory a run takes per parcel (bytes), for the size check made before anything is
+allocated: a run's set-up allocates about 650 B per parcel (the injection plan, the particle
+arrays and their contact slots, the compiled path's workspace and event buffer; measured with
+``tracemalloc``, tested in ``tests/test_input_guards.py``), and the rest leaves room for the
+impact events the run records."""
+
+def check_parcel_memory(parcels: int, available: int | None = None) -> None:
+    """Refuse, naming ``injection.parcels``, a parcel count whose memory
+    (:data:`BYTES_PER_PARCEL` each) does not fit (:func:`~particle_erosion.errors.
+    require_fits_in_memory`)."""
+    require_fits_in_memory("injection.parcels", parcels, parcels, BYTES_PER_PARCEL, "parcel",
+                           available)
 
 
 def _number_pdf(dist, d: np.ndarray) -> np.ndarray:
@@ -106,9 +121,17 @@ class InjectionPlan:
 
 
 def plan_injection(inj: InjectionConfig, parts: ParticlesConfig, seed: int) -> InjectionPlan:
-    """Times, positions, velocities and diameters of every parcel."""
-    rng = np.random.default_rng(seed)
+    """Times, positions, velocities and diameters of every parcel.
+
+    Raises
+    ------
+    InputError
+        Naming ``injection.parcels`` when the run would not fit in memory
+        (:func:`check_parcel_memory`), before anything is allocated.
+    """
     n = inj.parcels
+    check_parcel_memory(n)
+    rng = np.random.default_rng(seed)
     mean_mass = parts.density * math.pi / 6.0 * mean_cube(parts.diameter)
     real_rate = inj.mass_flow_rate / mean_mass
     rate = inj.parcel_rate if inj.parcel_rate is not None else real_rate

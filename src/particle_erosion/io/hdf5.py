@@ -181,12 +181,13 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
 
 
 def read_run(path: Path) -> dict:
-    """Read a run file back into nested dicts of arrays (and ``attrs``)."""
+    """Read a run file back into nested dicts of arrays (and ``attrs``): its results, not the
+    restart state of ``/checkpoint`` (:mod:`particle_erosion.io.checkpoint` reads that)."""
     out: dict = {}
     with h5py.File(path, "r") as f:
         out["attrs"] = dict(f.attrs)
         for gname, g in f.items():
-            if isinstance(g, h5py.Group):
-                out[gname] = {k: v[()] for k, v in g.items()}
+            if isinstance(g, h5py.Group) and gname != "checkpoint":
+                out[gname] = {k: v[()] for k, v in g.items() if isinstance(v, h5py.Dataset)}
                 out[gname]["attrs"] = dict(g.attrs)
     return out
