@@ -140,7 +140,7 @@ def test_resume_after_ctrl_c(tmp_path):
     cfg, _ = load_run_config(PLATE, ["run.output_interval=3e-6"])
     whole = run_case(cfg, tmp_path / "whole", figures=False)
     cut = run_case(cfg, tmp_path / "cut", figures=False,
-                   progress_factory=lambda total: InterruptAfter(71))
+                   progress_factory=lambda total: InterruptAfter(71), progress_every=1)
     assert cut.status == "interrupted"
     assert checkpoint_step(cut.files["hdf5"]) == 71
     resumed = run_case(cfg, tmp_path / "cut", figures=False, resume=True)
@@ -169,7 +169,7 @@ def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch
 
     monkeypatch.setattr(Simulation, "_fused_steps", hit)
     cut = run_case(cfg, tmp_path / "cut", figures=False,
-                   progress_factory=lambda total: QuietBar(0))
+                   progress_factory=lambda total: QuietBar(0), progress_every=1)
     monkeypatch.setattr(Simulation, "_fused_steps", fused)
     assert cut.status == "interrupted" and calls == [1] * 50
     assert checkpoint_step(cut.files["hdf5"]) == 50

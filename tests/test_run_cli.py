@@ -118,7 +118,8 @@ def test_ctrl_c_keeps_a_readable_run_file(tmp_path):
         bars.append(InterruptAfter(n))
         return bars[-1]
 
-    result = run_case(cfg, tmp_path / "cut", progress_factory=factory, figures=False)
+    result = run_case(cfg, tmp_path / "cut", progress_factory=factory, figures=False,
+                      progress_every=1)
     assert result.status == "interrupted" and bars[0].steps == n
     with h5py.File(tmp_path / "cut" / "run.h5", "r") as f:
         assert f.attrs["status"] == "interrupted"
@@ -136,3 +137,41 @@ def test_ctrl_c_keeps_a_readable_run_file(tmp_path):
     full = run_case(cfg, tmp_path / "full", figures=False)
     assert full.status == "complete"
     assert read_events(tmp_path / "full" / "run.h5")["particle"].size == cfg.injection.parcels
+
+
+class CountingBar:
+    """A progress bar that counts its updates."""
+
+    def __init__(self) -> None:
+        self.updates = 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        return False
+
+    def update(self, k: int) -> None:
+        self.updates += 1
+
+
+def test_a_progress_bar_changes_nothing_and_keeps_the_calls_long(tmp_path):
+    """With a progress bar the run is the quiet run: the same events in the same order (a bar
+    used to end every compiled call after one step, which reordered the events of a step and
+    made the run several times slower), with far fewer updates than steps."""
+    cfg, _ = load_run_config("cascade", ["injection.parcels=300"])
+    quiet = run_case(cfg, tmp_path / "quiet", figures=False)
+    bars = []
+
+    def factory(total):
+        bars.append(CountingBar())
+        return bars[-1]
+
+    shown = run_case(cfg, tmp_path / "shown", figures=False, progress_factory=factory)
+    a, b = read_events(quiet.files["hdf5"]), read_events(shown.files["hdf5"])
+    assert a["particle"].size > 0
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    with h5py.File(shown.files["hdf5"], "r") as f:
+        steps = int(f.attrs["steps"])
+    assert bars[0].updates * 16 < steps

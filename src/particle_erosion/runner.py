@@ -42,7 +42,7 @@ from particle_erosion.io import checkpoint as ckpt
 from particle_erosion.io import vtk
 from particle_erosion.io.hdf5 import flow_fields, read_flow_group, write_run
 from particle_erosion.io.jsonout import write_json
-from particle_erosion.simulation import Simulation
+from particle_erosion.simulation import FUSED_STEPS, Simulation
 from particle_erosion.units import MM_PER_M, SECONDS_PER_YEAR
 
 KG_TO_MG = 1e6
@@ -330,10 +330,13 @@ def _resume_point(cfg, out: Path) -> tuple[dict, dict]:
 
 def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | None = None,
              progress_factory=None, figures: bool = True, log=None,
-             resume: bool = False) -> RunOutputs:
+             resume: bool = False, progress_every: int = FUSED_STEPS) -> RunOutputs:
     """Run a case and write its outputs; Ctrl-C stops it and keeps what was computed.
 
     ``log(line)`` receives progress lines (the gas flow's computation); default: none.
+    ``progress_every``: the most steps between two updates of the progress bar (a compiled
+    call of the engine ends at each update, so the default is the length of a quiet run's
+    calls: the same steps, events in the same order, and no slower than a quiet run).
     ``resume``: go on from the checkpoint in ``out/run.h5`` of a run of the same case that
     stopped (:mod:`particle_erosion.io.checkpoint`; ``max_steps`` then counts the steps from
     there); the results are those of a run that never stopped. A frozen gas flow is reloaded
@@ -396,7 +399,11 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
             runner(max_steps=max_steps, on_output=checkpoint)
         else:
             with progress_factory(sim.estimated_steps()) as bar:
-                runner(max_steps=max_steps, progress=bar.update, on_output=checkpoint)
+                if coupled is None:
+                    runner(max_steps=max_steps, progress=bar.update, on_output=checkpoint,
+                           progress_every=progress_every)
+                else:
+                    runner(max_steps=max_steps, progress=bar.update, on_output=checkpoint)
         if not sim.finished:
             status = "stopped at max_steps"
     except KeyboardInterrupt:
