@@ -132,3 +132,64 @@ def test_default_volume_fraction_keeps_the_old_call():
 def test_bad_volume_fraction(eps):
     with pytest.raises(InputError, match="eps_f"):
         drag_rate("tenneti", 1.0, D, RHO_P, RHO_F, MU, eps)
+
+
+# -- the scalar path (one particle at a time, as the single-impact integrators call it) -------
+
+def _random_cases(law: str, n: int = 400):
+    rng = np.random.default_rng(sorted(DRAG_LAWS).index(law))
+    slip = rng.uniform(0.0, 400.0, n)  # Re_p up to ~5000 at 200 um: both regimes
+    diameter = rng.uniform(1e-6, 2e-4, n)
+    density = rng.uniform(1000.0, 8000.0, n)
+    eps = np.where(rng.random(n) < 0.3, 1.0, rng.uniform(0.3, 1.0, n))
+    return slip, diameter, density, eps
+
+
+@pytest.mark.parametrize("law", sorted(DRAG_LAWS))
+@pytest.mark.parametrize("with_eps", [False, True])
+def test_scalar_path_equals_array_path_bit_for_bit(law, with_eps):
+    slip, diameter, density, eps = _random_cases(law)
+    re = RHO_F * slip * diameter / MU
+    assert re.max() > 1000.0 and re.min() < 1000.0
+    extra = (eps,) if with_eps else ()
+    rates = drag_rate(law, slip, diameter, density, RHO_F, MU, *extra)
+    for i in range(slip.size):
+        args = (float(slip[i]), float(diameter[i]), float(density[i]), RHO_F, MU)
+        one = drag_rate(law, *args, *((float(eps[i]),) if with_eps else ()))
+        assert type(one) is float
+        assert one == rates[i], (law, i)  # the same bits, not merely close
+        # a 0-d array takes the general path: the same again
+        assert one == float(drag_rate(law, *(np.asarray(a) for a in args[:3]), RHO_F, MU,
+                                      *((np.asarray(eps[i]),) if with_eps else ())))
+
+
+def test_scalar_path_builds_no_broadcast(monkeypatch):
+    """Floats in, float out, without np.broadcast_to / np.broadcast_shapes (each cost ~25 us,
+    ~10^5 calls per validation table)."""
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("broadcast on the scalar path")
+
+    monkeypatch.setattr(np, "broadcast_to", refuse)
+    monkeypatch.setattr(np, "broadcast_shapes", refuse)
+    for law in DRAG_LAWS:
+        assert drag_rate(law, 3.0, D, RHO_P, RHO_F, MU) > 0.0
+        assert drag_rate(law, 3.0, D, RHO_P, RHO_F, MU, 0.8) > 0.0
+
+
+def test_scalar_eps_keeps_the_array_shape():
+    re = np.array([[1.0, 2.0], [3.0, 2000.0]])
+    for law, fn in DRAG_LAWS.items():
+        assert fn(re, 0.9 if law in ("wen-yu", "tenneti") else 1.0).shape == (2, 2)
+    assert DRAG_LAWS["schiller-naumann"](re, np.ones((3, 1, 1))).shape == (3, 2, 2)
+
+
+@pytest.mark.parametrize("law", ["wen-yu", "tenneti"])
+@pytest.mark.parametrize("eps", [0.0, -0.1, 1.2, float("nan"), float("inf")])
+def test_scalar_path_refuses_bad_volume_fraction(law, eps):
+    with pytest.raises(InputError, match="eps_f"):
+        drag_rate(law, 1.0, D, RHO_P, RHO_F, MU, eps)
+
+
+def test_scalar_path_names_an_unknown_law():
+    with pytest.raises(InputError, match="drag_law"):
+        drag_rate("ergun", 1.0, D, RHO_P, RHO_F, MU, 0.5)

@@ -44,6 +44,7 @@ Schiller-Naumann, as its Numba kernel does.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -116,6 +117,8 @@ def schiller_naumann_correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> 
         1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT,
         NEWTON_DRAG_COEFF * re / 24.0,
     )
+    if np.ndim(eps_f) == 0:
+        return f
     return np.broadcast_to(f, np.broadcast_shapes(re.shape, np.shape(eps_f))).copy()
 
 
@@ -169,10 +172,59 @@ def drag_rate(law: str, slip_speed, diameter, density, gas_density: float, visco
 
     Returns
     -------
-    ndarray
-        ``rate`` such that ``f_drag = m * rate * (u - v)``.
+    ndarray or float
+        ``rate`` such that ``f_drag = m * rate * (u - v)``; a float when every argument is a
+        Python float (or int), through :func:`_scalar_drag_rate`, which gives the same bits.
     """
+    if law in DRAG_LAWS and _SCALAR_TYPES.issuperset(
+            map(type, (slip_speed, diameter, density, gas_density, viscosity, eps_f))):
+        return _scalar_drag_rate(law, float(slip_speed), float(diameter), float(density),
+                                 float(gas_density), float(viscosity), float(eps_f))
     require_choice("drag_law", law, sorted(DRAG_LAWS))
     re = particle_reynolds(slip_speed, diameter, gas_density, viscosity)
     tau = stokes_relaxation_time(diameter, density, viscosity)
     return DRAG_LAWS[law](re, eps_f) / tau
+
+
+_SCALAR_TYPES = frozenset((float, int, np.float64))
+"""Argument types for which :func:`drag_rate` takes the scalar path (no arrays built)."""
+
+
+def _sn_scalar(re: float) -> float:
+    """:func:`schiller_naumann_correction` of one float, with the same operations.
+
+    The power goes through ``np.power`` as in the array path, so that a SIMD ``pow`` in NumPy
+    (which can differ from ``math.pow`` in the last bit) gives the same result on both paths.
+    """
+    if re < NEWTON_REGIME_RE:
+        return 1.0 + SCHILLER_NAUMANN_COEFF * float(np.power(re, SCHILLER_NAUMANN_EXPONENT))
+    return NEWTON_DRAG_COEFF * re / 24.0
+
+
+def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
+                      gas_density: float, viscosity: float, eps: float) -> float:
+    """:func:`drag_rate` of floats: the same arithmetic in the same order, without arrays.
+
+    One particle at a time (the single-impact integrators call this ~10^5 times per table),
+    where building 0-d arrays and broadcasting them cost 100 times the arithmetic.
+    """
+    if not (math.isfinite(eps) and 0.0 < eps <= 1.0) and law in ("wen-yu", "tenneti"):
+        _volume_fraction(eps)  # raises the InputError naming eps_f
+    re = gas_density * slip * diameter / viscosity
+    tau = density * (diameter * diameter) / (18.0 * viscosity)
+    if law == "stokes":
+        f = 1.0
+    elif law == "schiller-naumann":
+        f = _sn_scalar(re)
+    elif law == "wen-yu":
+        f = float(np.power(eps, WEN_YU_EXPONENT)) * _sn_scalar(eps * re)
+    else:  # tenneti
+        phi = 1.0 - eps
+        re_eps = eps * re
+        eps3 = float(np.power(eps, 3))
+        f_phi = TENNETI_A * phi / eps3 + TENNETI_B * float(np.cbrt(phi)) / float(np.power(eps, 4))
+        f_phi_re = float(np.power(phi, 3)) * re_eps * (TENNETI_C + TENNETI_D
+                                                        * float(np.power(phi, 3))
+                                                        / (eps * eps))
+        f = eps * (_sn_scalar(re_eps) / eps3 + f_phi + f_phi_re)
+    return f / tau
