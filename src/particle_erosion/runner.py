@@ -175,6 +175,11 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     ``log(line)`` receives progress lines (the gas flow's computation); default: none.
     """
     t0 = time.perf_counter()
+    if log is not None and cfg.run.backend == "numba":
+        from particle_erosion.kernel_cache import compile_notice
+
+        if notice := compile_notice():
+            log(notice)  # before a compile of a minute or more, so that it does not look hung
     sim = Simulation(cfg, base_dir)
     out.mkdir(parents=True, exist_ok=True)
     status = "complete"

@@ -1,0 +1,59 @@
+"""Whether the engine's compiled kernels are in Numba's on-disk cache.
+
+The kernels of :mod:`particle_erosion.kernels_numba` are compiled on their first call and kept
+on disk (``cache=True``): in ``__pycache__`` beside the module, or under ``NUMBA_CACHE_DIR``
+where that is set. A cold cache (a fresh install, a new Numba or Python, an edited module, a
+new processor) means a compile of about a minute before the first step; :func:`compile_notice`
+says so beforehand. The test is Numba's own: an index entry for the function's current source
+stamp, bytecode and processor, with its data file present, is what Numba loads instead of
+compiling.
+"""
+
+from __future__ import annotations
+
+import os
+
+ENGINE_COMPILE_S = 95.0
+"""Seconds the first run spends compiling the engine's kernels with a cold cache: the CPU time
+of a cold ``particle-erosion run cascade`` (fresh ``NUMBA_CACHE_DIR``) minus a warm one's,
+109.6 - 14.5 s, measured by ``benchmarks/quickstart.py`` on the development machine (2-core
+AMD EPYC, znver3; shared, so its wall times were three times longer), see
+``benchmarks/README.md``. The compile runs on one core: on an idle machine wall = CPU time."""
+
+ENGINE_ENTRY_POINTS = ("run_workspace", "run_steps", "advance_workspace", "advance")
+"""The kernels that Python calls (the others are compiled as their callees): the fused steps
+(``run_steps``) and the per-step path (``advance``), each with its workspace."""
+
+
+def is_cached(dispatcher) -> bool:
+    """True if Numba would load ``dispatcher`` (an ``njit(cache=True)`` function) from its
+    on-disk cache rather than compile it.
+
+    True when the cache index (for this Numba version and the source file's current stamp)
+    holds an entry whose key, recomputed for this processor and the function's bytecode, is
+    unchanged, and whose data file exists. False for a function without ``cache=True``.
+    """
+    from numba.core.caching import FunctionCache
+
+    cache = getattr(dispatcher, "_cache", None)
+    if not isinstance(cache, FunctionCache):
+        return False
+    index = cache._cache_file._load_index()  # {} if absent, from another Numba, or stale
+    codegen = dispatcher.targetctx.codegen()
+    return any(cache._index_key(key[0], codegen) == key
+               and os.path.exists(cache._cache_file._data_path(name))
+               for key, name in index.items())
+
+
+def kernels_need_compiling(names: tuple[str, ...] = ENGINE_ENTRY_POINTS) -> bool:
+    """True if any of the engine's entry kernels ``names`` is not in Numba's cache."""
+    from particle_erosion import kernels_numba
+
+    return not all(is_cached(getattr(kernels_numba, n)) for n in names)
+
+
+def compile_notice() -> str | None:
+    """The line to print before a run that will compile the kernels; None if they are cached."""
+    if not kernels_need_compiling():
+        return None
+    return f"compiling the engine's kernels, once: about {ENGINE_COMPILE_S:.0f} s"
