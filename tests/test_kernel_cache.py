@@ -84,6 +84,16 @@ def test_an_engine_kernel_is_cached_once_compiled():
     assert kernel_cache.kernels_need_compiling(("run_workspace",)) is False
 
 
+def test_no_notice_where_numba_internals_differ(monkeypatch):
+    def changed(_dispatcher):
+        raise AttributeError("'FunctionCache' object has no attribute '_cache_file'")
+
+    monkeypatch.setattr(kernel_cache, "is_cached", changed)
+    with pytest.raises(AttributeError):
+        kernel_cache.kernels_need_compiling()
+    assert kernel_cache.compile_notice() is None
+
+
 class _Stop(Exception):
     """Raised in place of building the simulation: the test only wants what came before."""
 

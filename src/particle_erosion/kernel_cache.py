@@ -53,7 +53,15 @@ def kernels_need_compiling(names: tuple[str, ...] = ENGINE_ENTRY_POINTS) -> bool
 
 
 def compile_notice() -> str | None:
-    """The line to print before a run that will compile the kernels; None if they are cached."""
-    if not kernels_need_compiling():
+    """The line to print before a run that will compile the kernels; None if they are cached.
+
+    None too where Numba's cache internals that :func:`is_cached` reads are not as expected (a
+    Numba that changed them, an unreadable cache folder): the notice is advice, not worth a
+    failed run.
+    """
+    try:
+        if not kernels_need_compiling():
+            return None
+    except (AttributeError, TypeError, OSError):
         return None
     return f"compiling the engine's kernels, once: about {ENGINE_COMPILE_S:.0f} s"
