@@ -344,6 +344,11 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     """
     t0 = time.perf_counter()
     snap, saved_flow = _resume_point(cfg, out) if resume else (None, {})
+    if log is not None and cfg.run.backend == "numba":
+        from particle_erosion.kernel_cache import compile_notice
+
+        if notice := compile_notice():
+            log(notice)  # before a compile of a minute or more, so that it does not look hung
     sim = Simulation(cfg, base_dir)
     out.mkdir(parents=True, exist_ok=True)
     status = "complete"
