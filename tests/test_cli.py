@@ -111,7 +111,8 @@ def test_console_script_help_and_exit_status():
 
 
 def test_correlation_range_is_reported(capsys):
-    """A normal speed beyond Grant & Tabakoff's range (R_T < 0) is refused in one line."""
-    assert main(["impact", "--speed", "500", "--angle", "90"]) == 2
+    """An oblique impact beyond Grant & Tabakoff's range (R_T < 0) is refused in one line (a
+    normal one has no tangential term and is not: tests/test_concave_issue_defects.py)."""
+    assert main(["impact", "--speed", "500", "--angle", "45"]) == 2
     err = capsys.readouterr().err
     assert "normal impact speed" in err and "190.5" in err and len(err.strip().splitlines()) == 1

@@ -144,10 +144,12 @@ def test_work_model_scales_with_simulated_work():
     assert eps_t / ref_t == pytest.approx(ev.work_tangential / ref.work_tangential, rel=1e-12)
 
 
-def test_work_model_normal_component_undefined_at_e1():
-    """A target e_N = 1 does no normal work, so C_n is undefined: the normal term is NaN."""
+def test_work_model_normal_component_at_e1_is_the_closure_limit():
+    """A target e_N = 1 does no normal work and C_n W_n is 0/0: the model takes the closure's
+    limit, G&T's normal term K3 (V sin b)^4 m, finite (work_model's docstring)."""
     model = ContactModel(restitution=ConstantRestitution(1.0, 0.5))
     ev = simulate_impact(ImpactSetup(model=model, gas=vacuum())).event
     eps_n, eps_t = work_erosion_components(ev)
-    assert math.isnan(eps_n)
+    v_n_ft = -ev.v_in_n * FT_PER_M
+    assert eps_n == pytest.approx(6e-15 * ev.mass * v_n_ft**4, rel=1e-12)
     assert np.isfinite(eps_t) and eps_t > 0

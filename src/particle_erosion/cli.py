@@ -9,6 +9,7 @@ option, the value and what is allowed, and exits with status 2.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -16,7 +17,11 @@ from pathlib import Path
 import click
 
 from particle_erosion import __version__, startup_guard  # the guard first: Ctrl-C on loading
-from particle_erosion.config import MAX_OVERLAP_FRACTION
+from particle_erosion.config import (
+    MAX_OVERLAP_FRACTION,
+    check_steps_per_contact,
+    steps_per_contact_warning,
+)
 from particle_erosion.contact.integrators import INTEGRATORS
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.erosion.grant_tabakoff import EROSION_FORMS
@@ -121,10 +126,15 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
     if max_overlap is not None and collision_time is not None:
         raise click.UsageError("--max-overlap and --collision-time exclude each other; "
                                "give one")
-    if integrator in ("paper", "verlet") and steps_per_contact < 1.0:
-        raise click.BadParameter(
-            f"{steps_per_contact!r} is not allowed; must be >= 1 for the {integrator} "
-            "integrator", param_hint="'--steps-per-contact'")
+    try:
+        check_steps_per_contact("--steps-per-contact", integrator, steps_per_contact)
+    except InputError as err:
+        raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
+                                 param_hint="'--steps-per-contact'") from None
+    e_n_target = float(restitution.targets(math.radians(angle))[0])
+    warning = steps_per_contact_warning(integrator, steps_per_contact, e_n_target)
+    if warning:
+        click.echo(f"{PROG} impact: warning: --steps-per-contact: {warning}", err=True)
     model = ContactModel(
         closure=closure,
         restitution=restitution,

@@ -113,18 +113,29 @@ class ParticlesConfig(Strict):
 
 
 # -- injection -----------------------------------------------------------------------------------
+InjectorOrientation = Literal["across", "vertical", "horizontal", "perpendicular"]
+"""How the injector line is laid (:func:`injector_direction`)."""
+
+
 class InjectionConfig(Strict):
     """Particles injected along a line segment of ``width`` centred on ``position``, across
-    the inlet side, with ``velocity``. ``mass_flow_rate`` (kg/s) sets how many real particles
-    per second enter; ``parcels`` computational particles are injected at ``parcel_rate`` per
-    second (default: the real rate), each standing for ``weight`` real particles."""
+    the inlet side (``orientation``), with ``velocity``. ``mass_flow_rate`` (kg/s) sets how many
+    real particles per second enter; ``parcels`` computational particles are injected at
+    ``parcel_rate`` per second (default: the real rate), each standing for ``weight`` real
+    particles."""
 
     mass_flow_rate: Positive = Field(5e-6, json_schema_extra={"unit": "kg/s"})
     """Mass of real particles entering per second (per ``erosion.span`` of depth)."""
     position: Vec2 = Field(json_schema_extra={"unit": "m"})
     """Centre ``[x, y]`` of the injector line; the line must lie inside the domain."""
     width: Positive = Field(json_schema_extra={"unit": "m"})
-    """Length of the injector line, across the injection velocity's dominant axis."""
+    """Length of the injector line (laid as ``orientation`` says)."""
+    orientation: InjectorOrientation = "across"
+    """Direction of the injector line. ``across`` (default): across the inlet the velocity
+    enters by, whatever its angle: vertical (along ``y``) when ``|vx| >= |vy|`` (an inlet on
+    the left or right), horizontal (along ``x``) otherwise (top or bottom). ``vertical`` and
+    ``horizontal`` name it; ``perpendicular`` lays it perpendicular to the velocity (it then
+    leaves an inlet side for an oblique velocity)."""
     velocity: Vec2 = Field(json_schema_extra={"unit": "m/s"})
     """Velocity ``[vx, vy]`` of the injected particles."""
     parcels: Annotated[int, Field(gt=0)] = Field(2000, json_schema_extra={"unit": "1"})
@@ -400,6 +411,108 @@ def _restitution_text(value: str, info: ValidationInfo) -> str | RestitutionTabl
 
 
 
+PAPER_MIN_STEPS_PER_CONTACT = 3.0
+"""Fewest sub-steps per collision time (1) the ``paper`` integrator is allowed: below it its
+rebound is faster than the impact for every target from 0.1 to 1 (flat plate, 10 um quartz at
+76.2 m/s, 5-90 deg, MP and CD: ``e_N`` up to 16.4 at 1 step, 3.06 at 2.5 for a target of 0.1;
+``particle-erosion impact --integrator paper --steps-per-contact N --restitution E``)."""
+
+PAPER_GAIN_COEFF = 2.6
+"""The ``paper`` integrator's first-order energy gain (1): its ``e_N`` exceeds the target by
+about ``e (PAPER_GAIN_COEFF / N)`` (at a target of 1: 1.277, 1.131, 1.086, 1.025 at N = 10,
+20, 30, 100, on the flat plate as for :data:`PAPER_MIN_STEPS_PER_CONTACT`)."""
+
+PAPER_GAIN_OFFSET = 3.0
+"""Steps per contact (1) added to ``PAPER_GAIN_COEFF e / (1 - e)`` for the ``paper``
+integrator's warning limit, :func:`energy_gain_limit`: with it the limit lies above every
+``N`` at which a target ``e`` was measured to gain energy (0.3: 3.2; 0.5: 5; 0.7: 6; 0.8: 10;
+0.9: 20; 0.95: 40; Grant & Tabakoff's targets, at most 0.851: 15)."""
+
+VERLET_MIN_STEPS_PER_CONTACT = 2.5
+"""Fewest sub-steps per collision time (1) the ``verlet`` integrator is allowed: Verlet is
+unstable for a spring of half-period ``t_col`` below ``pi / 2`` steps per contact
+(``omega dt < 2``), and below 2.5 targets from 0.7 up rebound faster than they hit (flat
+plate as for :data:`PAPER_MIN_STEPS_PER_CONTACT`: ``e_N`` up to 1.70 at 1.7, 1.17 at 2.0 and
+1.02 at 2.2 for a target of 0.95)."""
+
+VERLET_ACCURATE_STEPS_PER_CONTACT = 10.0
+"""Steps per contact (1) below which ``verlet`` is warned about: on vertices (a zigzag wall of
+45-degree teeth 40 um apart, 50 um quartz at 76.2 m/s, targets 0.9) its largest rebound speed
+exceeds the ``exact`` integrator's by 20 % at 3 steps, 10 % at 5, 1 % at 10 and 0.4 % at 30,
+and at a target of 1 on the flat plate it gains 3.4 % at 3, 0.4 % at 5, 0.02 % at 10."""
+
+
+def min_steps_per_contact(integrator: str) -> float:
+    """Fewest sub-steps per collision time allowed for ``integrator`` (1 for ``exact``, which
+    any positive value suits)."""
+    return {"paper": PAPER_MIN_STEPS_PER_CONTACT,
+            "verlet": VERLET_MIN_STEPS_PER_CONTACT}.get(integrator, 0.0)
+
+
+def energy_gain_limit(integrator: str, e_n_max: float) -> float:
+    """Steps per contact below which ``integrator`` may rebound faster than a target of
+    ``e_n_max`` asks (``inf`` for ``paper`` at 1: it always gains; 0 for ``exact``)."""
+    if integrator == "paper":
+        if e_n_max >= 1.0:
+            return math.inf
+        return PAPER_GAIN_OFFSET + PAPER_GAIN_COEFF * e_n_max / (1.0 - e_n_max)
+    if integrator == "verlet":
+        return VERLET_ACCURATE_STEPS_PER_CONTACT
+    return 0.0
+
+
+def check_steps_per_contact(field: str, integrator: str, steps: float) -> None:
+    """Refuse (:class:`InputError` naming ``field``) fewer steps per contact than
+    :func:`min_steps_per_contact` for ``paper`` and ``verlet``."""
+    low = min_steps_per_contact(integrator)
+    if integrator in ("paper", "verlet") and not steps >= low:
+        raise InputError(field, steps, f"must be >= {low:g} for the {integrator} integrator "
+                         "(below it the rebound is faster than the impact, measured on the "
+                         "flat plate; the exact integrator takes any value)")
+
+
+def steps_per_contact_warning(integrator: str, steps: float, e_n_max: float) -> str | None:
+    """A warning where ``integrator`` at ``steps`` per contact may gain energy for targets up
+    to ``e_n_max`` (:func:`energy_gain_limit`), else None."""
+    limit = energy_gain_limit(integrator, e_n_max)
+    if not steps < limit:
+        return None
+    if integrator == "paper":
+        need = ("no steps_per_contact suffices at a target of 1" if math.isinf(limit)
+                else f"it needs >= {limit:.3g} for targets e_N up to {e_n_max:.3g}")
+        return (f"the paper integrator at steps_per_contact = {steps:g} may rebound faster "
+                f"than the target asks (first order: e_N ~ e (1 + {PAPER_GAIN_COEFF:g} / N)); "
+                f"{need}; the exact integrator has no such error")
+    return (f"the verlet integrator at steps_per_contact = {steps:g} < {limit:g} may gain "
+            "energy on vertices (up to 20 % of the rebound speed at 3, 10 % at 5, measured "
+            "on a zigzag wall)")
+
+
+RESTITUTION_SCAN_ANGLES = 181
+"""Impact angles (1) at which :func:`largest_normal_target` evaluates a model (every 0.5
+deg)."""
+
+
+def largest_normal_target(restitution) -> float:
+    """Largest normal restitution target of a restitution model (or its description) over
+    impact angles 0 to 90 degrees."""
+    from particle_erosion.restitution import parse_restitution
+
+    beta = [0.5 * math.pi * k / (RESTITUTION_SCAN_ANGLES - 1)
+            for k in range(RESTITUTION_SCAN_ANGLES)]
+    e_n, _ = parse_restitution(restitution, "contact.restitution").targets(beta)
+    return max(float(e) for e in e_n)
+
+
+def contact_warnings(contact: ContactConfig) -> list[str]:
+    """Warnings about the case's contact integration (a run's summary shows them)."""
+    if contact.integrator == "exact":
+        return []
+    text = steps_per_contact_warning(contact.integrator, contact.steps_per_contact,
+                                     largest_normal_target(contact.restitution))
+    return [f"contact.steps_per_contact: {text}"] if text else []
+
+
 class ContactConfig(Strict):
     """The wall-contact model: closure, restitution targets, collision time, integrator."""
 
@@ -442,6 +555,16 @@ class ContactConfig(Strict):
         if isinstance(value, str):
             return _restitution_text(value, info)
         return value
+
+    @model_validator(mode="after")
+    def _integrator_steps(self) -> ContactConfig:
+        try:
+            check_steps_per_contact("contact.steps_per_contact", self.integrator,
+                                    self.steps_per_contact)
+        except InputError as err:
+            raise ValueError(f"{_message(err)} (contact.integrator = "
+                             f"{self.integrator!r})") from None
+        return self
 
 
 class TargetTable(Strict):
@@ -695,13 +818,28 @@ INSIDE_TOL_REL = 1e-12
 still count as on it (round-off of ``position +- width / 2``; dimensionless)."""
 
 
-def injector_ends(inj: InjectionConfig) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The two ends (m) of the injector line: ``position -+ width / 2`` along the direction
-    :func:`particle_erosion.injection.plan_injection` lays it, ``(-v_y, v_x) / |v|`` (along
-    ``y`` for a zero velocity)."""
+def injector_direction(inj: InjectionConfig) -> tuple[float, float]:
+    """Unit vector along the injector line, as ``inj.orientation`` says: ``(0, 1)`` vertical,
+    ``(1, 0)`` horizontal, ``across`` the one of them across the velocity's dominant axis
+    (vertical when ``|vx| >= |vy|``, so for a zero velocity too), ``perpendicular``
+    ``(-v_y, v_x) / |v|`` (``(0, 1)`` for a zero velocity)."""
     vx, vy = inj.velocity
+    kind = inj.orientation
+    if kind == "across":
+        kind = "vertical" if abs(vx) >= abs(vy) else "horizontal"
+    if kind == "vertical":
+        return 0.0, 1.0
+    if kind == "horizontal":
+        return 1.0, 0.0
     speed = math.hypot(vx, vy)
-    ax, ay = (-vy / speed, vx / speed) if speed > 0.0 else (0.0, 1.0)
+    return (-vy / speed, vx / speed) if speed > 0.0 else (0.0, 1.0)
+
+
+def injector_ends(inj: InjectionConfig) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The two ends (m) of the injector line: ``position -+ width / 2`` along
+    :func:`injector_direction`, the direction :func:`particle_erosion.injection.plan_injection`
+    lays it."""
+    ax, ay = injector_direction(inj)
     h = 0.5 * inj.width
     px, py = inj.position
     return (px - h * ax, py - h * ay), (px + h * ax, py + h * ay)
@@ -717,13 +855,15 @@ def check_injector_inside(inj: InjectionConfig, dom: DomainConfig) -> None:
                 ("x", ex, x0, "xmin", ex < x0 - tol), ("x", ex, x1, "xmax", ex > x1 + tol),
                 ("y", ey, y0, "ymin", ey < y0 - tol), ("y", ey, y1, "ymax", ey > y1 + tol)):
             if outside:
+                ax, ay = injector_direction(inj)
                 raise ValueError(
                     f"injection.position/width: the injector line from position "
-                    f"{list(inj.position)} with width {inj.width:g} m, laid perpendicular to "
-                    f"velocity {list(inj.velocity)}, has its {which} end at "
+                    f"{list(inj.position)} with width {inj.width:g} m, laid along "
+                    f"({ax:.6g}, {ay:.6g}) (orientation {inj.orientation!r}, velocity "
+                    f"{list(inj.velocity)}), has its {which} end at "
                     f"({ex:.6g}, {ey:.6g}), {coord} = {value:.6g} beyond the domain's {name} "
                     f"= {bound:g}; both ends must lie in x = {list(dom.x)}, y = {list(dom.y)} "
-                    "(the boundary included)")
+                    "(the boundary included; injection.orientation sets the line's direction)")
 
 
 def _set_nested(data: dict, dotted: str, raw: str) -> None:

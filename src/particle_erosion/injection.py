@@ -1,7 +1,10 @@
 """Injection of particles: mass flow rate, injector line, velocity, size distribution, seed.
 
-The injector is a line segment of ``width`` centred on ``position``, perpendicular to the
-injection velocity's dominant axis (vertical for an inlet on the left or right side).
+The injector is a line segment of ``width`` centred on ``position``, laid across the inlet
+(:func:`~particle_erosion.config.injector_direction`): by default perpendicular to the injection
+velocity's dominant axis, so vertical for an inlet on the left or right side whatever the
+velocity's angle (an oblique velocity does not tilt it out of the domain), or as
+``injection.orientation`` names it.
 ``mass_flow_rate`` (kg/s) is turned into real particles per second with the mean particle mass
 of the size distribution; ``parcels`` computational particles enter at ``parcel_rate`` per
 second, uniformly in time, each standing for ``weight`` real particles (the usual parcel
@@ -23,6 +26,7 @@ from particle_erosion.config import (
     InjectionConfig,
     LogNormalDiameter,
     ParticlesConfig,
+    injector_direction,
 )
 from particle_erosion.errors import require_fits_in_memory
 
@@ -138,8 +142,7 @@ def plan_injection(inj: InjectionConfig, parts: ParticlesConfig, seed: int) -> I
     weight = real_rate / rate
     times = np.arange(n) / rate
     vel = np.asarray(inj.velocity, dtype=float)
-    speed = float(np.hypot(*vel))
-    along = np.array([-vel[1], vel[0]]) / speed if speed > 0 else np.array([0.0, 1.0])
+    along = np.array(injector_direction(inj), dtype=float)
     offsets = (rng.random(n) - 0.5) * inj.width
     pos = np.asarray(inj.position, dtype=float)[None, :] + offsets[:, None] * along[None, :]
     diam = sample_diameters(parts.diameter, n, rng)

@@ -20,9 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from particle_erosion import __version__
+from particle_erosion.config import contact_warnings
 from particle_erosion.erosion.catalogue import HEADLINE_ORDER, headline_model
 from particle_erosion.erosion.evaluate import applicability, evaluate_models
-from particle_erosion.erosion.maps import element_erosion, exposure_time
+from particle_erosion.erosion.maps import element_erosion, exposure_time, finite_sums
 from particle_erosion.erosion.materials import erosion_materials
 from particle_erosion.gas.coupled_run import (
     CoupledRun,
@@ -72,7 +73,8 @@ def exposure_of(sim: Simulation) -> float:
 def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
     """Per-element erosion of the run so far, of the headline model (:func:`headline_of`),
     with its rates at the case's mass flow rate, and every applicable model's eroded mass
-    (``erosion_kg_<model>``) evaluated on the same impacts."""
+    (``erosion_kg_<model>``) evaluated on the same impacts, with the number of impacts it has
+    no finite value for and leaves out (``impacts_left_out_<model>``)."""
     w = sim.walls.primary
     ev = sim.events.columns()
     per_event = evaluate_models(ev, *erosion_materials(sim.cfg.erosion))
@@ -82,8 +84,9 @@ def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
                           erosion=per_event[headline_of(sim)[0]])
     el = np.asarray(ev["element"], dtype=np.int64)
     for name, eps in per_event.items():
-        out[f"erosion_kg_{name}"] = np.bincount(el, weights=np.nan_to_num(eps),
-                                                minlength=w.n_segments)
+        kg, left_out = finite_sums(el, eps, w.n_segments)
+        out[f"erosion_kg_{name}"] = kg
+        out[f"impacts_left_out_{name}"] = left_out
     return out
 
 
@@ -192,7 +195,9 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
     models = {}
     for name in (k.removeprefix("erosion_kg_") for k in el if k.startswith("erosion_kg_")):
         kg = el[f"erosion_kg_{name}"]
+        left_out = el.get(f"impacts_left_out_{name}")
         models[name] = {"erosion_kg": float(kg.sum()),
+                        "impacts_left_out": 0 if left_out is None else int(left_out.sum()),
                         "erosion_kg_per_kg_particles": float(kg.sum()) / per_kg,
                         **_rates(kg, area, exposure, density)}
     groups = _wall_groups(sim)
@@ -211,9 +216,14 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
         warnings.append("the particle ledger does not balance: injected != active + exited + "
                         "deposited + error")
     if sim.state.out_of_range:
-        warnings.append(f"{sim.state.out_of_range} impact(s) with a normal speed above "
-                        "190.5 m/s, beyond Grant & Tabakoff's correlation: their erosion is NaN "
-                        "and left out of the totals")
+        warnings.append(f"{sim.state.out_of_range} oblique impact(s) with a normal speed above "
+                        "190.5 m/s, beyond Grant & Tabakoff's R_T = 1 - 0.0016 V_n >= 0: the "
+                        "work and Grant & Tabakoff models keep their normal term K3 V_n^4 and "
+                        "leave the tangential one out")
+    for name, row in models.items():
+        if row["impacts_left_out"]:
+            warnings.append(f"{row['impacts_left_out']} impact(s) with no finite {name} "
+                            "erosion (outside the model's inputs): left out of its totals")
     errors = []
     if sim.state.errors:
         ids = ", ".join(str(i) for i, _ in sim.state.errors[:10])
@@ -222,6 +232,7 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
                       f"{sim.state.errors[0][1]}")
     if not exposure > 0.0:
         warnings.append("no particle injected yet: no exposure time, so no rates")
+    warnings += contact_warnings(cfg.contact)
     weights = np.asarray(sim.events.columns()["weight"], dtype=float)
     return {
         "case": cfg.name, "status": status, "package_version": __version__,

@@ -45,11 +45,7 @@ from particle_erosion.contact.propagator import (
     tangential_propagate,
 )
 from particle_erosion.domain import SIDES, Domain
-from particle_erosion.erosion.grant_tabakoff import MAX_NORMAL_SPEED
-from particle_erosion.erosion.work_model import (
-    normal_correlation_factor,
-    tangential_correlation_factor,
-)
+from particle_erosion.erosion.work_model import work_erosion_columns
 from particle_erosion.events import EventTable
 from particle_erosion.gas.carrier import Gas
 from particle_erosion.gas.drag import drag_rate
@@ -172,7 +168,8 @@ class RunState:
     errors: list[tuple[int, str]] = field(default_factory=list)
     exits: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SIDES, 0))
     out_of_range: int = 0
-    """Impacts beyond Grant & Tabakoff's range (normal speed > 190.5 m/s): erosion NaN."""
+    """Oblique impacts beyond Grant & Tabakoff's range (normal speed > 190.5 m/s): their
+    tangential erosion is left out (the normal term kept)."""
     particle_steps: int = 0
     """Sum over steps of the particles in the domain (the throughput measure)."""
 
@@ -1232,7 +1229,7 @@ class Simulation:
         p = self.p
         n = idx.size
         speed, beta, e_n, e_t, eps = self._derive_events(v_in, v_out, n_in, work_n, work_t,
-                                                         e_n_target, e_t_target)
+                                                         e_n_target, e_t_target, p.mass[idx])
         self.events.append(
             particle=idx, element=element, wall=wall, t_onset=t_onset, t_end=t_end,
             x_onset=x_in[:, 0], y_onset=x_in[:, 1],
@@ -1254,11 +1251,12 @@ class Simulation:
         else:  # (np.add.at takes about 50 ns an event)
             p.impacts += np.bincount(idx, minlength=p.n)
 
-    def _derive_events(self, v_in, v_out, n_in, work_n, work_t, e_n_target, e_t_target):
+    def _derive_events(self, v_in, v_out, n_in, work_n, work_t, e_n_target, e_t_target, mass):
         """The derived columns of some events (:meth:`_record_events`): impact speed, angle,
         recovered restitution against the onset normal, and the parcel's eroded mass of the
-        work model (NaN where the normal speed is outside the correlations' range, which is
-        counted in ``state.out_of_range``)."""
+        work model (:func:`~particle_erosion.erosion.work_model.work_erosion_columns`: finite;
+        the oblique impacts above 190.5 m/s of normal speed, whose tangential term is left out,
+        are counted in ``state.out_of_range``)."""
         # by components (a column each: the (n, 2) products and sums cost more than the rest)
         vix, viy, vox, voy = v_in[:, 0], v_in[:, 1], v_out[:, 0], v_out[:, 1]
         nx, ny = n_in[:, 0], n_in[:, 1]
@@ -1269,21 +1267,17 @@ class Simulation:
         tangential = vt_mag > NORMAL_IMPACT_TOLERANCE * speed
         v0n = -vn_in
         beta = np.arctan2(v0n, np.where(tangential, vt_mag, 0.0))
-        in_range = v0n <= MAX_NORMAL_SPEED
-        if not np.all(in_range):
-            self.state.out_of_range += int(np.count_nonzero(~in_range))
         with np.errstate(invalid="ignore", divide="ignore"):
             e_n = (vox * nx + voy * ny) / v0n
             den = np.where(tangential, vt_mag, 1.0)
             thx, thy = vtx / den, vty / den
             e_t = np.where(tangential, (vox * thx + voy * thy) / vt_mag, np.nan)
-            s_ok = np.where(in_range, speed, 0.0)
-            c_n = normal_correlation_factor(v0n, e_n_target)
-            c_t = tangential_correlation_factor(s_ok, beta, e_t_target, self.cfg.erosion.form)
-            eps = (np.where(np.isfinite(c_n), c_n * work_n, np.nan)
-                   + np.where(tangential, c_t * work_t, 0.0))
-            eps = np.where(in_range, eps, np.nan)
-        return speed, beta, e_n, e_t, eps * self.plan.weight
+        eps_n, eps_t, left_out = work_erosion_columns(
+            v0n, speed, beta, tangential, work_n, work_t, e_n_target, e_t_target, mass,
+            self.cfg.erosion.form)
+        if np.any(left_out):
+            self.state.out_of_range += int(np.count_nonzero(left_out))
+        return speed, beta, e_n, e_t, (eps_n + eps_t) * self.plan.weight
 
     # -- the Numba fast path ---------------------------------------------------------------------
     def _numba_setup(self) -> None:

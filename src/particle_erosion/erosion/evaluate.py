@@ -20,10 +20,18 @@ aluminium, Grant & Tabakoff's pair):
 ``bitter``                Bitter (1963) deformation plus cutting wear
 
 :func:`applicability` says which models have constants for a pair; the others are left out of
-:func:`evaluate_models`'s result (never given invented constants). Impacts beyond Grant &
-Tabakoff's range (normal speed above 190.5 m/s) give NaN for their two models; events no model
-accepts (a non-finite value, an angle outside [0, pi/2], a mass or diameter <= 0) give NaN for
-the standard models.
+:func:`evaluate_models`'s result (never given invented constants).
+
+What is not finite, and how it is counted. Grant & Tabakoff's two models give every impact a
+finite erosion: beyond their range (normal speed above 190.5 m/s, ``R_T < 0``) the normal term
+``K3 V_n^4`` is kept and the tangential one left out
+(:func:`~particle_erosion.erosion.grant_tabakoff.grant_tabakoff_erosion_split`); those oblique
+impacts are the ones :func:`tangential_left_out` flags (the run counts them in its summary's
+warnings). The work model is finite too (:mod:`~particle_erosion.erosion.work_model`). Events no
+model accepts (a non-finite value, an angle outside [0, pi/2], a mass or diameter <= 0) give NaN
+for the standard models; a table of per-element totals leaves NaN out and counts it
+(:func:`~particle_erosion.erosion.maps.element_erosion`'s ``left_out``, the run's
+``left_out_<model>`` and summary warnings), never silently.
 """
 
 from __future__ import annotations
@@ -34,7 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from particle_erosion.erosion import archard, bitter, dnv, ecrc, finnie, oka
-from particle_erosion.erosion.grant_tabakoff import MAX_NORMAL_SPEED, grant_tabakoff_erosion
+from particle_erosion.erosion.grant_tabakoff import grant_tabakoff_erosion_split
+from particle_erosion.erosion.grant_tabakoff import tangential_left_out as gt_tangential_left_out
 from particle_erosion.erosion.materials import (
     ALUMINIUM_2024_T3,
     QUARTZ_SAND,
@@ -177,6 +186,14 @@ def _standard(name: str, speed: np.ndarray, beta: np.ndarray, m: np.ndarray, d: 
     raise KeyError(name)
 
 
+def tangential_left_out(events: dict) -> np.ndarray:
+    """The events whose tangential erosion Grant & Tabakoff's range leaves out (oblique, normal
+    speed above 190.5 m/s): the work model and both Grant & Tabakoff models keep only their
+    normal term there."""
+    return gt_tangential_left_out(np.asarray(events["speed"], dtype=float),
+                        np.asarray(events["angle"], dtype=float))
+
+
 def evaluate_models(events: dict, target: TargetMaterial = DEFAULT_TARGET,
                     particle: ParticleMaterial = DEFAULT_PARTICLE,
                     models: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
@@ -206,7 +223,6 @@ def evaluate_models(events: dict, target: TargetMaterial = DEFAULT_TARGET,
     w = np.asarray(events["weight"], dtype=float)
     m = np.asarray(events["mass"], dtype=float)
     d = np.asarray(events["diameter"], dtype=float)
-    gt_ok = speed * np.sin(beta) <= MAX_NORMAL_SPEED
     valid = valid_impacts(speed, beta, m, d)
     out: dict[str, np.ndarray] = {}
     for name in names:
@@ -215,9 +231,9 @@ def evaluate_models(events: dict, target: TargetMaterial = DEFAULT_TARGET,
             val = np.asarray(events["erosion"], dtype=float)
         elif name.startswith("grant-tabakoff"):
             form = "original" if name.endswith("original") else "paper"
-            if np.any(gt_ok):
-                val[gt_ok] = w[gt_ok] * grant_tabakoff_erosion(m[gt_ok], speed[gt_ok],
-                                                               beta[gt_ok], form)
+            if np.any(valid):
+                val[valid] = w[valid] * grant_tabakoff_erosion_split(
+                    m[valid], speed[valid], beta[valid], form)[0]
         elif name == "archard":
             if "work_tangential" in events:
                 wt = np.asarray(events["work_tangential"], dtype=float)

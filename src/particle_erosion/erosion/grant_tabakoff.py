@@ -14,6 +14,16 @@ Two forms of the angle function ``f`` are in use (``shared/PAPER_NOTES.md``):
 
 Inside, speeds are m/s and masses kg; the constants below are the published ones in mg of
 target per kg of particles, converted once here.
+
+Range. ``R_T`` is a restitution ratio only for ``V sin(beta) <= 625 ft/s`` (190.5 m/s,
+:data:`MAX_NORMAL_SPEED`); beyond, the fit gives ``R_T < 0``. Only the tangential term holds
+``R_T``: the normal term ``K3 (V sin beta)^4`` is valid at any normal speed, and a normal impact
+(``beta = pi/2``) has no tangential term, so it has an erosion at any speed. The strict
+functions (:func:`tangential_restitution_ratio`, :func:`grant_tabakoff_erosion`) refuse an
+oblique impact beyond the range (:class:`~particle_erosion.errors.InputError`); a run's table of
+many impacts uses :func:`grant_tabakoff_erosion_split`, which keeps the normal term, leaves the
+tangential one out (0) and flags those impacts, so that no impact's erosion is NaN and none is
+lost without being counted.
 """
 
 from __future__ import annotations
@@ -75,7 +85,8 @@ def angle_function(beta: ArrayLike, form: str = "paper") -> np.ndarray:
 MAX_NORMAL_SPEED = 1.0 / (RT_COEFF_S_PER_FT * FEET_PER_METRE)
 """Largest normal impact speed (m/s) for which ``R_T >= 0``: 625 ft/s = 190.5 m/s. Above it
 the fit of Eq. (45) leaves its meaning (a restitution ratio in [0, 1]) and, past twice that,
-gives negative erosion; the correlation refuses such impacts rather than clamping."""
+gives a negative tangential term; the tangential term is refused (or, for a run's table, left
+out and flagged) rather than clamped. The normal term holds beyond it."""
 
 
 RT_ROUNDOFF = 1e-12
@@ -108,12 +119,48 @@ def normal_erosion_per_mass(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
     return K3 * (v_ft * np.sin(beta)) ** 4
 
 
+NORMAL_IMPACT_ANGLE = np.pi / 2.0
+"""Impact angle of a normal impact (rad): no tangential velocity, no tangential term."""
+
+
 def tangential_erosion_per_mass(speed: ArrayLike, beta: ArrayLike,
                                 form: str = "paper") -> np.ndarray:
-    """``K1 f(beta) V^2 cos^2(beta) (1 - R_T^2)``: erosion of the tangential component, kg/kg."""
-    v_ft = np.asarray(speed, dtype=float) * FEET_PER_METRE
-    rt = tangential_restitution_ratio(speed, beta)
-    return K1 * angle_function(beta, form) * (v_ft * np.cos(beta)) ** 2 * (1.0 - rt**2)
+    """``K1 f(beta) V^2 cos^2(beta) (1 - R_T^2)``: erosion of the tangential component, kg/kg;
+    0 for a normal impact (``beta >= pi/2``, where ``cos`` is round-off), at any speed."""
+    b = np.asarray(beta, dtype=float)
+    oblique = b < NORMAL_IMPACT_ANGLE
+    s = np.where(oblique, np.asarray(speed, dtype=float), 0.0)
+    v_ft = s * FEET_PER_METRE
+    rt = tangential_restitution_ratio(s, b)
+    return np.where(oblique, K1 * angle_function(b, form) * (v_ft * np.cos(b)) ** 2
+                    * (1.0 - rt**2), 0.0)
+
+
+def tangential_left_out(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
+    """True for the oblique impacts beyond the correlation's range (normal speed above
+    :data:`MAX_NORMAL_SPEED`, ``R_T < 0``), whose tangential term has no value."""
+    b = np.asarray(beta, dtype=float)
+    return (b < NORMAL_IMPACT_ANGLE) & (np.asarray(speed, dtype=float) * np.sin(b)
+                                        > MAX_NORMAL_SPEED)
+
+
+def grant_tabakoff_erosion_split(mass: ArrayLike, speed: ArrayLike, beta: ArrayLike,
+                                 form: str = "paper") -> tuple[np.ndarray, np.ndarray]:
+    """Eroded mass (kg) of many impacts, each finite: the normal term at any speed, the
+    tangential one where it is in range (:func:`tangential_left_out`: left out, 0).
+
+    Returns
+    -------
+    erosion : ndarray
+        kg per particle of ``mass``.
+    left_out : ndarray of bool
+        The impacts whose tangential term was left out.
+    """
+    left_out = tangential_left_out(speed, beta)
+    s = np.where(left_out, 0.0, np.asarray(speed, dtype=float))
+    eps = (tangential_erosion_per_mass(s, beta, form)
+           + normal_erosion_per_mass(speed, beta))
+    return np.asarray(mass, dtype=float) * eps, left_out
 
 
 def erosion_per_mass(speed: ArrayLike, beta: ArrayLike, form: str = "paper") -> np.ndarray:

@@ -9,6 +9,10 @@ stands for an exposure of ``injected mass / mass flow rate`` seconds; the rates 
 element's eroded mass and depth over that time. Everything in SI (kg, m, rad, m/s, kg/m^2/s);
 ``recession_rate_mm_per_year`` is the one named conversion; callers convert the rest at the
 edges (mg, um, deg).
+
+No erosion is lost silently: an event whose eroded mass is not finite (NaN: a model that has no
+value for it, see :mod:`particle_erosion.erosion.evaluate`) adds nothing to its element's mass
+and is counted in that element's ``impacts_left_out``, which a run's summary reports.
 """
 
 from __future__ import annotations
@@ -24,6 +28,17 @@ def exposure_time(injected_mass: float, mass_flow_rate: float | None) -> float:
     if mass_flow_rate is None or not mass_flow_rate > 0.0 or not injected_mass > 0.0:
         return float("nan")
     return float(injected_mass) / float(mass_flow_rate)
+
+
+def finite_sums(element: np.ndarray, erosion: np.ndarray, n_elements: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per element: the sum of the finite ``erosion`` values (kg) of its events, and how many
+    of its events were left out of it for a non-finite value."""
+    el = np.asarray(element, dtype=np.int64)
+    ero = np.asarray(erosion, dtype=float)
+    bad = ~np.isfinite(ero)
+    mass = np.bincount(el, weights=np.where(bad, 0.0, ero), minlength=n_elements)
+    return mass, np.bincount(el[bad], minlength=n_elements)
 
 
 def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_density: float,
@@ -53,15 +68,15 @@ def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_de
     Returns
     -------
     dict
-        ``erosion_kg``, ``depth_m``, ``impacts``, ``impacts_real``, ``mean_angle_rad``,
+        ``erosion_kg``, ``impacts_left_out`` (events of non-finite erosion, not in
+        ``erosion_kg``), ``depth_m``, ``impacts``, ``impacts_real``, ``mean_angle_rad``,
         ``mean_speed_m_s``, ``erosion_per_kg_particles`` (kg/kg), ``erosion_rate_kg_per_m2_s``,
         ``recession_rate_m_s`` and ``recession_rate_mm_per_year``, one value per element.
     """
     el = np.asarray(events["element"], dtype=np.int64)
     w = np.asarray(events["weight"], dtype=float)
-    ero = np.nan_to_num(np.asarray(events["erosion"] if erosion is None else erosion,
-                                   dtype=float))
-    mass = np.bincount(el, weights=ero, minlength=n_elements)
+    ero = np.asarray(events["erosion"] if erosion is None else erosion, dtype=float)
+    mass, left_out = finite_sums(el, ero, n_elements)
     impacts = np.bincount(el, minlength=n_elements)
     real = np.bincount(el, weights=w, minlength=n_elements)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -73,6 +88,7 @@ def element_erosion(events: dict, n_elements: int, length: np.ndarray, target_de
     recession = rate / target_density
     return {
         "erosion_kg": mass,
+        "impacts_left_out": left_out,
         "depth_m": mass / (target_density * area),
         "impacts": impacts,
         "impacts_real": real,
