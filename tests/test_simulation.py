@@ -657,14 +657,20 @@ def test_rosin_rammler_spread_at_most_3_needs_a_minimum():
 
 
 @both_backends
-def test_fast_normal_impact_erosion_is_nan_and_reported():
-    """Beyond Grant & Tabakoff's range the run goes on: erosion NaN, counted in the state."""
+def test_fast_normal_impact_keeps_its_normal_erosion():
+    """Beyond Grant & Tabakoff's R_T range a normal impact loses nothing: its erosion is the
+    normal term (work model's closure), finite, and nothing is counted as left out."""
+    from particle_erosion.erosion.grant_tabakoff import K3
+    from particle_erosion.units import FEET_PER_METRE
+
     cfg = make_case(LONG_PLATE, (0.0, 0.5e-3), (0.0, -1e4))
     sim = Simulation(cfg)
     sim.run(max_steps=1000)
     ev = sim.events.columns()
-    assert len(sim.events) == 1 and math.isnan(ev["erosion"][0])
-    assert sim.state.out_of_range == 1
+    assert len(sim.events) == 1 and np.isfinite(ev["erosion"][0])
+    expected = ev["weight"][0] * ev["mass"][0] * K3 * (-ev["vy_in"][0] * FEET_PER_METRE) ** 4
+    assert ev["erosion"][0] == pytest.approx(expected, rel=1e-6)
+    assert sim.state.out_of_range == 0
 
 
 @both_backends

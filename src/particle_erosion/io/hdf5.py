@@ -60,6 +60,25 @@ WALL_UNITS = {"a": "m", "b": "m", "normal": DIMENSIONLESS, "length": "m",
 PARTICLE_UNITS = {"x": "m", "v": "m/s", "diameter": "m", "mass": "kg", "status": DIMENSIONLESS,
                   "t_inject": "s", "impacts": DIMENSIONLESS, "exit_side": DIMENSIONLESS}
 
+EVENT_DESCRIPTIONS = {
+    "e_n": ("normal restitution against the onset normal (nx, ny): (v_out . n) / (-v_in . n); "
+            "on a vertex or a curved wall the normal turns during the contact, so it can be < 0 "
+            "or > 1 there (docs/events.md); |v_out| / |v_in| (from vx_in, vy_in, vx_out, vy_out) "
+            "is the rebound's speed ratio, at most 1 for targets <= 1"),
+    "e_t": ("tangential restitution against the onset normal: (v_out . t) / |v_in,t| with t "
+            "the unit tangential part of v_in (perpendicular to (nx, ny)); NaN at a normal "
+            "impact; > 1 or < 0 possible where the normal turns during the contact "
+            "(docs/events.md)"),
+}
+"""``description`` of the event datasets that need more than their column's meaning (the
+restitution columns, defined against the normal at the contact's onset)."""
+
+EVENT_DEFINITIONS = {
+    "e_n": "(vx_out*nx + vy_out*ny) / -(vx_in*nx + vy_in*ny)",
+    "e_t": "(v_out . t) / |v_in - (v_in . n) n|, t = (v_in - (v_in . n) n) / |...|, n = (nx, ny)",
+}
+"""``definition`` attribute of the restitution event datasets: the formula, in the columns."""
+
 LEDGER_UNITS = {"time": "s", "injected": DIMENSIONLESS, "active": DIMENSIONLESS,
                 "exited": DIMENSIONLESS, "deposited": DIMENSIONLESS, "error": DIMENSIONLESS}
 
@@ -143,7 +162,10 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
         cols = sim.events.columns()
         for name, _dtype, unit, meaning in EVENT_COLUMNS:
             d = set_units(g.create_dataset(name, data=cols[name]), unit)
-            d.attrs["description"] = meaning
+            d.attrs["description"] = EVENT_DESCRIPTIONS.get(name, meaning)
+            if name in EVENT_DEFINITIONS:
+                d.attrs["definition"] = EVENT_DEFINITIONS[name]
+                d.attrs["normal"] = "onset"
         g = f.create_group("particles")
         for name in ("x", "v", "diameter", "mass", "status", "t_inject", "impacts",
                      "exit_side"):
