@@ -536,7 +536,10 @@ class ContactConfig(Strict):
     """Sub-steps per collision time ``t_col``: of ``paper`` and ``verlet``; of ``exact`` on a
     vertex (whose normal turns) and under a moving gas or gravity; ``exact`` pieces on a face
     otherwise last as long as the face stays the contact feature
-    (:mod:`particle_erosion.contact.face_pieces`)."""
+    (:mod:`particle_erosion.contact.face_pieces`). At least 3 for ``paper`` and 2.5 for
+    ``verlet`` (below, their rebound is faster than the impact); a run's summary warns where
+    they may still gain energy (``paper`` below ``3 + 2.6 e / (1 - e)`` for targets up to
+    ``e``, ``verlet`` below 10)."""
     lead_steps: Annotated[float, Field(ge=0)] = Field(16.0, json_schema_extra={"unit": "1"})
     """How far an ``exact`` contact may run past the end of the step it is in, in steps of
     that step's length: the contact is resolved to its end (at most this far ahead) instead of
