@@ -432,7 +432,7 @@ VERLET_MIN_STEPS_PER_CONTACT = 2.5
 """Fewest sub-steps per collision time (1) the ``verlet`` integrator is allowed: Verlet is
 unstable for a spring of half-period ``t_col`` below ``pi / 2`` steps per contact
 (``omega dt < 2``), and below 2.5 targets from 0.7 up rebound faster than they hit (flat
-plate as for :data:`PAPER_MIN_STEPS_PER_CONTACT`: ``e_N`` up to 1.70 at 1.7, 1.17 at 2.0 and
+plate as for :data:`PAPER_MIN_STEPS_PER_CONTACT`: ``e_N`` up to 1.60 at 1.7, 1.17 at 2.0 and
 1.02 at 2.2 for a target of 0.95)."""
 
 VERLET_ACCURATE_STEPS_PER_CONTACT = 10.0
