@@ -426,7 +426,7 @@ PAPER_GAIN_OFFSET = 3.0
 """Steps per contact (1) added to ``PAPER_GAIN_COEFF e / (1 - e)`` for the ``paper``
 integrator's warning limit, :func:`energy_gain_limit`: with it the limit lies above every
 ``N`` at which a target ``e`` was measured to gain energy (0.3: 3.2; 0.5: 5; 0.7: 6; 0.8: 10;
-0.9: 20; 0.95: 40; Grant & Tabakoff's targets, at most 0.851: 15)."""
+0.9: 20; 0.95: 40; Grant & Tabakoff's targets at 5-90 deg, at most 0.851: 15)."""
 
 VERLET_MIN_STEPS_PER_CONTACT = 2.5
 """Fewest sub-steps per collision time (1) the ``verlet`` integrator is allowed: Verlet is
