@@ -4,6 +4,7 @@ resumed is refused in one line."""
 
 from __future__ import annotations
 
+import math
 import signal
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.runner import run_case
 from particle_erosion.simulation import Simulation
+from tests.test_run_cli import InterruptAfter
 
 CASES = Path(__file__).parent / "cases"
 PLATE = str(CASES / "plate.toml")
@@ -115,25 +117,6 @@ def test_resume_after_a_crash_at_the_kth_checkpoint(tmp_path, monkeypatch):
         assert f["ledger/time"].size > 4  # the output ledgers and the last
 
 
-class InterruptAfter:
-    """A progress bar whose ``update`` raises KeyboardInterrupt at the ``n``-th step."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.steps = 0
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> bool:
-        return False
-
-    def update(self, k: int) -> None:
-        self.steps += k
-        if self.steps >= self.n:
-            raise KeyboardInterrupt
-
-
 def test_resume_after_ctrl_c(tmp_path):
     """Ctrl-C at step 71 (with output times; a contact's lead runs across that step's end):
     resumed, the same file as the whole run."""
@@ -145,11 +128,6 @@ def test_resume_after_ctrl_c(tmp_path):
     assert checkpoint_step(cut.files["hdf5"]) == 71
     resumed = run_case(cfg, tmp_path / "cut", figures=False, resume=True)
     assert_same_run(whole.files["hdf5"], resumed.files["hdf5"])
-
-
-class QuietBar(InterruptAfter):
-    def update(self, k: int) -> None:
-        self.steps += k
 
 
 def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch):
@@ -169,7 +147,7 @@ def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch
 
     monkeypatch.setattr(Simulation, "_fused_steps", hit)
     cut = run_case(cfg, tmp_path / "cut", figures=False,
-                   progress_factory=lambda total: QuietBar(0), progress_every=1)
+                   progress_factory=lambda total: InterruptAfter(math.inf), progress_every=1)
     monkeypatch.setattr(Simulation, "_fused_steps", fused)
     assert cut.status == "interrupted" and calls == [1] * 50
     assert checkpoint_step(cut.files["hdf5"]) == 50

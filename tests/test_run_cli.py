@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import h5py
@@ -85,11 +86,13 @@ def test_run_cascade_writes_outputs(capsys, tmp_path):
 
 
 class InterruptAfter:
-    """A progress bar whose ``update`` raises KeyboardInterrupt at the ``n``-th step."""
+    """A progress bar whose ``update`` raises KeyboardInterrupt at the ``n``-th step (never
+    for ``n = inf``); it counts the steps and the updates it got."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: float) -> None:
         self.n = n
         self.steps = 0
+        self.updates = 0
 
     def __enter__(self):
         return self
@@ -99,6 +102,7 @@ class InterruptAfter:
 
     def update(self, k: int) -> None:
         self.steps += k
+        self.updates += 1
         if self.steps >= self.n:
             raise KeyboardInterrupt
 
@@ -139,22 +143,6 @@ def test_ctrl_c_keeps_a_readable_run_file(tmp_path):
     assert read_events(tmp_path / "full" / "run.h5")["particle"].size == cfg.injection.parcels
 
 
-class CountingBar:
-    """A progress bar that counts its updates."""
-
-    def __init__(self) -> None:
-        self.updates = 0
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> bool:
-        return False
-
-    def update(self, k: int) -> None:
-        self.updates += 1
-
-
 def test_a_progress_bar_changes_nothing_and_keeps_the_calls_long(tmp_path):
     """With a progress bar the run is the quiet run: the same events in the same order (a bar
     used to end every compiled call after one step, which reordered the events of a step and
@@ -164,7 +152,7 @@ def test_a_progress_bar_changes_nothing_and_keeps_the_calls_long(tmp_path):
     bars = []
 
     def factory(total):
-        bars.append(CountingBar())
+        bars.append(InterruptAfter(math.inf))
         return bars[-1]
 
     shown = run_case(cfg, tmp_path / "shown", figures=False, progress_factory=factory)
