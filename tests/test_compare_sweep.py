@@ -35,16 +35,7 @@ from particle_erosion.units import (
     depth_rate_mm_per_year,
     erosion_rate_mm_per_year,
 )
-
-
-def one_line_error(capsys, argv: list[str]) -> str:
-    rc = main(argv)
-    captured = capsys.readouterr()
-    assert rc == 2, captured
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in captured.err, captured.err
-    return lines[0]
-
+from tests.test_run_cli import one_line_error
 
 # --- units --------------------------------------------------------------------------------------
 

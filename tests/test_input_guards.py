@@ -24,22 +24,11 @@ from particle_erosion.config import load_run_config
 from particle_erosion.errors import InputError
 from particle_erosion.injection import BYTES_PER_PARCEL, check_parcel_memory, plan_injection
 from particle_erosion.sweep import MAX_RANGE_VALUES, parse_range
+from tests.test_run_cli import one_line_error
 
 CASES = Path(__file__).parent / "cases"
 PLATE = str(CASES / "plate.toml")
 QUIET = ["--quiet", "--no-figures"]
-
-
-def one_line_error(capsys, argv: list[str], status: int = 2) -> str:
-    """Run the CLI expecting ``status`` and exactly one line on stderr; return it."""
-    rc = main(argv)
-    captured = capsys.readouterr()
-    assert rc == status, captured
-    assert "Traceback" not in captured.err
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("particle-erosion")
-    return lines[0]
 
 
 def run_plate(capsys, tmp_path, *sets: str, status: int = 2) -> str:

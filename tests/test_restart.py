@@ -17,7 +17,7 @@ from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.runner import run_case
 from particle_erosion.simulation import Simulation
-from tests.test_run_cli import InterruptAfter
+from tests.test_run_cli import InterruptAfter, one_line_error
 
 CASES = Path(__file__).parent / "cases"
 PLATE = str(CASES / "plate.toml")
@@ -182,16 +182,6 @@ def test_frozen_flow_run_resumes_in_the_saved_flow(stress, tmp_path):
     spin = [ln for ln in whole.summary.splitlines() if ln.startswith("gas spin-up")]
     assert spin and spin == [ln for ln in resumed.summary.splitlines()
                              if ln.startswith("gas spin-up")]
-
-
-def one_line_error(capsys, argv: list[str]) -> str:
-    rc = main(argv)
-    captured = capsys.readouterr()
-    assert rc == 2, captured
-    assert "Traceback" not in captured.err
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    return lines[0]
 
 
 def test_resume_is_refused_in_one_line(tmp_path, capsys):

@@ -17,11 +17,12 @@ CASES = Path(__file__).parent / "cases"
 PLATE = str(CASES / "plate.toml")
 
 
-def one_line_error(capsys, argv: list[str]) -> str:
-    """Run the CLI expecting exit status 2 and exactly one line on stderr; return it."""
+def one_line_error(capsys, argv: list[str], status: int = 2) -> str:
+    """Run the CLI expecting ``status`` (2: a user's mistake) and exactly one line on stderr,
+    with no traceback; return the line."""
     rc = main(argv)
     captured = capsys.readouterr()
-    assert rc == 2, captured
+    assert rc == status, captured
     assert "Traceback" not in captured.err
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
