@@ -17,7 +17,11 @@ from particle_erosion.contact.tangential import (
     damping_parameter_newton,
     tangential_restitution,
 )
-from particle_erosion.erosion.grant_tabakoff import EROSION_FORMS, grant_tabakoff_erosion
+from particle_erosion.erosion.grant_tabakoff import (
+    EROSION_FORMS,
+    NORMAL_IMPACT_ANGLE,
+    grant_tabakoff_erosion,
+)
 from particle_erosion.errors import InputError
 from particle_erosion.gas.carrier import vacuum
 from particle_erosion.impact import ImpactSetup, simulate_impact
@@ -133,16 +137,20 @@ RT_VALID_NORMAL_SPEED = 1.0 / (0.0016 * 3.28084)
 @SETTINGS
 @given(v=speeds, angle=angles, form=st.sampled_from(EROSION_FORMS))
 @example(v=1000.0, angle=45.0, form="paper")
+@example(v=1000.0, angle=90.0, form="paper")
 def test_grant_tabakoff_erosion_nonnegative(v, angle, form):
-    """Grant & Tabakoff erosion is >= 0 wherever R_T is in [0, 1], and refused beyond."""
+    """Grant & Tabakoff erosion is >= 0 wherever R_T is in [0, 1] and for a normal impact at
+    any speed (its tangential term is 0, the normal term K3 V_n^4 holds); an oblique impact
+    beyond the range is refused."""
     b = math.radians(angle)
+    oblique = b < NORMAL_IMPACT_ANGLE
     try:
         eroded = float(grant_tabakoff_erosion(Particle(10e-6).mass, v, b, form))
     except InputError as err:
-        assert v * math.sin(b) > RT_VALID_NORMAL_SPEED
+        assert oblique and v * math.sin(b) > RT_VALID_NORMAL_SPEED
         assert "normal impact speed" in str(err)
         return
-    assert v * math.sin(b) <= RT_VALID_NORMAL_SPEED
+    assert not oblique or v * math.sin(b) <= RT_VALID_NORMAL_SPEED
     assert eroded >= 0.0
 
 
