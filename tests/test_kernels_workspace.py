@@ -12,6 +12,7 @@ pytest.importorskip("numba")
 from particle_erosion import kernels_numba as kn  # noqa: E402
 from particle_erosion import simulation as sm  # noqa: E402
 from particle_erosion.config import load_run_config  # noqa: E402
+from particle_erosion.engine.layout import EVENT_FIELDS, EVENT_ROW  # noqa: E402
 from particle_erosion.simulation import Simulation  # noqa: E402
 
 EXPM = (sm.EXPM_TAYLOR_DEGREE, sm.EXPM_SCALED_NORM, sm.EXPM_MAX_SQUARINGS)
@@ -114,11 +115,8 @@ def test_event_blocks_are_recorded_whole_kept_or_copied(blocks, size, rows, kept
     sim.run()
     ref = {k: v.copy() for k, v in sim.events.columns().items()}
     assert len(ref["t_end"]) >= rows
-    names = ("particle", "element", "wall", "t_onset", "t_end", "x_onset", "y_onset", "vx_in",
-             "vy_in", "vx_out", "vy_out", "nx", "ny", "work_normal", "work_tangential",
-             "max_overlap", "steps", "e_n_target", "e_t_target")
-    assert len(names) == kn.EVENT_FIELDS
-    buf = np.full((blocks, kn.EVENT_FIELDS, size), np.nan)
+    names = EVENT_ROW
+    buf = np.full((blocks, EVENT_FIELDS, size), np.nan)
     flat = np.vstack([ref[k][:rows].astype(float) for k in names])
     for r in range(rows):
         buf[r // size, :, r % size] = flat[:, r]

@@ -27,11 +27,116 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from particle_erosion.contact.model import HOLD_FACTOR
+from particle_erosion.engine.layout import (
+    BUD,
+    CF_DRAG_RATE,
+    CF_E_N,
+    CF_E_T,
+    CF_ETA_N,
+    CF_ETA_T,
+    CF_FACE,
+    CF_K_N,
+    CF_K_T,
+    CF_MAX_OVERLAP,
+    CF_OMEGA_N,
+    CF_OVERLAP,
+    CF_PSI_N,
+    CF_PSI_T,
+    CF_T_COL,
+    CF_T_ONSET,
+    CF_WORK_N,
+    CF_WORK_T,
+    CON,
+    DT_D_MIN,
+    DT_DIAMETER_FRACTION,
+    DT_DRAG,
+    DT_DRAG_TIME_FRACTION,
+    DT_END_TIME,
+    DT_GAS_MAX_SPEED,
+    DT_MU,
+    DT_RHO_F,
+    DT_RHO_P,
+    DT_VACUUM,
+    EV_E_N_TARGET,
+    EV_E_T_TARGET,
+    EV_ELEMENT,
+    EV_MAX_OVERLAP,
+    EV_NX,
+    EV_NY,
+    EV_PARTICLE,
+    EV_STEPS,
+    EV_T_END,
+    EV_T_ONSET,
+    EV_VX_IN,
+    EV_VX_OUT,
+    EV_VY_IN,
+    EV_VY_OUT,
+    EV_WALL,
+    EV_WORK_NORMAL,
+    EV_WORK_TANGENTIAL,
+    EV_X_ONSET,
+    EV_Y_ONSET,
+    EVENT_FIELDS,
+    FAR,
+    GRID_DX,
+    GRID_DY,
+    GRID_NX,
+    GRID_NY,
+    GRID_PERIODIC_X,
+    GRID_PERIODIC_Y,
+    GRID_X0,
+    GRID_X1,
+    GRID_Y0,
+    GRID_Y1,
+    HOT_ROWS,
+    K0,
+    K1,
+    KNOWN_FACE,
+    KNOWN_FIELDS,
+    KNOWN_FRAC,
+    KNOWN_NX,
+    KNOWN_NY,
+    KNOWN_SEGMENT,
+    LRE,
+    OVX,
+    OVY,
+    OX,
+    OY,
+    PX,
+    PY,
+    RULE_BISECTIONS,
+    RULE_COS_SAME,
+    RULE_EXPM_DEGREE,
+    RULE_EXPM_NORM,
+    RULE_EXPM_SQUARINGS,
+    RULE_ONSET_FLOOR,
+    RULE_TOUCH_TOLERANCE,
+    RUN_BLOCK,
+    RUN_CHECK_EVERY,
+    RUN_INJECTION_SPEED,
+    RUN_LEAD_STEPS,
+    RUN_NEXT_OUTPUT,
+    RUN_STALL_SPEED,
+    SLOT_ROW_FLOATS,
+    ST_ACTIVE,
+    ST_DT,
+    ST_ERRORS,
+    ST_EVENTS,
+    ST_MOVING,
+    ST_NEXT_PARCEL,
+    ST_PARTICLE_STEPS,
+    ST_STEP,
+    ST_TIME,
+    TRAVEL,
+    UX,
+    UY,
+    VX,
+    VY,
+    H,
+)
 from particle_erosion.geometry.walls import WallSet
 
-EVENT_FIELDS = 19
-"""Floats per recorded event: particle, element, wall, t_onset, t_end, x_in (2), v_in (2),
-v_out (2), n_in (2), work_n, work_t, max_overlap, steps, e_n target, e_t target."""
+__all__ = ["EVENT_FIELDS", "HOT_ROWS", "KNOWN_FIELDS"]  # (from engine.layout, re-exported)
 
 EVENT_BLOCK = 8192
 """Events per block of the compiled path's event buffer ``ev[block, field, event]`` (each
@@ -378,7 +483,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         if bf < 0:
             lost[s] = 1
             continue
-        cf[i, s, 15] = fb[bf, 0]
+        cf[i, s, CF_OVERLAP] = fb[bf, 0]
         mx, my = fb[bf, 1], fb[bf, 2]
         sx, sy = c_stretch[i, s, 0], c_stretch[i, s, 1]
         mag = math.sqrt(sx * sx + sy * sy)
@@ -390,7 +495,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         else:
             c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
         c_normal[i, s, 0], c_normal[i, s, 1] = mx, my
-        cf[i, s, 16] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
+        cf[i, s, CF_FACE] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -768,8 +873,9 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, re
     if hold > v0n and v0n > 0.0:
         v0t = v0t * (hold / v0n)
         v0n = hold
-    (cf[i, s, 0], cf[i, s, 1], cf[i, s, 2], cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], cf[i, s, 6],
-     cf[i, s, 7], cf[i, s, 8], cf[i, s, 9]) = _onset_constants(
+    (cf[i, s, CF_E_N], cf[i, s, CF_E_T], cf[i, s, CF_T_COL], cf[i, s, CF_K_N],
+     cf[i, s, CF_ETA_N], cf[i, s, CF_K_T], cf[i, s, CF_ETA_T], cf[i, s, CF_PSI_N],
+     cf[i, s, CF_OMEGA_N], cf[i, s, CF_PSI_T]) = _onset_constants(
         mass[i], diam[i], v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         t_col_fixed, rule)
 
@@ -794,13 +900,13 @@ def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_
     c_stretch[i, s, 0] = 0.0
     c_stretch[i, s, 1] = 0.0
     c_steps[i, s] = 0
-    cf[i, s, 10] = rate
-    cf[i, s, 11] = t_now
-    cf[i, s, 12] = 0.0
-    cf[i, s, 13] = 0.0
-    cf[i, s, 14] = 0.0
-    cf[i, s, 15] = 0.0
-    cf[i, s, 16] = -1.0
+    cf[i, s, CF_DRAG_RATE] = rate
+    cf[i, s, CF_T_ONSET] = t_now
+    cf[i, s, CF_WORK_N] = 0.0
+    cf[i, s, CF_WORK_T] = 0.0
+    cf[i, s, CF_MAX_OVERLAP] = 0.0
+    cf[i, s, CF_OVERLAP] = 0.0
+    cf[i, s, CF_FACE] = -1.0
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -888,20 +994,22 @@ def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_nor
         if n_ev < ev.shape[0] * ev.shape[2]:
             e = ev[n_ev // ev.shape[2]]
             k = n_ev % ev.shape[2]
-            e[0, k] = i
-            e[1, k] = c_element[i, s]
-            e[2, k] = c_wall[i, s]
-            e[3, k] = cf[i, s, 11]
-            e[4, k] = t_now
-            e[5, k], e[6, k] = c_x_in[i, s, 0], c_x_in[i, s, 1]
-            e[7, k], e[8, k] = c_v_in[i, s, 0], c_v_in[i, s, 1]
-            e[9, k], e[10, k] = v[i, 0], v[i, 1]
-            e[11, k], e[12, k] = c_n_in[i, s, 0], c_n_in[i, s, 1]
-            e[13, k], e[14, k], e[15, k] = cf[i, s, 12], cf[i, s, 13], cf[i, s, 14]
-            e[16, k] = c_steps[i, s]
-            e[17, k], e[18, k] = cf[i, s, 0], cf[i, s, 1]
+            e[EV_PARTICLE, k] = i
+            e[EV_ELEMENT, k] = c_element[i, s]
+            e[EV_WALL, k] = c_wall[i, s]
+            e[EV_T_ONSET, k] = cf[i, s, CF_T_ONSET]
+            e[EV_T_END, k] = t_now
+            e[EV_X_ONSET, k], e[EV_Y_ONSET, k] = c_x_in[i, s, 0], c_x_in[i, s, 1]
+            e[EV_VX_IN, k], e[EV_VY_IN, k] = c_v_in[i, s, 0], c_v_in[i, s, 1]
+            e[EV_VX_OUT, k], e[EV_VY_OUT, k] = v[i, 0], v[i, 1]
+            e[EV_NX, k], e[EV_NY, k] = c_n_in[i, s, 0], c_n_in[i, s, 1]
+            e[EV_WORK_NORMAL, k] = cf[i, s, CF_WORK_N]
+            e[EV_WORK_TANGENTIAL, k] = cf[i, s, CF_WORK_T]
+            e[EV_MAX_OVERLAP, k] = cf[i, s, CF_MAX_OVERLAP]
+            e[EV_STEPS, k] = c_steps[i, s]
+            e[EV_E_N_TARGET, k], e[EV_E_T_TARGET, k] = cf[i, s, CF_E_N], cf[i, s, CF_E_T]
         n_ev += 1
-        cf[i, s, 15] = 0.0
+        cf[i, s, CF_OVERLAP] = 0.0
     if n_end == 0:
         return n_ev
     if ended[0] == 1 and ended[1] == 0 and c_slots[i] == 2:
@@ -951,16 +1059,17 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         endg[s] = 0
     if paper:  # constants and v_0 at the first sub-step with delta_n > 0
         for s in range(ns):
-            if c_steps[i, s] == 0 and cf[i, s, 15] > 0.0:
+            if c_steps[i, s] == 0 and cf[i, s, CF_OVERLAP] > 0.0:
                 _set_constants(i, s, v[i, 0], v[i, 1], c_normal[i, s, 0], c_normal[i, s, 1],
                                floor_frac if ns == 2 else 0.0, mass, diam, cf, closure,
                                rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
                 c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
                 c_n_in[i, s, 0], c_n_in[i, s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
                 c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]
-                cf[i, s, 11] = t_now
+                cf[i, s, CF_T_ONSET] = t_now
                 c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
-                cf[i, s, 12], cf[i, s, 13], cf[i, s, 14] = 0.0, 0.0, 0.0
+                cf[i, s, CF_WORK_N], cf[i, s, CF_WORK_T] = 0.0, 0.0
+                cf[i, s, CF_MAX_OVERLAP] = 0.0
     v0x, v0y = v[i, 0], v[i, 1]
     t_col = np.inf
     fcx0, fcy0, fcx1, fcy1 = 0.0, 0.0, 0.0, 0.0
@@ -972,14 +1081,15 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
             continue
         n0, n1 = nrm[s, 0], nrm[s, 1]
         t0, t1 = -n1, n0
-        y0p[s] = cf[i, s, 15]
+        y0p[s] = cf[i, s, CF_OVERLAP]
         w0p[s] = c_stretch[i, s, 0] * t0 + c_stretch[i, s, 1] * t1
         forced[s] = 1 if (not paper or y0p[s] > 0.0) else 0
         if forced[s] == 1:
-            knp[s], enp[s], ktp[s], etp[s] = cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], cf[i, s, 6]
+            knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
+            ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
         else:
             knp[s] = enp[s] = ktp[s] = etp[s] = 0.0
-        t_col = min(t_col, cf[i, s, 2])
+        t_col = min(t_col, cf[i, s, CF_T_COL])
         vn0p[s] = v0x * n0 + v0y * n1
         vt0p[s] = v0x * t0 + v0y * t1
         fn0p[s] = knp[s] * y0p[s] - enp[s] * vn0p[s]
@@ -989,7 +1099,7 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         else:
             fcx1, fcy1 = fn0p[s] * n0 + ft0p[s] * t0, fn0p[s] * n1 + ft0p[s] * t1
     h = min(h_left, t_col / steps_per_contact)
-    rr = cf[i, 0, 10]
+    rr = cf[i, 0, CF_DRAG_RATE]
     mr = mi * rr
     f0x = (fcx0 + fcx1) + mr * (ux - v0x) + mi * gvx
     f0y = (fcy0 + fcy1) + mr * (uy - v0y) + mi * gvy
@@ -1078,12 +1188,12 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
                 dwn = -0.5 * h * (fn0p[s] * vn0p[s] + fn1 * vn1)
                 dwt = -0.5 * h * (ft0p[s] * vt0p[s] + ft1 * vt1)
                 peak = y1p[s]
-            cf[i, s, 12] += dwn
-            cf[i, s, 13] += dwt
-            cf[i, s, 14] = max(cf[i, s, 14], peak)
+            cf[i, s, CF_WORK_N] += dwn
+            cf[i, s, CF_WORK_T] += dwt
+            cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], peak)
             c_steps[i, s] += 1
         c_stretch[i, s, 0], c_stretch[i, s, 1] = w1p[s] * t0, w1p[s] * t1
-        cf[i, s, 15] = y1p[s]
+        cf[i, s, CF_OVERLAP] = y1p[s]
     x[i, 0] += dxx
     x[i, 1] += dxy
     v[i, 0], v[i, 1] = v1x, v1y
@@ -1119,30 +1229,30 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             ev, ev0, max_pieces, known, lead, wsf, wsi):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
-    The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``);
-    ``cf[i, s]`` holds slot ``s``'s floats in columns: 0 e_n, 1 e_t, 2 t_col, 3 k_n, 4 eta_n,
-    5 k_t, 6 eta_t, 7 psi_n, 8 omega_n, 9 psi_t, 10 drag_rate, 11 t_onset, 12 work_n,
-    13 work_t, 14 max_overlap, 15 overlap. ``rules`` are the two-contact constants of the
-    NumPy path: cos of the continuity angle, touch tolerance, bisections, onset floor, Taylor
-    degree, scaled norm and squarings of the exponential. ``integ``: the contact integrator, 0
-    ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev``
-    from event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or
-    -1 - i if particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` =
-    (``rho_f d / mu``, ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate;
-    ``gas_uniform``: every row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
-    :data:`KNOWN_FIELDS`, as many as ``idx`` or none) is the swept test's hit
-    :func:`settle_slots` found on particle ``idx[ii]``'s flight this step (``frac < 0``:
-    none): its first flight takes it instead of testing the same chord again. ``lead`` (s):
-    how far past the step's end a contact may run (``contact.lead_steps`` times ``dt``; 0 for
-    ``paper`` and ``verlet``; not where the gas moves or gravity acts): a contact piece has
-    ``remaining + lead``, and a particle ends the step with ``remaining`` down to ``-lead``
-    (``Simulation._spend``). ``wsf``, ``wsi``: the workspace, from :func:`advance_workspace`
-    (its values on entry do not matter).
+    The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``); ``cf[i, s]``
+    holds slot ``s``'s floats in the columns ``CF_E_N`` .. ``CF_FACE`` of
+    :mod:`particle_erosion.engine.layout` (``CONTACT_FIELDS``: the onset constants, drag rate, onset
+    time, works, largest and current overlap, face). ``rules`` are the two-contact constants of the
+    NumPy path (``RULE_COS_SAME`` .. ``RULE_EXPM_SQUARINGS``). ``integ``: the contact integrator, 0
+    ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev`` from
+    event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or -1 - i if
+    particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``, ``18
+    mu / (rho_p d^2)``): the factors of the flight's drag rate; ``gas_uniform``: every row of
+    ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (columns ``KNOWN_FRAC`` ..
+    ``KNOWN_FACE``, as many as ``idx`` or none) is the swept test's hit :func:`settle_slots` found
+    on particle ``idx[ii]``'s flight this step (``frac < 0``: none): its first flight takes it
+    instead of testing the same chord again. ``lead`` (s): how far past the step's end a contact may
+    run (``contact.lead_steps`` times ``dt``; 0 for ``paper`` and ``verlet``; not where the gas
+    moves or gravity acts): a contact piece has ``remaining + lead``, and a particle ends the step
+    with ``remaining`` down to ``-lead`` (``Simulation._spend``). ``wsf``, ``wsi``: the workspace,
+    from :func:`advance_workspace` (its values on entry do not matter).
     """
-    cos_same, touch_tol = rules[0], rules[1]
-    bisections = int(rules[2])
-    floor_frac = rules[3]
-    degree, norm_max, max_sq = int(rules[4]), rules[5], int(rules[6])
+    cos_same, touch_tol = rules[RULE_COS_SAME], rules[RULE_TOUCH_TOLERANCE]
+    bisections = int(rules[RULE_BISECTIONS])
+    floor_frac = rules[RULE_ONSET_FLOOR]
+    degree = int(rules[RULE_EXPM_DEGREE])
+    norm_max = rules[RULE_EXPM_NORM]
+    max_sq = int(rules[RULE_EXPM_SQUARINGS])
     n_ev = ev0
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here
@@ -1204,7 +1314,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             if not in_contact[i]:
                 # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
                 # level differences from the NumPy reference)
-                hit_known = pieces == 1 and ii < known.shape[0] and known[ii, 0] >= 0.0
+                hit_known = (pieces == 1 and ii < known.shape[0]
+                             and known[ii, KNOWN_FRAC] >= 0.0)
                 if rho_f > 0.0:
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
                     re = math.sqrt(sx * sx + sy * sy) * drag_k[i, 0]
@@ -1240,9 +1351,9 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 ny = 0.0
                 face = -1
                 if hit_known:  # settle_slots' swept test of this chord (to round-off)
-                    frac, seg = known[ii, 0], int(known[ii, 1])
-                    nx, ny = known[ii, 2], known[ii, 3]
-                    face = int(known[ii, 4])
+                    frac, seg = known[ii, KNOWN_FRAC], int(known[ii, KNOWN_SEGMENT])
+                    nx, ny = known[ii, KNOWN_NX], known[ii, KNOWN_NY]
+                    face = int(known[ii, KNOWN_FACE])
                 elif _near_chord(x[i, 0], x[i, 1], x1, y1, travel, r, dg, dg_lower,
                                  dg_spacing):
                     query += 1
@@ -1281,7 +1392,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                            v, x, in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                            c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
                            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
-                cf[i, 0, 16] = face
+                cf[i, 0, CF_FACE] = face
                 if integ != 0:  # a second feature touched at the same moment: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]
@@ -1345,18 +1456,19 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                                c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
                                closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
                                rule, 0.0)
-                    cf[i, sn, 15] = fb[bf, 0]
+                    cf[i, sn, CF_OVERLAP] = fb[bf, 0]
                 continue
             if c_slots[i] == 1:
                 # -- one contact: the exact piece, cut short at a second touch --------------
                 nx, ny = c_normal[i, 0, 0], c_normal[i, 0, 1]
                 tx, ty = -ny, nx
-                y0 = cf[i, 0, 15]
+                y0 = cf[i, 0, CF_OVERLAP]
                 yd0 = -(v[i, 0] * nx + v[i, 1] * ny)
                 w0 = c_stretch[i, 0, 0] * tx + c_stretch[i, 0, 1] * ty
                 wd0 = v[i, 0] * tx + v[i, 1] * ty
-                rr = cf[i, 0, 10]
-                psi_n, omega_n, psi_t = cf[i, 0, 7], cf[i, 0, 8], cf[i, 0, 9]
+                rr = cf[i, 0, CF_DRAG_RATE]
+                psi_n, omega_n = cf[i, 0, CF_PSI_N], cf[i, 0, CF_OMEGA_N]
+                psi_t = cf[i, 0, CF_PSI_T]
                 psi = psi_n + 0.5 * rr
                 w2 = omega_n * omega_n + psi_n * psi_n - psi * psi
                 if w2 <= 0.0:
@@ -1366,12 +1478,12 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     break
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
-                hmax = cf[i, 0, 2] / steps_per_contact
-                if cf[i, 0, 16] >= 0.0 and not curved:  # on a face, with no forcing: the
+                hmax = cf[i, 0, CF_T_COL] / steps_per_contact
+                if cf[i, 0, CF_FACE] >= 0.0 and not curved:  # on a face, with no forcing: the
                     # time it surely stays the contact feature, plus that rule
                     # (contact.face_pieces)
-                    hmax = hmax + _face_time(x0x, x0y, int(cf[i, 0, 16]), tx, ty, w0, wd0,
-                                             at, psi_t, a, tang, length, end_vertex, v_in)
+                    hmax = hmax + _face_time(x0x, x0y, int(cf[i, 0, CF_FACE]), tx, ty, w0,
+                                             wd0, at, psi_t, a, tang, length, end_vertex, v_in)
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                     min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
@@ -1404,18 +1516,20 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                         tau, y0, yd0, w0, wd0, psi, om, at, psi_t)
                     ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                     ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
-                cf[i, 0, 14] = max(cf[i, 0, 14], peak)
-                dn = _dissipation(mi, cf[i, 0, 3], cf[i, 0, 4], rr, y0, yd0, y1, yd1)
-                dt_ = _dissipation(mi, cf[i, 0, 5], cf[i, 0, 6], rr, w0, wd0, w1, wd1)
-                cf[i, 0, 12] += 0.5 * cf[i, 0, 3] * (y1 * y1 - y0 * y0) + dn
-                cf[i, 0, 13] += 0.5 * cf[i, 0, 5] * (w1 * w1 - w0 * w0) + dt_
+                cf[i, 0, CF_MAX_OVERLAP] = max(cf[i, 0, CF_MAX_OVERLAP], peak)
+                dn = _dissipation(mi, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N], rr, y0, yd0, y1,
+                                  yd1)
+                dt_ = _dissipation(mi, cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], rr, w0, wd0, w1,
+                                   wd1)
+                cf[i, 0, CF_WORK_N] += 0.5 * cf[i, 0, CF_K_N] * (y1 * y1 - y0 * y0) + dn
+                cf[i, 0, CF_WORK_T] += 0.5 * cf[i, 0, CF_K_T] * (w1 * w1 - w0 * w0) + dt_
                 x[i, 0], x[i, 1] = ex, ey
                 v[i, 0] = -yd1 * nx + wd1 * tx
                 v[i, 1] = -yd1 * ny + wd1 * ty
                 v[i, 0] += rr * hp * ux + hp * gvx
                 v[i, 1] += rr * hp * uy + hp * gvy
                 c_stretch[i, 0, 0], c_stretch[i, 0, 1] = w1 * tx, w1 * ty
-                cf[i, 0, 15] = y1
+                cf[i, 0, CF_OVERLAP] = y1
                 c_steps[i, 0] += 1
                 remaining[i] = -lead_i if hp >= h else remaining[i] - hp
                 if trunc:  # the surface touched a second feature: slot 1 opens there
@@ -1464,12 +1578,12 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             # -- two contacts: the exact flow of the linear pair --------------------------
             for s in range(2):
                 nrm[s, 0], nrm[s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
-                y0p[s] = cf[i, s, 15]
+                y0p[s] = cf[i, s, CF_OVERLAP]
                 w0p[s] = c_stretch[i, s, 0] * -nrm[s, 1] + c_stretch[i, s, 1] * nrm[s, 0]
-                knp[s], enp[s], ktp[s], etp[s] = cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], \
-                    cf[i, s, 6]
-            rr = cf[i, 0, 10]
-            hp = min(h, min(cf[i, 0, 2], cf[i, 1, 2]) / steps_per_contact)
+                knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
+                ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
+            rr = cf[i, 0, CF_DRAG_RATE]
+            hp = min(h, min(cf[i, 0, CF_T_COL], cf[i, 1, CF_T_COL]) / steps_per_contact)
             v0x, v0y = v[i, 0], v[i, 1]
             scale = _pair_system(mi, hp, nrm, y0p, w0p, knp, enp, ktp, etp, rr, ux, uy, gvx,
                                  gvy, v0x, v0y, am, z0)
@@ -1508,7 +1622,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 y1s = 0.0 if ended[s] == 1 else y0p[s] - (d1x * n0 + d1y * n1)
                 w1s = w0p[s] + (d1x * t0 + d1y * t1)
                 y1p[s], w1p[s] = y1s, w1s
-                cf[i, s, 14] = max(cf[i, s, 14], y1s)
+                cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], y1s)
                 # largest overlap inside: where its rate changes sign, by bisection
                 if -(v0x * n0 + v0y * n1) > 0.0 and -(v1x * n0 + v1y * n1) <= 0.0:
                     lo, hi = 0.0, fr
@@ -1521,18 +1635,20 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                             hi = mid
                     _pair_state(am, z0, lo, z, w5, e5, b5, t5, degree, norm_max, max_sq)
                     y_top = y0p[s] - ((span * z[0]) * n0 + (span * z[1]) * n1)
-                    cf[i, s, 14] = max(cf[i, s, 14], y_top)
+                    cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], y_top)
                 qn = n0 * (g00 * n0 + g01 * n1) + n1 * (g10 * n0 + g11 * n1)
                 qt = t0 * (g00 * t0 + g01 * t1) + t1 * (g10 * t0 + g11 * t1)
-                cf[i, s, 12] += 0.5 * knp[s] * (y1s * y1s - y0p[s] * y0p[s]) + enp[s] * qn
-                cf[i, s, 13] += 0.5 * ktp[s] * (w1s * w1s - w0p[s] * w0p[s]) + etp[s] * qt
+                cf[i, s, CF_WORK_N] += (0.5 * knp[s] * (y1s * y1s - y0p[s] * y0p[s])
+                                        + enp[s] * qn)
+                cf[i, s, CF_WORK_T] += (0.5 * ktp[s] * (w1s * w1s - w0p[s] * w0p[s])
+                                        + etp[s] * qt)
             x[i, 0] = x0x + d1x
             x[i, 1] = x0y + d1y
             v[i, 0], v[i, 1] = v1x, v1y
             for s in range(2):
                 c_stretch[i, s, 0] = w1p[s] * -nrm[s, 1]
                 c_stretch[i, s, 1] = w1p[s] * nrm[s, 0]
-                cf[i, s, 15] = y1p[s]
+                cf[i, s, CF_OVERLAP] = y1p[s]
                 c_steps[i, s] += 1
             hs = fr * hp
             remaining[i] = -lead_i if hs >= h else remaining[i] - hs
@@ -1727,13 +1843,8 @@ def expm1_neg(x):
     return x * (x * phi2_series(x) - 1.0)
 
 
-# rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous)
-(PX, PY, VX, VY, K0, K1, UX, UY, H, BUD, CON, OX, OY, OVX, OVY, TRAVEL, FAR, LRE) = range(18)
-HOT_ROWS = 18
-"""Rows of the hot state: position, velocity, drag factors (``Re`` per slip speed, Stokes
-rate), gas velocity, time to fly this step, carried clearance, in contact (1.0), the flight's
-results (end position and velocity, travel, verdict), and ``ln Re`` carried on straight
-flights (:func:`flight_hot`)."""
+# rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous):
+# ``PX`` .. ``LRE`` and ``HOT_ROWS`` of :mod:`particle_erosion.engine.layout`
 
 HOT_BLOCK = 4096
 """Slots :func:`run_steps` takes through a step's phases together (flight, settling, the scalar
@@ -1938,8 +2049,9 @@ def _prefetch_particle(i, mass, diam, status, drag_k, in_contact, c_slots, cf, c
     _prefetch(cf, i, SLOT_ROW_BYTES - 1)
 
 
-SLOT_ROW_BYTES = 8 * 27
-"""Bytes of one contact slot in ``ParticleArrays``' float block (17 constants, 5 vectors)."""
+SLOT_ROW_BYTES = 8 * SLOT_ROW_FLOATS
+"""Bytes of one contact slot in ``ParticleArrays``' float block (17 contact columns, 5
+vectors: ``engine.layout.SLOT_ROW_FLOATS``)."""
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -1990,10 +2102,11 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
             if frac == np.inf:  # no clearance known: the grid is read next step
                 _take_flight(hot, q, -np.inf)
                 continue
-            known[n_slow, 0], known[n_slow, 1], known[n_slow, 2] = frac, seg, hnx
-            known[n_slow, 3], known[n_slow, 4] = hny, face
+            known[n_slow, KNOWN_FRAC], known[n_slow, KNOWN_SEGMENT] = frac, seg
+            known[n_slow, KNOWN_NX], known[n_slow, KNOWN_NY] = hnx, hny
+            known[n_slow, KNOWN_FACE] = face
         else:
-            known[n_slow, 0] = -1.0
+            known[n_slow, KNOWN_FRAC] = -1.0
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
         hot[BUD, q] = -np.inf
@@ -2009,10 +2122,6 @@ STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 """Why :func:`run_steps` returned: its step count done, the run finished, the next step injects
 a parcel close to a wall (done by the Python step), an output time was reached, the events of
 the call fill half the event buffer it was given."""
-
-KNOWN_FIELDS = 5
-"""Columns of a hit found by :func:`settle_slots` for ``advance`` (``known``): the fraction
-of the flight's chord, the segment, the contact normal, the face (``_swept``'s results)."""
 
 EVENTS_PER_PARTICLE = 4
 """Room kept in the event buffer, per particle taking :func:`advance` in a step, before it is
@@ -2062,11 +2171,12 @@ def _bilinear(arr, i0, i1, wx, j0, j1, wy):
 def sample_grid(px, py, gp, gu, gv, ge):
     """``GridCarrier.sample`` at one point: (u, v, eps_f), NaN outside. ``gp`` = (x0, y0,
     dx, dy, nx, ny, periodic x, periodic y, x0 + lx, y0 + ly)."""
-    x0, y0, dx, dy = gp[0], gp[1], gp[2], gp[3]
-    nx, ny = int(gp[4]), int(gp[5])
-    perx, pery = gp[6] != 0.0, gp[7] != 0.0
-    if (not (math.isfinite(px) and math.isfinite(py)) or (not perx and (px < x0 or px > gp[8]))
-            or (not pery and (py < y0 or py > gp[9]))):
+    x0, y0, dx, dy = gp[GRID_X0], gp[GRID_Y0], gp[GRID_DX], gp[GRID_DY]
+    nx, ny = int(gp[GRID_NX]), int(gp[GRID_NY])
+    perx, pery = gp[GRID_PERIODIC_X] != 0.0, gp[GRID_PERIODIC_Y] != 0.0
+    if (not (math.isfinite(px) and math.isfinite(py))
+            or (not perx and (px < x0 or px > gp[GRID_X1]))
+            or (not pery and (py < y0 or py > gp[GRID_Y1]))):
         return np.nan, np.nan, np.nan
     fi0, fi1, fwx = _axis(px, x0, dx, 0.0, nx + 1, perx, nx)
     ci0, ci1, cwx = _axis(px, x0, dx, 0.5, nx, perx, nx)
@@ -2082,21 +2192,21 @@ def _choose_dt(speed, dtp):
     """``Simulation._choose_dt``; ``dtp``: diameter fraction, smallest diameter, vacuum flag,
     largest gas speed, gas density, viscosity, drag law (0 Stokes), particle density, drag
     time fraction, end time (0: none)."""
-    d_min = dtp[1]
-    dt = dtp[0] * d_min / max(speed, 1e-30)
-    if dtp[2] == 0.0:
-        slip = max(speed, dtp[3])
-        re = dtp[4] * slip * d_min / dtp[5]
-        if dtp[6] == 0.0:
+    d_min = dtp[DT_D_MIN]
+    dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, 1e-30)
+    if dtp[DT_VACUUM] == 0.0:
+        slip = max(speed, dtp[DT_GAS_MAX_SPEED])
+        re = dtp[DT_RHO_F] * slip * d_min / dtp[DT_MU]
+        if dtp[DT_DRAG] == 0.0:
             f = 1.0
         elif re < 1000.0:
             f = 1.0 + 0.15 * re**0.687
         else:
             f = 0.44 * re / 24.0
-        rate = f * 18.0 * dtp[5] / (dtp[7] * d_min * d_min)
-        dt = min(dt, dtp[8] / rate)
-    if dtp[9] > 0.0:
-        dt = min(dt, dtp[9])
+        rate = f * 18.0 * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
+        dt = min(dt, dtp[DT_DRAG_TIME_FRACTION] / rate)
+    if dtp[DT_END_TIME] > 0.0:
+        dt = min(dt, dtp[DT_END_TIME])
     return dt
 
 
@@ -2128,28 +2238,27 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
               normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
               dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
               max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re, ws):
-    """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, uniform gas): the
+    """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, a uniform gas or a
+    ``GridCarrier``'s): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
 
-    ``st_f`` = (time, dt); ``st_i`` = (step, particle_steps, next parcel, active count, events,
-    errors, moving particles after the last step); ``active[:st_i[3]]`` the particles in the
-    domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period,
-    slots per block of a step's phases, :data:`HOT_BLOCK`; how far a contact may run past a
-    step's end, in steps, ``contact.lead_steps``: ``advance``'s ``lead``);
-    events go to ``ev`` from event ``st_i[4]`` on (blocks, :func:`_end_slots`), errors
-    (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every ``run_p[3]``-th step
-    (``DistanceGrid.inside_solid`` of the Python check) the particles near a wall whose
-    centre lies inside a closed wall (polygons ``poly_pts[poly_start[w]:poly_start[w + 1]]``)
-    are flagged. Returns (steps done, stop
-    reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
-    needed more room). With ``gas_grid`` the gas is sampled from the grid field
-    (``sample_grid``) at each particle at the start of each step (``Simulation._sample_gas``);
-    a particle outside it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the
-    velocity it goes with) carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so
-    that where a run's calls end does not change its results. ``ws``: the call's workspace,
-    from :func:`run_workspace` (kept by the caller from one call to the next; its values on
-    entry do not matter).
+    ``st_f`` (``ST_TIME``, ``ST_DT``) and ``st_i`` (``ST_STEP`` .. ``ST_MOVING``) are the run's
+    state in and out, ``run_p`` its parameters (``RUN_INJECTION_SPEED`` .. ``RUN_LEAD_STEPS``; the
+    block size is :data:`HOT_BLOCK`), ``dtp`` the time step's (:func:`_choose_dt`):
+    :mod:`particle_erosion.engine.layout` names their entries. ``active[:st_i[ST_ACTIVE]]`` are the
+    particles in the domain; events go to ``ev`` from event ``st_i[ST_EVENTS]`` on (blocks,
+    :func:`_end_slots`), errors (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every
+    ``run_p[RUN_CHECK_EVERY]``-th step (``DistanceGrid.inside_solid`` of the Python check) the
+    particles near a wall whose centre lies inside a closed wall (polygons
+    ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop reason,
+    the event buffer: ``ev``, or a larger copy holding its rows if the call's events needed more
+    room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at each
+    particle at the start of each step (``Simulation._sample_gas``); a particle outside it is
+    flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with) carries
+    :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's calls end does
+    not change its results. ``ws``: the call's workspace, from :func:`run_workspace` (kept by the
+    caller from one call to the next; its values on entry do not matter).
 
     Within the call the particles in the domain live in hot slots (the section above):
     :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
@@ -2159,19 +2268,20 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     per-step Python path to round-off (the flight's polynomials), not bit for bit.
     """
     n = plan_time.size
-    inj_speed, stall, next_out = run_p[0], run_p[1], run_p[2]
-    check_every = int(run_p[3])
-    block = max(int(run_p[4]), 1)
-    lead_steps = run_p[5] if integ == 0 else 0.0
+    inj_speed, stall = run_p[RUN_INJECTION_SPEED], run_p[RUN_STALL_SPEED]
+    next_out = run_p[RUN_NEXT_OUTPUT]
+    check_every = int(run_p[RUN_CHECK_EVERY])
+    block = max(int(run_p[RUN_BLOCK]), 1)
+    lead_steps = run_p[RUN_LEAD_STEPS] if integ == 0 else 0.0
     stall2 = stall * stall
-    end_time = dtp[9]
-    time = st_f[0]
-    step = st_i[0]
-    p_steps = st_i[1]
-    nxt = st_i[2]
-    n_act = st_i[3]
-    n_ev = st_i[4]
-    n_err = st_i[5]
+    end_time = dtp[DT_END_TIME]
+    time = st_f[ST_TIME]
+    step = st_i[ST_STEP]
+    p_steps = st_i[ST_PARTICLE_STEPS]
+    nxt = st_i[ST_NEXT_PARCEL]
+    n_act = st_i[ST_ACTIVE]
+    n_ev = st_i[ST_EVENTS]
+    n_err = st_i[ST_ERRORS]
     stop = STOP_STEPS
     done = 0
     fast_flight = rho_f == 0.0 or drag_law <= 1
@@ -2225,7 +2335,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         speed = np.hypot(fvx, fvy) if s2 >= 0.0 else 0.0
         if nxt < n:
             speed = max(speed, inj_speed)
-        dt = _choose_dt(max(max(speed, dtp[3]), stall), dtp)
+        dt = _choose_dt(max(max(speed, dtp[DT_GAS_MAX_SPEED]), stall), dtp)
         t0 = time
         t1 = t0 + dt
         i1 = np.searchsorted(plan_time, t1)
@@ -2239,7 +2349,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         if not clear:
             stop = STOP_PYTHON
             break
-        st_f[1] = dt
+        st_f[ST_DT] = dt
         lead = lead_steps * dt
         for q in range(n_hot):  # a slot whose contact ran past the last step's end (H < 0)
             hot[H, q] = dt + min(hot[H, q], 0.0)  # waits out its lead
@@ -2273,8 +2383,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
         # whose clearance covers the flight fly in one vectorised pass; where it does not, the
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
-        # the slots are taken in blocks (run_p[4], HOT_BLOCK), each through every phase before
-        # the next (its rows stay in the cache); slot order, and so every result, is the same
+        # the slots are taken in blocks (run_p[RUN_BLOCK], HOT_BLOCK), each through every phase
+        # before the next (its rows stay in the cache); slot order, and so every result, is the same
         n_dead = 0
         s2, moving = -1.0, 0
         s2_q0 = 0  # the first block holding the largest squared speed (the fastest's search)
@@ -2448,7 +2558,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         time = t1
         step += 1
         done += 1
-        st_i[6] = moving
+        st_i[ST_MOVING] = moving
         if time >= next_out:
             stop = STOP_OUTPUT
             break
@@ -2466,13 +2576,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 m += 1
     else:
         active[:n_hot] = np.sort(hid[:n_hot])
-    st_f[0] = time
-    st_i[0] = step
-    st_i[1] = p_steps
-    st_i[2] = nxt
-    st_i[3] = n_hot
-    st_i[4] = n_ev
-    st_i[5] = n_err
+    st_f[ST_TIME] = time
+    st_i[ST_STEP] = step
+    st_i[ST_PARTICLE_STEPS] = p_steps
+    st_i[ST_NEXT_PARCEL] = nxt
+    st_i[ST_ACTIVE] = n_hot
+    st_i[ST_EVENTS] = n_ev
+    st_i[ST_ERRORS] = n_err
     return done, stop, ev
 
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from particle_erosion.engine.layout import CONTACT_FIELDS
 from particle_erosion.errors import require_positive
 
 QUARTZ_DENSITY = 2650.0
@@ -91,9 +92,8 @@ class ParticleArrays:
     (concave corners only) lie apart from slot 0's.
     """
 
-    CONSTANT_FIELDS = ("e_n", "e_t", "t_col", "k_n", "eta_n", "k_t", "eta_t", "psi_n",
-                       "omega_n", "psi_t", "drag_rate", "t_onset", "work_n", "work_t",
-                       "max_overlap", "overlap", "face")
+    CONSTANT_FIELDS = CONTACT_FIELDS
+    """Columns of ``cf`` (``engine.layout``, whose ``CF_<NAME>`` index them)."""
 
     SLOT_ARRAYS = ("c_element", "c_wall", "c_normal", "c_stretch", "c_v_in", "c_n_in",
                    "c_x_in", "c_steps", "cf")

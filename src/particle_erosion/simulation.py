@@ -45,6 +45,7 @@ from particle_erosion.contact.propagator import (
     tangential_propagate,
 )
 from particle_erosion.domain import SIDES, Domain
+from particle_erosion.engine import layout as lay
 from particle_erosion.erosion.grant_tabakoff import MAX_NORMAL_SPEED
 from particle_erosion.erosion.work_model import (
     normal_correlation_factor,
@@ -1198,7 +1199,7 @@ class Simulation:
     def _record_event_rows(self, n_ev: int) -> None:
         """Record the first ``n_ev`` events of the compiled path's event buffer
         (``ev[block, field, event]``, ``kernels_numba.EVENT_BLOCK`` events a block, a row for
-        each of ``kernels_numba.EVENT_FIELDS``), a block at a time. Where they fill at least
+        each field of ``engine.layout.EVENT_ROW``), a block at a time. Where they fill at least
         1 / :data:`EVENT_HANDOVER` of it, the table keeps the buffer's rows as they are and
         the next call gets a new buffer (each event is written to memory once); else their
         rows are copied and the buffer is reused."""
@@ -1212,13 +1213,17 @@ class Simulation:
             et = ev[b, :, :min(size, n_ev - b * size)]
             if not keep:
                 et = et.copy()
-            ids.append(et[0].astype(np.int64))
+            ids.append(et[lay.EV_PARTICLE].astype(np.int64))
             self._record_events(
-                ids[-1], element=et[1].astype(np.int64),
-                wall=et[2].astype(np.int64), t_onset=et[3], t_end=et[4], x_in=et[5:7].T,
-                v_in=et[7:9].T, v_out=et[9:11].T, n_in=et[11:13].T, work_n=et[13],
-                work_t=et[14], max_overlap=et[15], steps=et[16].astype(np.int64),
-                e_n_target=et[17], e_t_target=et[18], owned=True, count=False)
+                ids[-1], element=et[lay.EV_ELEMENT].astype(np.int64),
+                wall=et[lay.EV_WALL].astype(np.int64), t_onset=et[lay.EV_T_ONSET],
+                t_end=et[lay.EV_T_END], x_in=et[lay.EV_X_ONSET:lay.EV_Y_ONSET + 1].T,
+                v_in=et[lay.EV_VX_IN:lay.EV_VY_IN + 1].T,
+                v_out=et[lay.EV_VX_OUT:lay.EV_VY_OUT + 1].T,
+                n_in=et[lay.EV_NX:lay.EV_NY + 1].T, work_n=et[lay.EV_WORK_NORMAL],
+                work_t=et[lay.EV_WORK_TANGENTIAL], max_overlap=et[lay.EV_MAX_OVERLAP],
+                steps=et[lay.EV_STEPS].astype(np.int64), e_n_target=et[lay.EV_E_N_TARGET],
+                e_t_target=et[lay.EV_E_T_TARGET], owned=True, count=False)
         self._count_impacts(np.concatenate(ids))
 
     def _record_events(self, idx, *, element, wall, t_onset, t_end, x_in, v_in, v_out, n_in,
@@ -1309,7 +1314,7 @@ class Simulation:
         self._adv_ws = self._run_ws[-2:]
         # blocks of events, a row per field in each (the rows become the event table's columns)
         rows = kn.EVENTS_PER_PARTICLE * self.p.n + 128
-        self._ev = np.zeros((-(-rows // kn.EVENT_BLOCK), kn.EVENT_FIELDS, kn.EVENT_BLOCK))
+        self._ev = np.zeros((-(-rows // kn.EVENT_BLOCK), lay.EVENT_FIELDS, kn.EVENT_BLOCK))
         n = self.p.n
         g = self.gas
         d = self.p.diameter
@@ -1335,15 +1340,27 @@ class Simulation:
                  "wall": kn.SIDE_WALL}
         self._sides = np.array([codes[getattr(d, s)] for s in SIDES], dtype=np.int64)
         r = self.cfg.run
-        self._dt_params = np.array([
-            r.diameter_fraction_per_step, float(self.plan.diameter.min()),
-            1.0 if self.gas.is_vacuum else 0.0, self.carrier.max_speed(),
-            float(self.gas.density), float(self.gas.viscosity),
-            0.0 if self.gas.drag_law == "stokes" else 1.0, float(self.plan.density),
-            r.drag_time_fraction, r.end_time if r.end_time is not None else 0.0])
-        self._rules = np.array([COS_SAME_CONTACT, TOUCH_TOLERANCE, BISECTIONS,
-                                ONSET_NORMAL_FLOOR, EXPM_TAYLOR_DEGREE, EXPM_SCALED_NORM,
-                                EXPM_MAX_SQUARINGS], dtype=float)
+        dtp = np.zeros(lay.DT_PARAMS)  # the compiled _choose_dt's inputs
+        dtp[lay.DT_DIAMETER_FRACTION] = r.diameter_fraction_per_step
+        dtp[lay.DT_D_MIN] = float(self.plan.diameter.min())
+        dtp[lay.DT_VACUUM] = 1.0 if self.gas.is_vacuum else 0.0
+        dtp[lay.DT_GAS_MAX_SPEED] = self.carrier.max_speed()
+        dtp[lay.DT_RHO_F] = float(self.gas.density)
+        dtp[lay.DT_MU] = float(self.gas.viscosity)
+        dtp[lay.DT_DRAG] = 0.0 if self.gas.drag_law == "stokes" else 1.0
+        dtp[lay.DT_RHO_P] = float(self.plan.density)
+        dtp[lay.DT_DRAG_TIME_FRACTION] = r.drag_time_fraction
+        dtp[lay.DT_END_TIME] = r.end_time if r.end_time is not None else 0.0
+        self._dt_params = dtp
+        rules = np.zeros(lay.RULES)  # the two-contact constants
+        rules[lay.RULE_COS_SAME] = COS_SAME_CONTACT
+        rules[lay.RULE_TOUCH_TOLERANCE] = TOUCH_TOLERANCE
+        rules[lay.RULE_BISECTIONS] = BISECTIONS
+        rules[lay.RULE_ONSET_FLOOR] = ONSET_NORMAL_FLOOR
+        rules[lay.RULE_EXPM_DEGREE] = EXPM_TAYLOR_DEGREE
+        rules[lay.RULE_EXPM_NORM] = EXPM_SCALED_NORM
+        rules[lay.RULE_EXPM_SQUARINGS] = EXPM_MAX_SQUARINGS
+        self._rules = rules
 
     def _advance_numba(self, idx: np.ndarray) -> None:
         if not hasattr(self, "_kn"):
@@ -1506,11 +1523,21 @@ class Simulation:
             self._sample_gas(np.arange(min(p.n, 1)))
         act = self.active_indices()
         self._act_buf[:act.size] = act
-        st_f = np.array([self.state.time, self.dt])
-        st_i = np.array([self.state.step, self.state.particle_steps, self._next_inject,
-                         act.size, 0, 0, -1], dtype=np.int64)
-        run_p = np.array([self.injection_speed, self.cfg.run.stall_speed, next_out,
-                          INSIDE_CHECK_EVERY, kn.HOT_BLOCK, self.lead_steps], dtype=float)
+        st_f = np.zeros(lay.ST_FLOATS)
+        st_f[lay.ST_TIME], st_f[lay.ST_DT] = self.state.time, self.dt
+        st_i = np.zeros(lay.ST_INTS, dtype=np.int64)
+        st_i[lay.ST_STEP] = self.state.step
+        st_i[lay.ST_PARTICLE_STEPS] = self.state.particle_steps
+        st_i[lay.ST_NEXT_PARCEL] = self._next_inject
+        st_i[lay.ST_ACTIVE] = act.size
+        st_i[lay.ST_MOVING] = -1
+        run_p = np.zeros(lay.RUN_PARAMS)
+        run_p[lay.RUN_INJECTION_SPEED] = self.injection_speed
+        run_p[lay.RUN_STALL_SPEED] = self.cfg.run.stall_speed
+        run_p[lay.RUN_NEXT_OUTPUT] = next_out
+        run_p[lay.RUN_CHECK_EVERY] = INSIDE_CHECK_EVERY
+        run_p[lay.RUN_BLOCK] = kn.HOT_BLOCK
+        run_p[lay.RUN_LEAD_STEPS] = self.lead_steps
         exits = np.zeros(4, dtype=np.int64)
         traj = np.empty((k_max, self.trajectory_ids.size, 2))
         law = kn.DRAG_LAW_CODES[self.gas.drag_law]
@@ -1531,13 +1558,14 @@ class Simulation:
             self.grid.spacing, c.lower, c.cell, c.nx, c.ny, c.start, c.items, self._ev,
             MAX_PIECES_PER_STEP, self._poly_pts, self._poly_start, *self._gas_grid_args(),
             p.eps_f, self._log_re, self._run_ws)
-        self.state.time, self.dt = float(st_f[0]), float(st_f[1])
-        self.state.step, self.state.particle_steps = int(st_i[0]), int(st_i[1])
-        self._next_inject = int(st_i[2])
-        self._active = self._act_buf[:st_i[3]].copy()
+        self.state.time, self.dt = float(st_f[lay.ST_TIME]), float(st_f[lay.ST_DT])
+        self.state.step = int(st_i[lay.ST_STEP])
+        self.state.particle_steps = int(st_i[lay.ST_PARTICLE_STEPS])
+        self._next_inject = int(st_i[lay.ST_NEXT_PARCEL])
+        self._active = self._act_buf[:st_i[lay.ST_ACTIVE]].copy()
         for side, count in zip(SIDES, exits, strict=True):
             self.state.exits[side] += int(count)
-        n_err = int(st_i[5])
+        n_err = int(st_i[lay.ST_ERRORS])
         if n_err:
             reasons = {kn.ERR_OVERDAMPED: "drag over-damps the contact",
                        kn.ERR_PIECES: f"more than {MAX_PIECES_PER_STEP} pieces in one step",
@@ -1546,10 +1574,10 @@ class Simulation:
                        kn.ERR_GAS: "outside the gas field"}
             self.state.errors.extend((int(i), reasons[int(code)])
                                      for i, code in self._err[:n_err])
-        n_ev = int(st_i[4])
+        n_ev = int(st_i[lay.ST_EVENTS])
         if n_ev:
             self._record_event_rows(n_ev)
-        self._moving = (self.state.step, int(st_i[6]))
+        self._moving = (self.state.step, int(st_i[lay.ST_MOVING]))
         if done and self.finished and (self.state.step - 1) % INSIDE_CHECK_EVERY:
             flagged = self._check_inside()  # and at the end (Simulation._check)
             if flagged.size:
@@ -1660,10 +1688,14 @@ class Simulation:
         car = self.carrier
         if not isinstance(car, GridCarrier):
             z = np.zeros((1, 1))
-            return False, np.zeros(10), z, z, z
+            return False, np.zeros(lay.GRID_PARAMS), z, z, z
         g = car.grid
-        gp = np.array([g.x0, g.y0, g.dx, g.dy, g.nx, g.ny, float(car.periodic[0]),
-                       float(car.periodic[1]), g.x0 + g.lx, g.y0 + g.ly], dtype=float)
+        gp = np.zeros(lay.GRID_PARAMS)
+        gp[lay.GRID_X0], gp[lay.GRID_Y0], gp[lay.GRID_DX], gp[lay.GRID_DY] = g.x0, g.y0, g.dx, g.dy
+        gp[lay.GRID_NX], gp[lay.GRID_NY] = g.nx, g.ny
+        gp[lay.GRID_PERIODIC_X] = float(car.periodic[0])
+        gp[lay.GRID_PERIODIC_Y] = float(car.periodic[1])
+        gp[lay.GRID_X1], gp[lay.GRID_Y1] = g.x0 + g.lx, g.y0 + g.ly
         return True, gp, car.u, car.v, car.eps_f
 
     def _check_inside(self) -> np.ndarray:

@@ -1,0 +1,62 @@
+"""The engine's named layout (``engine.layout``) is the one the event table, the particle
+arrays and the parameter vectors use: each name indexes its own column, once."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from particle_erosion.engine import layout as lay
+from particle_erosion.events import EVENT_COLUMNS
+from particle_erosion.particles import ParticleArrays
+
+
+def _indices(prefix: str) -> dict[str, int]:
+    return {k: v for k, v in vars(lay).items() if k.startswith(prefix) and isinstance(v, int)}
+
+
+def test_event_row_fields_are_event_table_columns_in_row_order():
+    """Each field of the event row is an event-table column, and ``EV_<FIELD>`` is its row."""
+    dtypes = {name: dtype for name, dtype, *_ in EVENT_COLUMNS}
+    assert len(lay.EVENT_ROW) == len(set(lay.EVENT_ROW)) == lay.EVENT_FIELDS
+    for j, name in enumerate(lay.EVENT_ROW):
+        assert name in dtypes
+        assert getattr(lay, f"EV_{name.upper()}") == j
+    assert {dtypes[n] for n in ("particle", "element", "wall", "steps")} == {"i8"}
+    assert set(_indices("EV_").values()) == set(range(lay.EVENT_FIELDS))
+
+
+def test_contact_columns_are_the_particle_arrays_views():
+    """``CF_<NAME>`` indexes the column ``ParticleArrays`` shows as ``c_<name>``, and a slot's
+    row of the float block is ``SLOT_ROW_FLOATS`` long (what ``advance`` prefetches)."""
+    p = ParticleArrays(3, np.full(3, 4e-5), 2650.0)
+    assert ParticleArrays.CONSTANT_FIELDS == lay.CONTACT_FIELDS
+    assert p.cf.shape[2] == len(lay.CONTACT_FIELDS)
+    for j, name in enumerate(lay.CONTACT_FIELDS):
+        assert getattr(lay, f"CF_{name.upper()}") == j
+        p.cf[:] = 0.0
+        getattr(p, f"c_{name}")[1, 0] = 7.0
+        assert p.cf[1, 0, j] == 7.0 and np.count_nonzero(p.cf) == 1
+    assert p.cf.strides[0] == 8 * lay.SLOT_ROW_FLOATS
+    assert p.c_x_in.strides[0] == p.cf.strides[0]
+
+
+@pytest.mark.parametrize(("prefix", "size"), [
+    ("DT_", lay.DT_PARAMS), ("RUN_", lay.RUN_PARAMS), ("RULE_", lay.RULES),
+    ("GRID_", lay.GRID_PARAMS), ("KNOWN_", lay.KNOWN_FIELDS + 1)])
+def test_parameter_vectors_are_numbered_once(prefix, size):
+    """Each packed vector's names number its entries ``0 .. size - 1``, each once (the
+    ``KNOWN_`` group also holds its length, ``KNOWN_FIELDS``)."""
+    idx = {k: v for k, v in _indices(prefix).items() if k not in {
+        "DT_PARAMS", "RUN_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS"}}
+    n = size - 1 if prefix == "KNOWN_" else size
+    assert sorted(idx.values()) == list(range(n))
+
+
+def test_run_state_entries_are_numbered_once():
+    """``st_f`` and ``st_i`` entries: ``0 .. length - 1`` each once."""
+    f = [lay.ST_TIME, lay.ST_DT]
+    i = [lay.ST_STEP, lay.ST_PARTICLE_STEPS, lay.ST_NEXT_PARCEL, lay.ST_ACTIVE, lay.ST_EVENTS,
+         lay.ST_ERRORS, lay.ST_MOVING]
+    assert sorted(f) == list(range(lay.ST_FLOATS))
+    assert sorted(i) == list(range(lay.ST_INTS))
