@@ -9,6 +9,7 @@ import pytest
 pytest.importorskip("numba")
 
 from particle_erosion import kernels_numba as kf  # noqa: E402
+from particle_erosion.gas.drag import SCHILLER_NAUMANN_EXPONENT  # noqa: E402
 from particle_erosion.simulation import phi2  # noqa: E402
 
 ULP = np.finfo(float).eps
@@ -29,7 +30,7 @@ def test_exp_and_log_polynomials_to_a_few_ulp():
     ref = np.log(z.astype(np.longdouble))
     assert np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1.0)) < 4 * ULP
     re = np.geomspace(1e-6, 1e3, 20001)
-    powed = np.array([kf.exp_poly(kf.SN_EXPONENT * kf.log_poly(t)) for t in re])
+    powed = np.array([kf.exp_poly(SCHILLER_NAUMANN_EXPONENT * kf.log_poly(t)) for t in re])
     exact = re.astype(np.longdouble) ** np.longdouble("0.687")
     assert _rel(powed, exact) < 16 * ULP
 

@@ -1,16 +1,16 @@
 """Numba fast path of the ensemble step (:mod:`particle_erosion.simulation`).
 
-One compiled loop over the particles does, for each, what the NumPy reference does with masks
-over all of them: flight pieces with the swept surface test, contact pieces with the exact
-propagator and the re-evaluated closest feature, until the step's time is spent. The rules
-are those of :mod:`particle_erosion.geometry.query` (one-sided closed walls, vertices as local
-minima, corners of an already touched segment give no new hit) and of
-:mod:`particle_erosion.contact.model` (constants at onset; the tangential Eq. 27 by
-Newton-Raphson, which agrees with Lambert W to round-off). Candidates come from a uniform grid
-of cells listing the segments near them (CSR arrays). :func:`advance` is that loop (the
-Python step calls it); :func:`run_steps` runs whole steps in one call (injection, the flight of
-the particles far from walls in vectorised hot slots, ``advance`` for the rest, the domain's
-sides and checks). The events' derived columns stay in NumPy, shared by both paths.
+One compiled loop over the particles does, for each, what the NumPy reference does with masks over
+all of them: flight pieces with the swept surface test, contact pieces with the exact propagator and
+the re-evaluated closest feature, until the step's time is spent. The rules are those of
+:mod:`particle_erosion.geometry.query` (one-sided closed walls, vertices as local minima, corners of
+an already touched segment give no new hit) and of :mod:`particle_erosion.contact.model` (constants
+at onset; the tangential Eq. 27 by Halley's iteration from a fitted start, which agrees with Lambert
+W to round-off). Candidates come from a uniform grid of cells listing the segments near them (CSR
+arrays). :func:`advance` is that loop (the Python step calls it); :func:`run_steps` runs whole steps
+in one call (injection, the flight of the particles far from walls in vectorised hot slots,
+``advance`` for the rest, the domain's sides and checks). The events' derived columns stay in NumPy,
+shared by both paths.
 
 Kernels are compiled once and cached on disk (``cache=True``); every argument is a float64 or
 int64 array or scalar, so there is one signature.
@@ -27,6 +27,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from particle_erosion.contact.model import HOLD_FACTOR
+from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
+from particle_erosion.contact.tangential import NEWTON_TOLERANCE
 from particle_erosion.engine.layout import (
     BUD,
     CF_DRAG_RATE,
@@ -134,7 +136,20 @@ from particle_erosion.engine.layout import (
     VY,
     H,
 )
+from particle_erosion.gas.drag import (
+    NEWTON_DRAG_COEFF,
+    NEWTON_REGIME_RE,
+    SCHILLER_NAUMANN_COEFF,
+    SCHILLER_NAUMANN_EXPONENT,
+    TENNETI_A,
+    TENNETI_B,
+    TENNETI_C,
+    TENNETI_D,
+    WEN_YU_EXPONENT,
+)
 from particle_erosion.geometry.walls import WallSet
+from particle_erosion.particles import ACTIVE, ERROR, EXITED
+from particle_erosion.simulation import PHI2_SERIES_BELOW
 
 __all__ = ["EVENT_FIELDS", "HOT_ROWS", "KNOWN_FIELDS"]  # (from engine.layout, re-exported)
 
@@ -183,14 +198,34 @@ class CellGrid:
 NO_REFCOUNT = {"_nrt": False}
 """Option of the helpers that only read and write arrays their caller holds, making and
 returning none: compiled without Numba's reference counting (``_nrt``, the flag Numba's own
-string helpers use), a call does not pay two atomic operations per array argument (for
-``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). ``advance`` is one of them: its
+string helpers use), a call does not pay two atomic operations per array argument
+(``benchmarks/README.md``, ``docs/ensemble.md``). ``advance`` is one of them: its
 workspace comes from its caller (:func:`advance_workspace`), and so does that of the
 two-contact helpers (``_pair_system``, ``_expm``). Only :func:`run_steps` and the workspace
 makers allocate. Numba compiles a callee with its caller's option."""
 
 DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
 """Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
+
+STOKES_RATE_FACTOR = 18.0
+"""``18`` of the Stokes relaxation rate ``18 mu / (rho_p d^2)`` (1/s; ``gas.drag``)."""
+
+STOKES_CD_RE = 24.0
+"""``C_D Re = 24`` of Stokes drag: the Newton regime's ``f = 0.44 Re / 24`` (``gas.drag``)."""
+
+NEWTON_FACTOR = NEWTON_DRAG_COEFF / STOKES_CD_RE
+"""``f / Re = 0.44 / 24`` in the Newton regime, one factor (the vectorised flight's)."""
+
+DEG_PER_RAD = 180.0 / math.pi
+"""Degrees per radian (a restitution table's angles are in degrees)."""
+
+LOG_RE_FLOOR = 1e-300
+"""Least argument of ``ln Re``: a particle at rest relative to the gas gets a finite
+``ln Re`` (``Re`` itself is then 0 to round-off)."""
+
+SPEED_FLOOR = 1e-30
+"""Least speed (m/s) in the time-step choice: a run at rest gets a finite step (as
+``Simulation._choose_dt``)."""
 
 REST_CONSTANT, REST_POLYNOMIAL, REST_TABLE = 0, 1, 2
 """Kinds of restitution model the kernels evaluate at contact onset (``rest_kind``)."""
@@ -519,7 +554,7 @@ def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, st
 @njit(cache=True, error_model="numpy")
 def _phi2(z):
     """``simulation.phi2``: ``(z - 1 + e^{-z}) / z^2``."""
-    if z < 1e-2:
+    if z < PHI2_SERIES_BELOW:
         return 0.5 + z * (-1.0 / 6.0 + z * (1.0 / 24.0 + z * (-1.0 / 120.0 + z * (
             1.0 / 720.0 - z / 5040.0))))
     return (z + math.expm1(-z)) / (z * z)
@@ -528,9 +563,9 @@ def _phi2(z):
 @njit(cache=True, error_model="numpy")
 def _sn(re):
     """Schiller-Naumann ``f(Re)`` (``gas.drag``)."""
-    if re < 1000.0:
-        return 1.0 + 0.15 * re**0.687
-    return 0.44 * re / 24.0
+    if re < NEWTON_REGIME_RE:
+        return 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
+    return NEWTON_DRAG_COEFF * re / STOKES_CD_RE
 
 
 @njit(cache=True, error_model="numpy")
@@ -543,10 +578,10 @@ def _drag_factor(re, eps, law):
         return _sn(re)
     re_eps = eps * re
     if law == 2:
-        return eps**-2.65 * _sn(re_eps)
+        return eps**WEN_YU_EXPONENT * _sn(re_eps)
     phi = 1.0 - eps
-    f_phi = 5.81 * phi / eps**3 + 0.48 * np.cbrt(phi) / eps**4
-    f_phi_re = phi**3 * re_eps * (0.95 + 0.61 * phi**3 / eps**2)
+    f_phi = TENNETI_A * phi / eps**3 + TENNETI_B * np.cbrt(phi) / eps**4
+    f_phi_re = phi**3 * re_eps * (TENNETI_C + TENNETI_D * phi**3 / eps**2)
     return eps * (_sn(re_eps) / eps**3 + f_phi + f_phi_re)
 
 
@@ -555,7 +590,7 @@ def _drag_rate(speed, d, rho_p, rho_f, mu, law, eps):
     if rho_f == 0.0:
         return 0.0
     re = rho_f * speed * d / mu
-    return _drag_factor(re, eps, law) * 18.0 * mu / (rho_p * d * d)
+    return _drag_factor(re, eps, law) * STOKES_RATE_FACTOR * mu / (rho_p * d * d)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -600,7 +635,7 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
             e_n = e_n * beta + rest_tab[1, k]
             e_t = e_t * beta + rest_tab[2, k]
     elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
-        deg = beta * (180.0 / math.pi)
+        deg = beta * DEG_PER_RAD
         e_n = _interp(deg, rest_tab[0], rest_tab[1])
         e_t = _interp(deg, rest_tab[0], rest_tab[2])
     else:
@@ -640,7 +675,7 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         fp = ex * (x - 2.0)
         step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
         x -= step
-        if abs(step) <= 1e-15:
+        if abs(step) <= NEWTON_TOLERANCE:
             break
     psi_t = x / duration
     return e_n, e_t, t_col, k_n, eta_n, m * psi_t * psi_t, 2.0 * m * psi_t, psi_n, omega_n, \
@@ -670,7 +705,7 @@ def _normal_prop(t, y0, yd0, psi, om):
 def _tang_prop(t, w0, wd0, a, psi_t):
     g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
     gt = g * t
-    if gt < 1e-4:
+    if gt < SINHC_SERIES_LIMIT:
         ch = 1.0 + 0.5 * gt * gt
         sh = t * (1.0 + gt * gt / 6.0)
     else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
@@ -1305,7 +1340,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
         curved = ux != 0.0 or uy != 0.0 or gvx != 0.0 or gvy != 0.0
         lead_i = 0.0 if curved else lead  # a forced contact stops at the step's end
         pieces = 0
-        while status[i] == 1 and (remaining[i] > 0.0
+        while status[i] == ACTIVE and (remaining[i] > 0.0
                                   or (in_contact[i] and remaining[i] > -lead_i)):
             pieces += 1
             if pieces > max_pieces:
@@ -1323,10 +1358,11 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                         rate = drag_k[i, 1]
                     elif drag_law > 1:
                         rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, 1]
-                    elif re < 1000.0:
-                        rate = (1.0 + 0.15 * re**0.687) * drag_k[i, 1]
+                    elif re < NEWTON_REGIME_RE:
+                        rate = (1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
+                                ) * drag_k[i, 1]
                     else:
-                        rate = (0.44 * re / 24.0) * drag_k[i, 1]
+                        rate = (NEWTON_DRAG_COEFF * re / STOKES_CD_RE) * drag_k[i, 1]
                 else:
                     rate = 0.0
                 rh = rate * h
@@ -1472,7 +1508,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 psi = psi_n + 0.5 * rr
                 w2 = omega_n * omega_n + psi_n * psi_n - psi * psi
                 if w2 <= 0.0:
-                    status[i] = 4  # flagged with its reason by the caller
+                    status[i] = ERROR  # flagged with its reason by the caller
                     in_contact[i] = False
                     c_slots[i] = 0
                     break
@@ -1706,11 +1742,6 @@ LN2 = 0.6931471805599453
 EXP_MIN = -700.0
 """Below this the argument of :func:`exp_poly` is clamped (``e^-700`` ~ 1e-304)."""
 
-SN_EXPONENT = 0.687
-SN_COEFFICIENT = 0.15
-SN_RE_LIMIT = 1000.0
-"""Schiller-Naumann ``f = 1 + 0.15 Re^0.687`` below ``Re = 1000``, ``0.44 Re / 24`` above
-(``gas.drag``)."""
 
 
 @intrinsic
@@ -1850,8 +1881,7 @@ HOT_BLOCK = 4096
 """Slots :func:`run_steps` takes through a step's phases together (flight, settling, the scalar
 path, the sides scan; ``Simulation`` passes it in ``run_p``): 18 rows of 4096 slots, 576 KiB,
 stay in the L2 cache from one phase to the next, and so does more of the scalar path's own
-data. Cascade benchmark, eight alternating runs: 25.0 -> 26.8 M particle-steps/s (median);
-2048 and 8192 do about as well, 512 and 1024 less."""
+data (the measurements: ``benchmarks/README.md``)."""
 
 DEAD = 2.0
 """Row ``CON`` of a slot whose particle left the domain or was flagged within the step (the
@@ -1868,8 +1898,8 @@ def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
     """The closed-form flight of one slot over ``hq`` (:func:`flight_hot`), with ``Re`` and
     ``ln Re`` given (scalars only, so that the loops calling it stay vectorised): (end
     position, end velocity, travel, ``rate h``)."""
-    low = 1.0 + SN_COEFFICIENT * exp_poly(SN_EXPONENT * lre)
-    f = low if re < SN_RE_LIMIT else (0.44 / 24.0) * re
+    low = 1.0 + SCHILLER_NAUMANN_COEFF * exp_poly(SCHILLER_NAUMANN_EXPONENT * lre)
+    f = low if re < NEWTON_REGIME_RE else NEWTON_FACTOR * re
     f = 1.0 if drag_law == 0 else f
     rate = f * k1 if drag else 0.0
     rh = rate * hq
@@ -1930,7 +1960,7 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
             ux, uy = c[UX, q], c[UY, q]
             sx, sy = ux - vx, uy - vy
             re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
-            lre = log_poly(max(re, 1e-300))
+            lre = log_poly(max(re, LOG_RE_FLOOR))
             ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy,
                                                    max(c[H, q], 0.0), c[K1, q], re, lre, gvx,
                                                    gvy, drag_law, drag)
@@ -1944,7 +1974,7 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
 def set_log_re(c, q):
     """Row ``LRE`` of slot ``q`` from its state: ``ln Re`` of its slip (libm)."""
     sx, sy = c[UX, q] - c[VX, q], c[UY, q] - c[VY, q]
-    c[LRE, q] = math.log(max(math.sqrt(sx * sx + sy * sy) * c[K0, q], 1e-300))
+    c[LRE, q] = math.log(max(math.sqrt(sx * sx + sy * sy) * c[K0, q], LOG_RE_FLOOR))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -2136,7 +2166,7 @@ SIDE_INLET, SIDE_OUTLET, SIDE_SYMMETRY, SIDE_PERIODIC, SIDE_WALL = 0, 1, 2, 3, 4
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
-    status[i] = 4
+    status[i] = ERROR
     in_contact[i] = False
     c_slots[i] = 0
     remaining[i] = 0.0
@@ -2193,17 +2223,17 @@ def _choose_dt(speed, dtp):
     largest gas speed, gas density, viscosity, drag law (0 Stokes), particle density, drag
     time fraction, end time (0: none)."""
     d_min = dtp[DT_D_MIN]
-    dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, 1e-30)
+    dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, SPEED_FLOOR)
     if dtp[DT_VACUUM] == 0.0:
         slip = max(speed, dtp[DT_GAS_MAX_SPEED])
         re = dtp[DT_RHO_F] * slip * d_min / dtp[DT_MU]
         if dtp[DT_DRAG] == 0.0:
             f = 1.0
-        elif re < 1000.0:
-            f = 1.0 + 0.15 * re**0.687
+        elif re < NEWTON_REGIME_RE:
+            f = 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
         else:
-            f = 0.44 * re / 24.0
-        rate = f * 18.0 * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
+            f = NEWTON_DRAG_COEFF * re / STOKES_CD_RE
+        rate = f * STOKES_RATE_FACTOR * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
         dt = min(dt, dtp[DT_DRAG_TIME_FRACTION] / rate)
     if dtp[DT_END_TIME] > 0.0:
         dt = min(dt, dtp[DT_END_TIME])
@@ -2314,7 +2344,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     m = 0
     for q in range(n_act):
         i = active[q]
-        if status[i] != 1:
+        if status[i] != ACTIVE:
             continue
         _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact,
                    log_re)
@@ -2354,7 +2384,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         for q in range(n_hot):  # a slot whose contact ran past the last step's end (H < 0)
             hot[H, q] = dt + min(hot[H, q], 0.0)  # waits out its lead
         for j in range(nxt, i1):
-            status[j] = 1
+            status[j] = ACTIVE
             x[j, 0], x[j, 1] = plan_pos[j, 0], plan_pos[j, 1]
             v[j, 0], v[j, 1] = plan_vel[j, 0], plan_vel[j, 1]
             t_inject[j] = plan_time[j]
@@ -2428,8 +2458,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 n_ev += got
             for r_ in range(n_slow):  # the scalar path's particles back into their slots
                 i, q = slow[r_], slow_q[r_]
-                if status[i] != 1:
-                    if ok and status[i] == 4:  # advance's over-damped contact
+                if status[i] != ACTIVE:
+                    if ok and status[i] == ERROR:  # advance's over-damped contact
                         n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
                                       err, n_err)
                     hot[CON, q] = DEAD
@@ -2480,11 +2510,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                         hot[VX + axis, q] = -hot[VX + axis, q]
                         hot[BUD, q] = -np.inf
                     elif kind == SIDE_INLET or kind == SIDE_OUTLET:
-                        status[i] = 2
+                        status[i] = EXITED
                         exit_side[i] = side
                         exits[side] += 1
                         break
-                if status[i] != 1:
+                if status[i] != ACTIVE:
                     _store_slot(hot, q, i, x, v)
                     hot[CON, q] = DEAD
                     dead[n_dead] = q
@@ -2515,7 +2545,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                     break
         for q in range(traj_ids.size):
             j = traj_ids[q]
-            if status[j] == 1:
+            if status[j] == ACTIVE:
                 sl = slot_of[j]
                 traj[k, q, 0], traj[k, q, 1] = hot[PX, sl], hot[PY, sl]
             else:
@@ -2528,7 +2558,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 if hot[BUD, q] >= 0.0:
                     continue
                 i = hid[q]
-                if status[i] != 1:
+                if status[i] != ACTIVE:
                     continue
                 px, py = hot[PX, q], hot[PY, q]
                 bad = False

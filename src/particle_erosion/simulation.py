@@ -1256,7 +1256,7 @@ class Simulation:
         p = self.p
         if 8 * idx.size < p.n:
             np.add.at(p.impacts, idx, 1)
-        else:  # (np.add.at takes about 50 ns an event)
+        else:  # (np.add.at is slow per event: benchmarks/README.md)
             p.impacts += np.bincount(idx, minlength=p.n)
 
     def _derive_events(self, v_in, v_out, n_in, work_n, work_t, e_n_target, e_t_target):
@@ -1319,7 +1319,8 @@ class Simulation:
         g = self.gas
         d = self.p.diameter
         self._drag_k = np.column_stack([g.density * d / g.viscosity,
-                                        18.0 * g.viscosity / (self.plan.density * d * d)])
+                                        kn.STOKES_RATE_FACTOR * g.viscosity
+                                        / (self.plan.density * d * d)])
         self._act_buf = np.zeros(n, dtype=np.int64)
         self._log_re = np.full((n, 3), np.nan)  # run_steps' ln Re, kept between its calls
         if self._log_re_restored is not None:
@@ -1367,26 +1368,24 @@ class Simulation:
             self._numba_setup()
         p, t, c = self.p, self._tables, self._cells
         law = self._kn.DRAG_LAW_CODES[self.gas.drag_law]
-        while True:
-            n_ev = self._kn.advance(
-                idx, self.state.time + self.dt, self.remaining, p.x, p.v, p.diameter, p.mass,
-                float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element,
-                p.c_wall, p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps,
-                p.cf, self.walls.element, self._wall_of,
-                p.u_gas, p.eps_f, self.gravity, float(self.gas.density),
-                float(self.gas.viscosity), law, self._drag_k, int(self._uniform_sampled),
-                *self._model_args,
-                float(self.steps_per_contact), INTEGRATOR_CODES[self.integrator], self._rules,
-                t["a"], t["b"], t["tang"], t["normal"], t["length"], t["seg_closed"],
-                t["end_vertex"],
-                t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
-                self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
-                c.ny, c.start, c.items, self._ev, 0, MAX_PIECES_PER_STEP,
-                np.empty((0, self._kn.KNOWN_FIELDS)), self.lead_steps * self.dt,
-                *self._adv_ws)
-            if n_ev > self._ev.shape[0] * self._ev.shape[2]:  # (advance writes no further)
-                raise RuntimeError("event buffer overflow")  # pragma: no cover
-            break
+        n_ev = self._kn.advance(
+            idx, self.state.time + self.dt, self.remaining, p.x, p.v, p.diameter, p.mass,
+            float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element,
+            p.c_wall, p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps,
+            p.cf, self.walls.element, self._wall_of,
+            p.u_gas, p.eps_f, self.gravity, float(self.gas.density),
+            float(self.gas.viscosity), law, self._drag_k, int(self._uniform_sampled),
+            *self._model_args,
+            float(self.steps_per_contact), INTEGRATOR_CODES[self.integrator], self._rules,
+            t["a"], t["b"], t["tang"], t["normal"], t["length"], t["seg_closed"],
+            t["end_vertex"],
+            t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
+            self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
+            c.ny, c.start, c.items, self._ev, 0, MAX_PIECES_PER_STEP,
+            np.empty((0, self._kn.KNOWN_FIELDS)), self.lead_steps * self.dt,
+            *self._adv_ws)
+        if n_ev > self._ev.shape[0] * self._ev.shape[2]:  # (advance writes no further)
+            raise RuntimeError("event buffer overflow")  # pragma: no cover
         if n_ev < 0:
             bad = np.array([-1 - n_ev])
             self._flag(bad, f"more than {MAX_PIECES_PER_STEP} pieces in one step")
@@ -1734,7 +1733,8 @@ class Simulation:
         """Step until finished or ``max_steps``; ``progress(n)`` after every ``n`` steps (at
         most ``progress_every``), ``on_output(sim)`` at every output interval.
 
-        With the Numba backend and a uniform gas, whole steps run in one compiled call
+        With the Numba backend and a uniform gas or a ``GridCarrier``'s (not coupled to the
+        particles: no ``stress``), whole steps run in one compiled call
         (:func:`~particle_erosion.kernels_numba.run_steps`): up to the next inside-solid check,
         output time, progress tick, recorded step of the tracks or full event buffer; the steps
         are those of :meth:`step`.
