@@ -41,16 +41,19 @@ def test_contact_columns_are_the_particle_arrays_views():
     assert p.c_x_in.strides[0] == p.cf.strides[0]
 
 
+LENGTHS = {"DT_PARAMS", "RUN_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS", "DRAG_K_FIELDS",
+           "LOG_RE_FIELDS"}
+"""The names of the vectors' lengths (not indices)."""
+
+
 @pytest.mark.parametrize(("prefix", "size"), [
     ("DT_", lay.DT_PARAMS), ("RUN_", lay.RUN_PARAMS), ("RULE_", lay.RULES),
-    ("GRID_", lay.GRID_PARAMS), ("KNOWN_", lay.KNOWN_FIELDS + 1)])
+    ("GRID_", lay.GRID_PARAMS), ("KNOWN_", lay.KNOWN_FIELDS), ("FEAT_", lay.FEATURE_FIELDS),
+    ("DRAG_K_", lay.DRAG_K_FIELDS), ("LOG_RE", lay.LOG_RE_FIELDS)])
 def test_parameter_vectors_are_numbered_once(prefix, size):
-    """Each packed vector's names number its entries ``0 .. size - 1``, each once (the
-    ``KNOWN_`` group also holds its length, ``KNOWN_FIELDS``)."""
-    idx = {k: v for k, v in _indices(prefix).items() if k not in {
-        "DT_PARAMS", "RUN_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS"}}
-    n = size - 1 if prefix == "KNOWN_" else size
-    assert sorted(idx.values()) == list(range(n))
+    """Each packed vector's names number its entries ``0 .. size - 1``, each once."""
+    idx = {k: v for k, v in _indices(prefix).items() if k not in LENGTHS}
+    assert sorted(idx.values()) == list(range(size))
 
 
 def test_run_state_entries_are_numbered_once():
@@ -60,3 +63,27 @@ def test_run_state_entries_are_numbered_once():
          lay.ST_ERRORS, lay.ST_MOVING]
     assert sorted(f) == list(range(lay.ST_FLOATS))
     assert sorted(i) == list(range(lay.ST_INTS))
+
+
+def test_simulation_fills_the_named_columns():
+    """The compiled path's inputs hold in each named entry what its name says: the drag
+    factors (``Re`` per slip speed, the Stokes rate of ``gas.drag``) and the time step's
+    parameters."""
+    pytest.importorskip("numba")
+    from particle_erosion.config import load_run_config
+    from particle_erosion.gas.drag import particle_reynolds, stokes_relaxation_time
+    from particle_erosion.simulation import Simulation
+
+    cfg, _ = load_run_config("cascade", ["injection.parcels=40"])
+    sim = Simulation(cfg, backend="numba")
+    sim._numba_setup()
+    g, d = sim.gas, sim.p.diameter
+    np.testing.assert_allclose(sim._drag_k[:, lay.DRAG_K_RE],
+                               particle_reynolds(1.0, d, g.density, g.viscosity), rtol=1e-15)
+    np.testing.assert_allclose(sim._drag_k[:, lay.DRAG_K_STOKES],
+                               1.0 / stokes_relaxation_time(d, sim.plan.density, g.viscosity),
+                               rtol=1e-15)
+    dtp = sim._dt_params
+    assert dtp[lay.DT_D_MIN] == sim.plan.diameter.min()
+    assert dtp[lay.DT_RHO_P] == sim.plan.density and dtp[lay.DT_MU] == g.viscosity
+    assert dtp[lay.DT_DIAMETER_FRACTION] == cfg.run.diameter_fraction_per_step

@@ -49,6 +49,8 @@ from particle_erosion.engine.layout import (
     CF_WORK_N,
     CF_WORK_T,
     CON,
+    DRAG_K_RE,
+    DRAG_K_STOKES,
     DT_D_MIN,
     DT_DIAMETER_FRACTION,
     DT_DRAG,
@@ -80,6 +82,14 @@ from particle_erosion.engine.layout import (
     EV_Y_ONSET,
     EVENT_FIELDS,
     FAR,
+    FEAT_NX,
+    FEAT_NY,
+    FEAT_OVERLAP,
+    FEAT_PX,
+    FEAT_PY,
+    FEAT_SEGMENT,
+    FEAT_VERTEX,
+    FEATURE_FIELDS,
     GRID_DX,
     GRID_DY,
     GRID_NX,
@@ -99,6 +109,9 @@ from particle_erosion.engine.layout import (
     KNOWN_NX,
     KNOWN_NY,
     KNOWN_SEGMENT,
+    LOG_RE,
+    LOG_RE_VX,
+    LOG_RE_VY,
     LRE,
     OVX,
     OVY,
@@ -408,8 +421,9 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
 def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_vertex, vert,
               v_in, v_out, v_closed, n_mid, fb):
     """Every contact feature closer than ``r`` (the rules of ``contact_features``, without its
-    contacts of a centre inside a solid), as rows of ``fb``: overlap, normal (2), closest
-    point (2), kind (0 face, 1 vertex), attributed segment. Returns their number (at most
+    contacts of a centre inside a solid), as rows of ``fb`` (columns ``FEAT_OVERLAP`` ..
+    ``FEAT_SEGMENT``): overlap, normal (2), closest point (2), kind (0 face, 1 vertex),
+    attributed segment. Returns their number (at most
     ``fb.shape[0]``). Each vertex is visited once: as the start of its outgoing segment, or as
     an open end."""
     nf = 0
@@ -431,11 +445,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
                     fnx, fny = -lx, -ly
                 else:
                     fnx, fny = normal[k, 0], normal[k, 1]
-                fb[nf, 0] = r - dist
-                fb[nf, 1], fb[nf, 2] = fnx, fny
-                fb[nf, 3], fb[nf, 4] = x - signed * lx, y - signed * ly
-                fb[nf, 5] = 0.0
-                fb[nf, 6] = k
+                fb[nf, FEAT_OVERLAP] = r - dist
+                fb[nf, FEAT_NX], fb[nf, FEAT_NY] = fnx, fny
+                fb[nf, FEAT_PX], fb[nf, FEAT_PY] = x - signed * lx, y - signed * ly
+                fb[nf, FEAT_VERTEX] = 0.0
+                fb[nf, FEAT_SEGMENT] = k
                 nf += 1
         for end in range(2):
             j = k if end == 0 else end_vertex[k]
@@ -460,11 +474,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
             else:
                 m = math.hypot(n_mid[j, 0], n_mid[j, 1])
                 fnx, fny = n_mid[j, 0] / m, n_mid[j, 1] / m
-            fb[nf, 0] = r - dv
-            fb[nf, 1], fb[nf, 2] = fnx, fny
-            fb[nf, 3], fb[nf, 4] = vert[j, 0], vert[j, 1]
-            fb[nf, 5] = 1.0
-            fb[nf, 6] = _attribute(fnx, fny, si, so, normal)
+            fb[nf, FEAT_OVERLAP] = r - dv
+            fb[nf, FEAT_NX], fb[nf, FEAT_NY] = fnx, fny
+            fb[nf, FEAT_PX], fb[nf, FEAT_PY] = vert[j, 0], vert[j, 1]
+            fb[nf, FEAT_VERTEX] = 1.0
+            fb[nf, FEAT_SEGMENT] = _attribute(fnx, fny, si, so, normal)
             nf += 1
     return nf
 
@@ -472,7 +486,8 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _before(fb, f, g):
     """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment)."""
-    return fb[f, 5] < fb[g, 5] or (fb[f, 5] == fb[g, 5] and fb[f, 6] < fb[g, 6])
+    return fb[f, FEAT_VERTEX] < fb[g, FEAT_VERTEX] or (
+        fb[f, FEAT_VERTEX] == fb[g, FEAT_VERTEX] and fb[f, FEAT_SEGMENT] < fb[g, FEAT_SEGMENT])
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -485,7 +500,7 @@ def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, 
         for s in range(roles.shape[0]):
             if roles[s] == 0:
                 continue
-            d = c_normal[i, s, 0] * fb[f, 1] + c_normal[i, s, 1] * fb[f, 2]
+            d = c_normal[i, s, 0] * fb[f, FEAT_NX] + c_normal[i, s, 1] * fb[f, FEAT_NY]
             if d > bd:
                 bd = d
                 best = s
@@ -493,11 +508,11 @@ def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, 
         if bd >= cos_same:
             fcont[f] = 1
             continue
-        rx, ry = x0x - fb[f, 3], x0y - fb[f, 4]
-        if fb[f, 5] == 1.0:
+        rx, ry = x0x - fb[f, FEAT_PX], x0y - fb[f, FEAT_PY]
+        if fb[f, FEAT_VERTEX] == 1.0:
             dist0 = math.hypot(rx, ry)
         else:
-            dist0 = rx * fb[f, 1] + ry * fb[f, 2]
+            dist0 = rx * fb[f, FEAT_NX] + ry * fb[f, FEAT_NY]
         fcont[f] = 1 if r - dist0 > touch_tol * r else 0
 
 
@@ -513,13 +528,14 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         for f in range(nf):
             if fcont[f] == 0 or fbest[f] != s:
                 continue
-            if bf < 0 or fb[f, 0] > fb[bf, 0] or (fb[f, 0] == fb[bf, 0] and _before(fb, f, bf)):
+            if bf < 0 or fb[f, FEAT_OVERLAP] > fb[bf, FEAT_OVERLAP] or (
+                    fb[f, FEAT_OVERLAP] == fb[bf, FEAT_OVERLAP] and _before(fb, f, bf)):
                 bf = f
         if bf < 0:
             lost[s] = 1
             continue
-        cf[i, s, CF_OVERLAP] = fb[bf, 0]
-        mx, my = fb[bf, 1], fb[bf, 2]
+        cf[i, s, CF_OVERLAP] = fb[bf, FEAT_OVERLAP]
+        mx, my = fb[bf, FEAT_NX], fb[bf, FEAT_NY]
         sx, sy = c_stretch[i, s, 0], c_stretch[i, s, 1]
         mag = math.sqrt(sx * sx + sy * sy)
         dot = sx * mx + sy * my
@@ -530,7 +546,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         else:
             c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
         c_normal[i, s, 0], c_normal[i, s, 1] = mx, my
-        cf[i, s, CF_FACE] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
+        cf[i, s, CF_FACE] = -1.0 if fb[bf, FEAT_VERTEX] == 1.0 else fb[bf, FEAT_SEGMENT]
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -1070,9 +1086,10 @@ def _best_new(fb, nf, fcont, r, touch_tol, need_over):
     ``touch_tol r`` where ``need_over``; ties: ``contact_features`` order. -1 if none."""
     bf = -1
     for f in range(nf):
-        if fcont[f] == 1 or (need_over and not fb[f, 0] > touch_tol * r):
+        if fcont[f] == 1 or (need_over and not fb[f, FEAT_OVERLAP] > touch_tol * r):
             continue
-        if bf < 0 or fb[f, 0] > fb[bf, 0] or (fb[f, 0] == fb[bf, 0] and _before(fb, f, bf)):
+        if bf < 0 or fb[f, FEAT_OVERLAP] > fb[bf, FEAT_OVERLAP] or (
+                fb[f, FEAT_OVERLAP] == fb[bf, FEAT_OVERLAP] and _before(fb, f, bf)):
             bf = f
     return bf
 
@@ -1235,10 +1252,11 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
     return h
 
 
-ADVANCE_WS_FLOATS = MAX_FEATURES * 7 + 2 * 2 + 12 * 2 + 6 * 5 * 5 + 2 * 5 + 4 * 10 * 10
+ADVANCE_WS_FLOATS = (MAX_FEATURES * FEATURE_FIELDS + 2 * 2 + 12 * 2 + 6 * 5 * 5 + 2 * 5
+                     + 4 * 10 * 10)
 """Floats of :func:`advance`'s workspace, in the order it carves them: the feature table
-(``MAX_FEATURES`` x 7), two normals (2 x 2), twelve pairs of per-contact scalars, six 5 x 5
-and two 5-vectors, and four 10 x 10 matrices of the two-contact exponential."""
+(``MAX_FEATURES`` x ``FEATURE_FIELDS``), two normals (2 x 2), twelve pairs of per-contact
+scalars, six 5 x 5 and two 5-vectors, and four 10 x 10 matrices of the two-contact exponential."""
 ADVANCE_WS_INTS = 2 * MAX_FEATURES + 6 * 2
 """Integers of :func:`advance`'s workspace besides two per wall segment (the candidate list
 and its stamps): two feature flags each, and six pairs of per-contact flags."""
@@ -1297,8 +1315,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     wsf[:] = 0.0
     wsi[:ADVANCE_WS_INTS] = 0
     o = 0
-    fb = wsf[o:o + MAX_FEATURES * 7].reshape((MAX_FEATURES, 7))
-    o += MAX_FEATURES * 7
+    fb = wsf[o:o + MAX_FEATURES * FEATURE_FIELDS].reshape((MAX_FEATURES, FEATURE_FIELDS))
+    o += MAX_FEATURES * FEATURE_FIELDS
     nrm = wsf[o:o + 4].reshape((2, 2))
     o += 4
     y0p, w0p, y1p, w1p = wsf[o:o + 2], wsf[o + 2:o + 4], wsf[o + 4:o + 6], wsf[o + 6:o + 8]
@@ -1353,16 +1371,16 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                              and known[ii, KNOWN_FRAC] >= 0.0)
                 if rho_f > 0.0:
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
-                    re = math.sqrt(sx * sx + sy * sy) * drag_k[i, 0]
+                    re = math.sqrt(sx * sx + sy * sy) * drag_k[i, DRAG_K_RE]
                     if drag_law == 0:
-                        rate = drag_k[i, 1]
+                        rate = drag_k[i, DRAG_K_STOKES]
                     elif drag_law > 1:
-                        rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, 1]
+                        rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
                     elif re < NEWTON_REGIME_RE:
                         rate = (1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
-                                ) * drag_k[i, 1]
+                                ) * drag_k[i, DRAG_K_STOKES]
                     else:
-                        rate = (NEWTON_DRAG_COEFF * re / STOKES_CD_RE) * drag_k[i, 1]
+                        rate = (NEWTON_DRAG_COEFF * re / STOKES_CD_RE) * drag_k[i, DRAG_K_STOKES]
                 else:
                     rate = 0.0
                 rh = rate * h
@@ -1444,7 +1462,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     if bf >= 0:
                         rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i],
                                           rho_p, rho_f, mu, drag_law, gas_eps[g])
-                        _open_slot(i, 1, fb[bf, 1], fb[bf, 2], int(fb[bf, 6]), rate,
+                        _open_slot(i, 1, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
+                                   int(fb[bf, FEAT_SEGMENT]), rate,
                                    t_end_step - remaining[i], floor_frac, mass, diam, v, x,
                                    in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                                    c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
@@ -1486,13 +1505,14 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i], rho_p,
                                       rho_f, mu, drag_law, gas_eps[g])
                     sn = c_slots[i]
-                    _open_slot(i, sn, fb[bf, 1], fb[bf, 2], int(fb[bf, 6]), rate,
+                    _open_slot(i, sn, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
+                               int(fb[bf, FEAT_SEGMENT]), rate,
                                t_end_step - remaining[i], floor_frac, mass, diam, v, x,
                                in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                                c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
                                closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
                                rule, 0.0)
-                    cf[i, sn, CF_OVERLAP] = fb[bf, 0]
+                    cf[i, sn, CF_OVERLAP] = fb[bf, FEAT_OVERLAP]
                 continue
             if c_slots[i] == 1:
                 # -- one contact: the exact piece, cut short at a second touch --------------
@@ -1538,16 +1558,18 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     if fcont[f] == 1:
                         continue
                     tf = _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at,
-                                     psi_t, fb[f, 5] == 1.0, fb[f, 3], fb[f, 4], fb[f, 1],
-                                     fb[f, 2], r, hp, bisections, touch_tol)
+                                     psi_t, fb[f, FEAT_VERTEX] == 1.0, fb[f, FEAT_PX],
+                                     fb[f, FEAT_PY], fb[f, FEAT_NX], fb[f, FEAT_NY], r, hp,
+                                     bisections, touch_tol)
                     if bf < 0 or tf < tau or (tf == tau and _before(fb, f, bf)):
                         bf = f
                         tau = tf
                 trunc = bf >= 0
                 if trunc:
-                    t_vertex = fb[bf, 5] == 1.0
-                    t_px, t_py, t_nx, t_ny = fb[bf, 3], fb[bf, 4], fb[bf, 1], fb[bf, 2]
-                    t_seg = int(fb[bf, 6])
+                    t_vertex = fb[bf, FEAT_VERTEX] == 1.0
+                    t_px, t_py = fb[bf, FEAT_PX], fb[bf, FEAT_PY]
+                    t_nx, t_ny = fb[bf, FEAT_NX], fb[bf, FEAT_NY]
+                    t_seg = int(fb[bf, FEAT_SEGMENT])
                     hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                         tau, y0, yd0, w0, wd0, psi, om, at, psi_t)
                     ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
@@ -2597,7 +2619,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         i = hid[q]
         _store_slot(hot, q, i, x, v)
         remaining[i] = min(hot[H, q], 0.0)
-        log_re[i, 0], log_re[i, 1], log_re[i, 2] = hot[LRE, q], hot[VX, q], hot[VY, q]
+        log_re[i, LOG_RE] = hot[LRE, q]
+        log_re[i, LOG_RE_VX], log_re[i, LOG_RE_VY] = hot[VX, q], hot[VY, q]
     if 16 * n_hot >= slot_of.size:  # most particles in the domain: one pass over the ids
         m = 0
         for i in range(slot_of.size):
@@ -2624,13 +2647,13 @@ def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_con
     slot_of[i] = q
     hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
     hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
-    hot[K0, q], hot[K1, q] = drag_k[i, 0], drag_k[i, 1]
+    hot[K0, q], hot[K1, q] = drag_k[i, DRAG_K_RE], drag_k[i, DRAG_K_STOKES]
     g = 0 if gas_uniform else i
     hot[UX, q], hot[UY, q] = gas_u[g, 0], gas_u[g, 1]
     hot[BUD, q] = -np.inf
     hot[CON, q] = 1.0 if in_contact[i] else 0.0
-    if log_re[i, 1] == v[i, 0] and log_re[i, 2] == v[i, 1]:
-        hot[LRE, q] = log_re[i, 0]
+    if log_re[i, LOG_RE_VX] == v[i, 0] and log_re[i, LOG_RE_VY] == v[i, 1]:
+        hot[LRE, q] = log_re[i, LOG_RE]
     else:
         set_log_re(hot, q)
 

@@ -1318,11 +1318,12 @@ class Simulation:
         n = self.p.n
         g = self.gas
         d = self.p.diameter
-        self._drag_k = np.column_stack([g.density * d / g.viscosity,
-                                        kn.STOKES_RATE_FACTOR * g.viscosity
-                                        / (self.plan.density * d * d)])
+        self._drag_k = np.empty((n, lay.DRAG_K_FIELDS))  # the factors of the drag rate
+        self._drag_k[:, lay.DRAG_K_RE] = g.density * d / g.viscosity
+        self._drag_k[:, lay.DRAG_K_STOKES] = (kn.STOKES_RATE_FACTOR * g.viscosity
+                                              / (self.plan.density * d * d))
         self._act_buf = np.zeros(n, dtype=np.int64)
-        self._log_re = np.full((n, 3), np.nan)  # run_steps' ln Re, kept between its calls
+        self._log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
         if self._log_re_restored is not None:
             self._log_re[:] = self._log_re_restored
         self._err = np.zeros((n + 1, 2), dtype=np.int64)

@@ -159,3 +159,25 @@ KNOWN_FRAC, KNOWN_SEGMENT, KNOWN_NX, KNOWN_NY, KNOWN_FACE = range(5)
 fraction of the flight's chord, segment, contact normal, face (``-1.0``: a vertex)."""
 KNOWN_FIELDS = 5
 """Columns of ``known``."""
+
+# -- the contact features of a query ------------------------------------------------------------
+# ``fb[feature, column]``: ``advance``'s buffer of the wall features a centre overlaps
+(FEAT_OVERLAP, FEAT_NX, FEAT_NY, FEAT_PX, FEAT_PY, FEAT_VERTEX, FEAT_SEGMENT) = range(7)
+"""Columns of a contact feature (``kernels_numba._features``): overlap (m), contact normal
+(from the wall to the centre), closest point on the wall (m), kind (0.0 face, 1.0 vertex),
+segment (the face's, or the one a vertex is attributed to)."""
+FEATURE_FIELDS = 7
+"""Columns of a contact feature."""
+
+# -- per-particle factors ------------------------------------------------------------------------
+DRAG_K_RE, DRAG_K_STOKES = range(2)
+"""Columns of ``drag_k[i]``: ``rho_f d / mu`` (s/m: ``Re`` per slip speed) and
+``18 mu / (rho_p d^2)`` (1/s: the Stokes relaxation rate)."""
+DRAG_K_FIELDS = 2
+"""Columns of ``drag_k``."""
+
+LOG_RE, LOG_RE_VX, LOG_RE_VY = range(3)
+"""Columns of ``run_steps``' ``log_re[i]``: the ``ln Re`` carried on straight flights, and the
+velocity (m/s) it belongs to (a particle whose velocity changed since gets it anew)."""
+LOG_RE_FIELDS = 3
+"""Columns of ``log_re``."""
