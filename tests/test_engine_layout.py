@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from particle_erosion.engine import layout as lay
-from particle_erosion.events import EVENT_COLUMNS
+from particle_erosion.events import DERIVED_COLUMNS, EVENT_COLUMNS, RECORDED_COLUMNS
 from particle_erosion.particles import ParticleArrays
 
 
@@ -24,6 +24,8 @@ def test_event_row_fields_are_event_table_columns_in_row_order():
         assert getattr(lay, f"EV_{name.upper()}") == j
     assert {dtypes[n] for n in ("particle", "element", "wall", "steps")} == {"i8"}
     assert set(_indices("EV_").values()) == set(range(lay.EVENT_FIELDS))
+    assert RECORDED_COLUMNS == lay.EVENT_ROW
+    assert sorted((*RECORDED_COLUMNS, *DERIVED_COLUMNS)) == sorted(dtypes)
 
 
 def test_contact_columns_are_the_particle_arrays_views():

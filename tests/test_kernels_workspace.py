@@ -13,6 +13,7 @@ from particle_erosion import kernels_numba as kn  # noqa: E402
 from particle_erosion import simulation as sm  # noqa: E402
 from particle_erosion.config import load_run_config  # noqa: E402
 from particle_erosion.engine.layout import EVENT_FIELDS, EVENT_ROW  # noqa: E402
+from particle_erosion.events import DERIVED_COLUMNS  # noqa: E402
 from particle_erosion.simulation import Simulation  # noqa: E402
 
 EXPM = (sm.EXPM_TAYLOR_DEGREE, sm.EXPM_SCALED_NORM, sm.EXPM_MAX_SQUARINGS)
@@ -128,7 +129,7 @@ def test_event_blocks_are_recorded_whole_kept_or_copied(blocks, size, rows, kept
     sim._ev[:] = np.nan  # the next call's buffer
     got = sim.events.columns()
     assert len(sim.events) == n0 + rows
-    for k in (*names, "speed", "angle", "e_n", "e_t", "erosion", "mass", "weight"):
+    for k in (*names, *DERIVED_COLUMNS):
         np.testing.assert_array_equal(got[k][n0:], ref[k][:rows], err_msg=k)
     np.testing.assert_array_equal(sim.p.impacts - impacts,
                                   np.bincount(ref["particle"][:rows], minlength=sim.p.n))

@@ -12,6 +12,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from particle_erosion.engine.layout import EVENT_ROW
+
 
 @dataclass(frozen=True)
 class ImpactEvent:
@@ -126,6 +128,15 @@ EVENT_COLUMNS = (
     ("erosion", "f8", "kg", "eroded mass of the parcel (weight x per particle), work model"),
 )
 """Columns of the impact event table: name, dtype, unit, meaning."""
+
+RECORDED_COLUMNS = EVENT_ROW
+"""The columns the engine records for each ended contact, in the order of its event row
+(``engine.layout.EVENT_ROW``, whose ``EV_<NAME>`` index the compiled path's event buffer);
+the other columns are derived from them (speed, angle, recovered restitution, erosion) or come
+from the particle (mass, diameter, weight)."""
+
+DERIVED_COLUMNS = tuple(name for name, *_ in EVENT_COLUMNS if name not in RECORDED_COLUMNS)
+"""The columns of the event table that are not in the event row."""
 
 
 class EventTable:
