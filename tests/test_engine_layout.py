@@ -44,14 +44,15 @@ def test_contact_columns_are_the_particle_arrays_views():
 
 
 LENGTHS = {"DT_PARAMS", "RUN_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS", "DRAG_K_FIELDS",
-           "LOG_RE_FIELDS"}
+           "LOG_RE_FIELDS", "REST_ROWS", "ERROR_FIELDS"}
 """The names of the vectors' lengths (not indices)."""
 
 
 @pytest.mark.parametrize(("prefix", "size"), [
     ("DT_", lay.DT_PARAMS), ("RUN_", lay.RUN_PARAMS), ("RULE_", lay.RULES),
     ("GRID_", lay.GRID_PARAMS), ("KNOWN_", lay.KNOWN_FIELDS), ("FEAT_", lay.FEATURE_FIELDS),
-    ("DRAG_K_", lay.DRAG_K_FIELDS), ("LOG_RE", lay.LOG_RE_FIELDS)])
+    ("DRAG_K_", lay.DRAG_K_FIELDS), ("LOG_RE", lay.LOG_RE_FIELDS), ("REST_", lay.REST_ROWS),
+    ("ERROR_", lay.ERROR_FIELDS)])
 def test_parameter_vectors_are_numbered_once(prefix, size):
     """Each packed vector's names number its entries ``0 .. size - 1``, each once."""
     idx = {k: v for k, v in _indices(prefix).items() if k not in LENGTHS}
@@ -89,3 +90,28 @@ def test_simulation_fills_the_named_columns():
     assert dtp[lay.DT_D_MIN] == sim.plan.diameter.min()
     assert dtp[lay.DT_RHO_P] == sim.plan.density and dtp[lay.DT_MU] == g.viscosity
     assert dtp[lay.DT_DIAMETER_FRACTION] == cfg.run.diameter_fraction_per_step
+
+
+def test_restitution_table_rows_are_the_named_rows():
+    """``restitution_table`` puts a constant, a polynomial's coefficients and a table's angles
+    and targets in the rows ``REST_ANGLE``, ``REST_E_N``, ``REST_E_T``."""
+    pytest.importorskip("numba")
+    from particle_erosion import kernels_numba as kn
+    from particle_erosion import restitution as rs
+
+    kind, tab = kn.restitution_table(rs.ConstantRestitution(e_n=0.6, e_t=0.8))
+    assert kind == kn.REST_CONSTANT and tab.shape == (lay.REST_ROWS, 1)
+    assert (tab[lay.REST_E_N, 0], tab[lay.REST_E_T, 0]) == (0.6, 0.8)
+    kind, tab = kn.restitution_table(rs.GrantTabakoffRestitution())
+    assert kind == kn.REST_POLYNOMIAL
+    np.testing.assert_array_equal(tab[lay.REST_E_N, :len(rs.GT_NORMAL_COEFFS)],
+                                  rs.GT_NORMAL_COEFFS)
+    np.testing.assert_array_equal(tab[lay.REST_E_T, :len(rs.GT_TANGENTIAL_COEFFS)],
+                                  rs.GT_TANGENTIAL_COEFFS)
+    table = rs.TableRestitution(angle_deg=(0.0, 45.0, 90.0), e_n=(0.9, 0.7, 0.5),
+                                e_t=(0.95, 0.9, 0.85))
+    kind, tab = kn.restitution_table(table)
+    assert kind == kn.REST_TABLE and tab.flags.c_contiguous
+    np.testing.assert_array_equal(tab[lay.REST_ANGLE], table.angle_deg)
+    np.testing.assert_array_equal(tab[lay.REST_E_N], table.e_n)
+    np.testing.assert_array_equal(tab[lay.REST_E_T], table.e_t)

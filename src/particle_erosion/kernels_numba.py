@@ -61,6 +61,8 @@ from particle_erosion.engine.layout import (
     DT_RHO_F,
     DT_RHO_P,
     DT_VACUUM,
+    ERROR_CODE,
+    ERROR_PARTICLE,
     EV_E_N_TARGET,
     EV_E_T_TARGET,
     EV_ELEMENT,
@@ -119,6 +121,10 @@ from particle_erosion.engine.layout import (
     OY,
     PX,
     PY,
+    REST_ANGLE,
+    REST_E_N,
+    REST_E_T,
+    REST_ROWS,
     RULE_BISECTIONS,
     RULE_COS_SAME,
     RULE_EXPM_DEGREE,
@@ -246,26 +252,32 @@ REST_CONSTANT, REST_POLYNOMIAL, REST_TABLE = 0, 1, 2
 
 def restitution_table(model) -> tuple[int, np.ndarray]:
     """``(rest_kind, rest_tab)`` of a restitution model (:mod:`particle_erosion.restitution`):
-    ``rest_tab`` (3, K) holds the constants (``[1, 0]``, ``[2, 0]``), the polynomial
-    coefficients in the impact angle (rad) of ``e_N`` and ``e_T`` (rows 1 and 2: Grant &
-    Tabakoff, Forder) or a table (row 0 the angles in degrees, rows 1 and 2 the targets)."""
+    ``rest_tab`` (``REST_ROWS``, K; rows ``REST_ANGLE``, ``REST_E_N``, ``REST_E_T`` of
+    :mod:`particle_erosion.engine.layout`) holds the constants (column 0), the polynomial
+    coefficients in the impact angle (rad) of ``e_N`` and ``e_T`` (Grant & Tabakoff, Forder)
+    or a table (the angles in degrees and the targets)."""
     from particle_erosion import restitution as rs
 
     if isinstance(model, rs.ConstantRestitution):
-        return REST_CONSTANT, np.array([[0.0], [model.e_n], [model.e_t]])
+        tab = np.zeros((REST_ROWS, 1))
+        tab[REST_E_N, 0], tab[REST_E_T, 0] = model.e_n, model.e_t
+        return REST_CONSTANT, tab
     polys = {"grant-tabakoff": (rs.GT_NORMAL_COEFFS, rs.GT_TANGENTIAL_COEFFS),
              "forder": (rs.FORDER_NORMAL_COEFFS, rs.FORDER_TANGENTIAL_COEFFS)}
     if getattr(model, "name", None) in polys:
         cn, ct = polys[model.name]
         k = max(len(cn), len(ct))
-        tab = np.zeros((3, k))
-        tab[1, :len(cn)] = cn
-        tab[2, :len(ct)] = ct
+        tab = np.zeros((REST_ROWS, k))
+        tab[REST_E_N, :len(cn)] = cn
+        tab[REST_E_T, :len(ct)] = ct
         return REST_POLYNOMIAL, tab
     if isinstance(model, rs.TableRestitution):
-        return REST_TABLE, np.array([np.asarray(model.angle_deg, dtype=float),
-                                     np.asarray(model.e_n, dtype=float),
-                                     np.asarray(model.e_t, dtype=float)])
+        angles = np.asarray(model.angle_deg, dtype=float)
+        tab = np.zeros((REST_ROWS, angles.size))
+        tab[REST_ANGLE] = angles
+        tab[REST_E_N] = np.asarray(model.e_n, dtype=float)
+        tab[REST_E_T] = np.asarray(model.e_t, dtype=float)
+        return REST_TABLE, tab
     raise ValueError(f"no Numba form for restitution {model!r}")
 
 
@@ -648,14 +660,14 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         e_n = 0.0
         e_t = 0.0
         for k in range(rest_tab.shape[1] - 1, -1, -1):
-            e_n = e_n * beta + rest_tab[1, k]
-            e_t = e_t * beta + rest_tab[2, k]
+            e_n = e_n * beta + rest_tab[REST_E_N, k]
+            e_t = e_t * beta + rest_tab[REST_E_T, k]
     elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
         deg = beta * DEG_PER_RAD
-        e_n = _interp(deg, rest_tab[0], rest_tab[1])
-        e_t = _interp(deg, rest_tab[0], rest_tab[2])
+        e_n = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_N])
+        e_t = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T])
     else:
-        e_n, e_t = rest_tab[1, 0], rest_tab[2, 0]
+        e_n, e_t = rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
     lg = math.log(e_n)
     pi2 = math.pi * math.pi
     if t_col_fixed > 0.0:
@@ -2193,8 +2205,8 @@ def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
     c_slots[i] = 0
     remaining[i] = 0.0
     if n_err < err.shape[0]:
-        err[n_err, 0] = i
-        err[n_err, 1] = code
+        err[n_err, ERROR_PARTICLE] = i
+        err[n_err, ERROR_CODE] = code
     return n_err + 1
 
 

@@ -1326,7 +1326,7 @@ class Simulation:
         self._log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
         if self._log_re_restored is not None:
             self._log_re[:] = self._log_re_restored
-        self._err = np.zeros((n + 1, 2), dtype=np.int64)
+        self._err = np.zeros((n + 1, lay.ERROR_FIELDS), dtype=np.int64)
         self._plan_clear = (self.grid.lower_bound(self.plan.position)
                             >= self.p.radius).astype(np.int64)
         d = self.domain
@@ -1572,8 +1572,10 @@ class Simulation:
                        kn.ERR_NONFINITE: "non-finite position or velocity",
                        kn.ERR_INSIDE: "centre inside a solid wall",
                        kn.ERR_GAS: "outside the gas field"}
-            self.state.errors.extend((int(i), reasons[int(code)])
-                                     for i, code in self._err[:n_err])
+            err = self._err[:n_err]
+            self.state.errors.extend(
+                (int(i), reasons[int(code)]) for i, code in zip(
+                    err[:, lay.ERROR_PARTICLE], err[:, lay.ERROR_CODE], strict=True))
         n_ev = int(st_i[lay.ST_EVENTS])
         if n_ev:
             self._record_event_rows(n_ev)

@@ -181,3 +181,18 @@ LOG_RE, LOG_RE_VX, LOG_RE_VY = range(3)
 velocity (m/s) it belongs to (a particle whose velocity changed since gets it anew)."""
 LOG_RE_FIELDS = 3
 """Columns of ``log_re``."""
+
+# -- the restitution table and the error list ---------------------------------------------------
+REST_ANGLE, REST_E_N, REST_E_T = range(3)
+"""Rows of ``rest_tab`` (``kernels_numba.restitution_table``): a table's impact angles (deg;
+unused for the constant and polynomial kinds), then the normal and the tangential target
+restitution: the constants (column 0), the polynomial coefficients in the impact angle (rad),
+or the table's values."""
+REST_ROWS = 3
+"""Rows of ``rest_tab``."""
+
+ERROR_PARTICLE, ERROR_CODE = range(2)
+"""Columns of ``run_steps``' error list ``err``: the particle flagged and the reason's code
+(``kernels_numba.ERR_*``)."""
+ERROR_FIELDS = 2
+"""Columns of ``err``."""
