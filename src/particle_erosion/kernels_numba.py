@@ -13,7 +13,11 @@ in one call (injection, the flight of the particles far from walls in vectorised
 shared by both paths.
 
 Kernels are compiled once and cached on disk (``cache=True``); every argument is a float64 or
-int64 array or scalar, so there is one signature.
+int64 array or scalar, so there is one signature. The packed arrays' columns and rows are named
+in :mod:`particle_erosion.engine.layout`, the physical constants in the modules that define
+them (``gas.drag``, ``contact``, ``particles``, ``simulation``): Numba compiles these module
+globals in as constants, and its cache is keyed on this file alone, so after changing one of
+them elsewhere, clear the cache (``src/particle_erosion/__pycache__/kernels_numba.*``).
 """
 
 from __future__ import annotations

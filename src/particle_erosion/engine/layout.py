@@ -9,7 +9,8 @@ name costs nothing against a number.
 
 Numba's on-disk cache of a kernel is keyed on the source file of that kernel only: after
 changing an index here, clear the cache (``src/particle_erosion/__pycache__/kernels_numba.*``)
-or the cached kernels keep the old layout.
+or the cached kernels keep the old layout (``tests/test_backends.py``, which compares the
+compiled path's events with the NumPy path's, would then fail).
 """
 
 from __future__ import annotations
