@@ -1,19 +1,23 @@
 """Numba fast path of the ensemble step (:mod:`particle_erosion.simulation`).
 
-One compiled loop over the particles does, for each, what the NumPy reference does with masks
-over all of them: flight pieces with the swept surface test, contact pieces with the exact
-propagator and the re-evaluated closest feature, until the step's time is spent. The rules
-are those of :mod:`particle_erosion.geometry.query` (one-sided closed walls, vertices as local
-minima, corners of an already touched segment give no new hit) and of
-:mod:`particle_erosion.contact.model` (constants at onset; the tangential Eq. 27 by
-Newton-Raphson, which agrees with Lambert W to round-off). Candidates come from a uniform grid
-of cells listing the segments near them (CSR arrays). :func:`advance` is that loop (the
-Python step calls it); :func:`run_steps` runs whole steps in one call (injection, the flight of
-the particles far from walls in vectorised hot slots, ``advance`` for the rest, the domain's
-sides and checks). The events' derived columns stay in NumPy, shared by both paths.
+One compiled loop over the particles does, for each, what the NumPy reference does with masks over
+all of them: flight pieces with the swept surface test, contact pieces with the exact propagator and
+the re-evaluated closest feature, until the step's time is spent. The rules are those of
+:mod:`particle_erosion.geometry.query` (one-sided closed walls, vertices as local minima, corners of
+an already touched segment give no new hit) and of :mod:`particle_erosion.contact.model` (constants
+at onset; the tangential Eq. 27 by Halley's iteration from a fitted start, which agrees with Lambert
+W to round-off). Candidates come from a uniform grid of cells listing the segments near them (CSR
+arrays). :func:`advance` is that loop (the Python step calls it); :func:`run_steps` runs whole steps
+in one call (injection, the flight of the particles far from walls in vectorised hot slots,
+``advance`` for the rest, the domain's sides and checks). The events' derived columns stay in NumPy,
+shared by both paths.
 
 Kernels are compiled once and cached on disk (``cache=True``); every argument is a float64 or
-int64 array or scalar, so there is one signature.
+int64 array or scalar, so there is one signature. The packed arrays' columns and rows are named
+in :mod:`particle_erosion.engine.layout`, the physical constants in the modules that define
+them (``gas.drag``, ``contact``, ``particles``, ``simulation``): Numba compiles these module
+globals in as constants, and its cache is keyed on this file alone, so after changing one of
+them elsewhere, clear the cache (``src/particle_erosion/__pycache__/kernels_numba.*``).
 """
 
 from __future__ import annotations
@@ -27,11 +31,150 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from particle_erosion.contact.model import HOLD_FACTOR
+from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
+from particle_erosion.contact.tangential import NEWTON_TOLERANCE
+from particle_erosion.engine.layout import (
+    BUD,
+    CF_DRAG_RATE,
+    CF_E_N,
+    CF_E_T,
+    CF_ETA_N,
+    CF_ETA_T,
+    CF_FACE,
+    CF_K_N,
+    CF_K_T,
+    CF_MAX_OVERLAP,
+    CF_OMEGA_N,
+    CF_OVERLAP,
+    CF_PSI_N,
+    CF_PSI_T,
+    CF_T_COL,
+    CF_T_ONSET,
+    CF_WORK_N,
+    CF_WORK_T,
+    CON,
+    DRAG_K_RE,
+    DRAG_K_STOKES,
+    DT_D_MIN,
+    DT_DIAMETER_FRACTION,
+    DT_DRAG,
+    DT_DRAG_TIME_FRACTION,
+    DT_END_TIME,
+    DT_GAS_MAX_SPEED,
+    DT_MU,
+    DT_RHO_F,
+    DT_RHO_P,
+    DT_VACUUM,
+    ERROR_CODE,
+    ERROR_PARTICLE,
+    EV_E_N_TARGET,
+    EV_E_T_TARGET,
+    EV_ELEMENT,
+    EV_MAX_OVERLAP,
+    EV_NX,
+    EV_NY,
+    EV_PARTICLE,
+    EV_STEPS,
+    EV_T_END,
+    EV_T_ONSET,
+    EV_VX_IN,
+    EV_VX_OUT,
+    EV_VY_IN,
+    EV_VY_OUT,
+    EV_WALL,
+    EV_WORK_NORMAL,
+    EV_WORK_TANGENTIAL,
+    EV_X_ONSET,
+    EV_Y_ONSET,
+    EVENT_FIELDS,
+    FAR,
+    FEAT_NX,
+    FEAT_NY,
+    FEAT_OVERLAP,
+    FEAT_PX,
+    FEAT_PY,
+    FEAT_SEGMENT,
+    FEAT_VERTEX,
+    FEATURE_FIELDS,
+    GRID_DX,
+    GRID_DY,
+    GRID_NX,
+    GRID_NY,
+    GRID_PERIODIC_X,
+    GRID_PERIODIC_Y,
+    GRID_X0,
+    GRID_X1,
+    GRID_Y0,
+    GRID_Y1,
+    HOT_ROWS,
+    K0,
+    K1,
+    KNOWN_FACE,
+    KNOWN_FIELDS,
+    KNOWN_FRAC,
+    KNOWN_NX,
+    KNOWN_NY,
+    KNOWN_SEGMENT,
+    LOG_RE,
+    LOG_RE_VX,
+    LOG_RE_VY,
+    LRE,
+    OVX,
+    OVY,
+    OX,
+    OY,
+    PX,
+    PY,
+    REST_ANGLE,
+    REST_E_N,
+    REST_E_T,
+    REST_ROWS,
+    RULE_BISECTIONS,
+    RULE_COS_SAME,
+    RULE_EXPM_DEGREE,
+    RULE_EXPM_NORM,
+    RULE_EXPM_SQUARINGS,
+    RULE_ONSET_FLOOR,
+    RULE_TOUCH_TOLERANCE,
+    RUN_BLOCK,
+    RUN_CHECK_EVERY,
+    RUN_INJECTION_SPEED,
+    RUN_LEAD_STEPS,
+    RUN_NEXT_OUTPUT,
+    RUN_STALL_SPEED,
+    SLOT_ROW_FLOATS,
+    ST_ACTIVE,
+    ST_DT,
+    ST_ERRORS,
+    ST_EVENTS,
+    ST_MOVING,
+    ST_NEXT_PARCEL,
+    ST_PARTICLE_STEPS,
+    ST_STEP,
+    ST_TIME,
+    TRAVEL,
+    UX,
+    UY,
+    VX,
+    VY,
+    H,
+)
+from particle_erosion.gas.drag import (
+    NEWTON_DRAG_COEFF,
+    NEWTON_REGIME_RE,
+    SCHILLER_NAUMANN_COEFF,
+    SCHILLER_NAUMANN_EXPONENT,
+    TENNETI_A,
+    TENNETI_B,
+    TENNETI_C,
+    TENNETI_D,
+    WEN_YU_EXPONENT,
+)
 from particle_erosion.geometry.walls import WallSet
+from particle_erosion.particles import ACTIVE, ERROR, EXITED
+from particle_erosion.simulation import PHI2_SERIES_BELOW
 
-EVENT_FIELDS = 19
-"""Floats per recorded event: particle, element, wall, t_onset, t_end, x_in (2), v_in (2),
-v_out (2), n_in (2), work_n, work_t, max_overlap, steps, e_n target, e_t target."""
+__all__ = ["EVENT_FIELDS", "HOT_ROWS", "KNOWN_FIELDS"]  # (from engine.layout, re-exported)
 
 EVENT_BLOCK = 8192
 """Events per block of the compiled path's event buffer ``ev[block, field, event]`` (each
@@ -78,8 +221,8 @@ class CellGrid:
 NO_REFCOUNT = {"_nrt": False}
 """Option of the helpers that only read and write arrays their caller holds, making and
 returning none: compiled without Numba's reference counting (``_nrt``, the flag Numba's own
-string helpers use), a call does not pay two atomic operations per array argument (for
-``_end_slots``, 158 -> 14 ns a call; ``docs/ensemble.md``). ``advance`` is one of them: its
+string helpers use), a call does not pay two atomic operations per array argument
+(``benchmarks/README.md``, ``docs/ensemble.md``). ``advance`` is one of them: its
 workspace comes from its caller (:func:`advance_workspace`), and so does that of the
 two-contact helpers (``_pair_system``, ``_expm``). Only :func:`run_steps` and the workspace
 makers allocate. Numba compiles a callee with its caller's option."""
@@ -87,32 +230,58 @@ makers allocate. Numba compiles a callee with its caller's option."""
 DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
 """Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
 
+STOKES_RATE_FACTOR = 18.0
+"""``18`` of the Stokes relaxation rate ``18 mu / (rho_p d^2)`` (1/s; ``gas.drag``)."""
+
+STOKES_CD_RE = 24.0
+"""``C_D Re = 24`` of Stokes drag: the Newton regime's ``f = 0.44 Re / 24`` (``gas.drag``)."""
+
+NEWTON_FACTOR = NEWTON_DRAG_COEFF / STOKES_CD_RE
+"""``f / Re = 0.44 / 24`` in the Newton regime, one factor (the vectorised flight's)."""
+
+DEG_PER_RAD = 180.0 / math.pi
+"""Degrees per radian (a restitution table's angles are in degrees)."""
+
+LOG_RE_FLOOR = 1e-300
+"""Least argument of ``ln Re``: a particle at rest relative to the gas gets a finite
+``ln Re`` (``Re`` itself is then 0 to round-off)."""
+
+SPEED_FLOOR = 1e-30
+"""Least speed (m/s) in the time-step choice: a run at rest gets a finite step (as
+``Simulation._choose_dt``)."""
+
 REST_CONSTANT, REST_POLYNOMIAL, REST_TABLE = 0, 1, 2
 """Kinds of restitution model the kernels evaluate at contact onset (``rest_kind``)."""
 
 
 def restitution_table(model) -> tuple[int, np.ndarray]:
     """``(rest_kind, rest_tab)`` of a restitution model (:mod:`particle_erosion.restitution`):
-    ``rest_tab`` (3, K) holds the constants (``[1, 0]``, ``[2, 0]``), the polynomial
-    coefficients in the impact angle (rad) of ``e_N`` and ``e_T`` (rows 1 and 2: Grant &
-    Tabakoff, Forder) or a table (row 0 the angles in degrees, rows 1 and 2 the targets)."""
+    ``rest_tab`` (``REST_ROWS``, K; rows ``REST_ANGLE``, ``REST_E_N``, ``REST_E_T`` of
+    :mod:`particle_erosion.engine.layout`) holds the constants (column 0), the polynomial
+    coefficients in the impact angle (rad) of ``e_N`` and ``e_T`` (Grant & Tabakoff, Forder)
+    or a table (the angles in degrees and the targets)."""
     from particle_erosion import restitution as rs
 
     if isinstance(model, rs.ConstantRestitution):
-        return REST_CONSTANT, np.array([[0.0], [model.e_n], [model.e_t]])
+        tab = np.zeros((REST_ROWS, 1))
+        tab[REST_E_N, 0], tab[REST_E_T, 0] = model.e_n, model.e_t
+        return REST_CONSTANT, tab
     polys = {"grant-tabakoff": (rs.GT_NORMAL_COEFFS, rs.GT_TANGENTIAL_COEFFS),
              "forder": (rs.FORDER_NORMAL_COEFFS, rs.FORDER_TANGENTIAL_COEFFS)}
     if getattr(model, "name", None) in polys:
         cn, ct = polys[model.name]
         k = max(len(cn), len(ct))
-        tab = np.zeros((3, k))
-        tab[1, :len(cn)] = cn
-        tab[2, :len(ct)] = ct
+        tab = np.zeros((REST_ROWS, k))
+        tab[REST_E_N, :len(cn)] = cn
+        tab[REST_E_T, :len(ct)] = ct
         return REST_POLYNOMIAL, tab
     if isinstance(model, rs.TableRestitution):
-        return REST_TABLE, np.array([np.asarray(model.angle_deg, dtype=float),
-                                     np.asarray(model.e_n, dtype=float),
-                                     np.asarray(model.e_t, dtype=float)])
+        angles = np.asarray(model.angle_deg, dtype=float)
+        tab = np.zeros((REST_ROWS, angles.size))
+        tab[REST_ANGLE] = angles
+        tab[REST_E_N] = np.asarray(model.e_n, dtype=float)
+        tab[REST_E_T] = np.asarray(model.e_t, dtype=float)
+        return REST_TABLE, tab
     raise ValueError(f"no Numba form for restitution {model!r}")
 
 
@@ -268,8 +437,9 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
 def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_vertex, vert,
               v_in, v_out, v_closed, n_mid, fb):
     """Every contact feature closer than ``r`` (the rules of ``contact_features``, without its
-    contacts of a centre inside a solid), as rows of ``fb``: overlap, normal (2), closest
-    point (2), kind (0 face, 1 vertex), attributed segment. Returns their number (at most
+    contacts of a centre inside a solid), as rows of ``fb`` (columns ``FEAT_OVERLAP`` ..
+    ``FEAT_SEGMENT``): overlap, normal (2), closest point (2), kind (0 face, 1 vertex),
+    attributed segment. Returns their number (at most
     ``fb.shape[0]``). Each vertex is visited once: as the start of its outgoing segment, or as
     an open end."""
     nf = 0
@@ -291,11 +461,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
                     fnx, fny = -lx, -ly
                 else:
                     fnx, fny = normal[k, 0], normal[k, 1]
-                fb[nf, 0] = r - dist
-                fb[nf, 1], fb[nf, 2] = fnx, fny
-                fb[nf, 3], fb[nf, 4] = x - signed * lx, y - signed * ly
-                fb[nf, 5] = 0.0
-                fb[nf, 6] = k
+                fb[nf, FEAT_OVERLAP] = r - dist
+                fb[nf, FEAT_NX], fb[nf, FEAT_NY] = fnx, fny
+                fb[nf, FEAT_PX], fb[nf, FEAT_PY] = x - signed * lx, y - signed * ly
+                fb[nf, FEAT_VERTEX] = 0.0
+                fb[nf, FEAT_SEGMENT] = k
                 nf += 1
         for end in range(2):
             j = k if end == 0 else end_vertex[k]
@@ -320,11 +490,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
             else:
                 m = math.hypot(n_mid[j, 0], n_mid[j, 1])
                 fnx, fny = n_mid[j, 0] / m, n_mid[j, 1] / m
-            fb[nf, 0] = r - dv
-            fb[nf, 1], fb[nf, 2] = fnx, fny
-            fb[nf, 3], fb[nf, 4] = vert[j, 0], vert[j, 1]
-            fb[nf, 5] = 1.0
-            fb[nf, 6] = _attribute(fnx, fny, si, so, normal)
+            fb[nf, FEAT_OVERLAP] = r - dv
+            fb[nf, FEAT_NX], fb[nf, FEAT_NY] = fnx, fny
+            fb[nf, FEAT_PX], fb[nf, FEAT_PY] = vert[j, 0], vert[j, 1]
+            fb[nf, FEAT_VERTEX] = 1.0
+            fb[nf, FEAT_SEGMENT] = _attribute(fnx, fny, si, so, normal)
             nf += 1
     return nf
 
@@ -332,7 +502,8 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _before(fb, f, g):
     """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment)."""
-    return fb[f, 5] < fb[g, 5] or (fb[f, 5] == fb[g, 5] and fb[f, 6] < fb[g, 6])
+    return fb[f, FEAT_VERTEX] < fb[g, FEAT_VERTEX] or (
+        fb[f, FEAT_VERTEX] == fb[g, FEAT_VERTEX] and fb[f, FEAT_SEGMENT] < fb[g, FEAT_SEGMENT])
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -345,7 +516,7 @@ def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, 
         for s in range(roles.shape[0]):
             if roles[s] == 0:
                 continue
-            d = c_normal[i, s, 0] * fb[f, 1] + c_normal[i, s, 1] * fb[f, 2]
+            d = c_normal[i, s, 0] * fb[f, FEAT_NX] + c_normal[i, s, 1] * fb[f, FEAT_NY]
             if d > bd:
                 bd = d
                 best = s
@@ -353,11 +524,11 @@ def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, 
         if bd >= cos_same:
             fcont[f] = 1
             continue
-        rx, ry = x0x - fb[f, 3], x0y - fb[f, 4]
-        if fb[f, 5] == 1.0:
+        rx, ry = x0x - fb[f, FEAT_PX], x0y - fb[f, FEAT_PY]
+        if fb[f, FEAT_VERTEX] == 1.0:
             dist0 = math.hypot(rx, ry)
         else:
-            dist0 = rx * fb[f, 1] + ry * fb[f, 2]
+            dist0 = rx * fb[f, FEAT_NX] + ry * fb[f, FEAT_NY]
         fcont[f] = 1 if r - dist0 > touch_tol * r else 0
 
 
@@ -373,13 +544,14 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         for f in range(nf):
             if fcont[f] == 0 or fbest[f] != s:
                 continue
-            if bf < 0 or fb[f, 0] > fb[bf, 0] or (fb[f, 0] == fb[bf, 0] and _before(fb, f, bf)):
+            if bf < 0 or fb[f, FEAT_OVERLAP] > fb[bf, FEAT_OVERLAP] or (
+                    fb[f, FEAT_OVERLAP] == fb[bf, FEAT_OVERLAP] and _before(fb, f, bf)):
                 bf = f
         if bf < 0:
             lost[s] = 1
             continue
-        cf[i, s, 15] = fb[bf, 0]
-        mx, my = fb[bf, 1], fb[bf, 2]
+        cf[i, s, CF_OVERLAP] = fb[bf, FEAT_OVERLAP]
+        mx, my = fb[bf, FEAT_NX], fb[bf, FEAT_NY]
         sx, sy = c_stretch[i, s, 0], c_stretch[i, s, 1]
         mag = math.sqrt(sx * sx + sy * sy)
         dot = sx * mx + sy * my
@@ -390,7 +562,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         else:
             c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
         c_normal[i, s, 0], c_normal[i, s, 1] = mx, my
-        cf[i, s, 16] = -1.0 if fb[bf, 5] == 1.0 else fb[bf, 6]
+        cf[i, s, CF_FACE] = -1.0 if fb[bf, FEAT_VERTEX] == 1.0 else fb[bf, FEAT_SEGMENT]
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -414,7 +586,7 @@ def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, st
 @njit(cache=True, error_model="numpy")
 def _phi2(z):
     """``simulation.phi2``: ``(z - 1 + e^{-z}) / z^2``."""
-    if z < 1e-2:
+    if z < PHI2_SERIES_BELOW:
         return 0.5 + z * (-1.0 / 6.0 + z * (1.0 / 24.0 + z * (-1.0 / 120.0 + z * (
             1.0 / 720.0 - z / 5040.0))))
     return (z + math.expm1(-z)) / (z * z)
@@ -423,9 +595,9 @@ def _phi2(z):
 @njit(cache=True, error_model="numpy")
 def _sn(re):
     """Schiller-Naumann ``f(Re)`` (``gas.drag``)."""
-    if re < 1000.0:
-        return 1.0 + 0.15 * re**0.687
-    return 0.44 * re / 24.0
+    if re < NEWTON_REGIME_RE:
+        return 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
+    return NEWTON_DRAG_COEFF * re / STOKES_CD_RE
 
 
 @njit(cache=True, error_model="numpy")
@@ -438,10 +610,10 @@ def _drag_factor(re, eps, law):
         return _sn(re)
     re_eps = eps * re
     if law == 2:
-        return eps**-2.65 * _sn(re_eps)
+        return eps**WEN_YU_EXPONENT * _sn(re_eps)
     phi = 1.0 - eps
-    f_phi = 5.81 * phi / eps**3 + 0.48 * np.cbrt(phi) / eps**4
-    f_phi_re = phi**3 * re_eps * (0.95 + 0.61 * phi**3 / eps**2)
+    f_phi = TENNETI_A * phi / eps**3 + TENNETI_B * np.cbrt(phi) / eps**4
+    f_phi_re = phi**3 * re_eps * (TENNETI_C + TENNETI_D * phi**3 / eps**2)
     return eps * (_sn(re_eps) / eps**3 + f_phi + f_phi_re)
 
 
@@ -450,7 +622,7 @@ def _drag_rate(speed, d, rho_p, rho_f, mu, law, eps):
     if rho_f == 0.0:
         return 0.0
     re = rho_f * speed * d / mu
-    return _drag_factor(re, eps, law) * 18.0 * mu / (rho_p * d * d)
+    return _drag_factor(re, eps, law) * STOKES_RATE_FACTOR * mu / (rho_p * d * d)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -492,14 +664,14 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         e_n = 0.0
         e_t = 0.0
         for k in range(rest_tab.shape[1] - 1, -1, -1):
-            e_n = e_n * beta + rest_tab[1, k]
-            e_t = e_t * beta + rest_tab[2, k]
+            e_n = e_n * beta + rest_tab[REST_E_N, k]
+            e_t = e_t * beta + rest_tab[REST_E_T, k]
     elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
-        deg = beta * (180.0 / math.pi)
-        e_n = _interp(deg, rest_tab[0], rest_tab[1])
-        e_t = _interp(deg, rest_tab[0], rest_tab[2])
+        deg = beta * DEG_PER_RAD
+        e_n = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_N])
+        e_t = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T])
     else:
-        e_n, e_t = rest_tab[1, 0], rest_tab[2, 0]
+        e_n, e_t = rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
     lg = math.log(e_n)
     pi2 = math.pi * math.pi
     if t_col_fixed > 0.0:
@@ -535,7 +707,7 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         fp = ex * (x - 2.0)
         step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
         x -= step
-        if abs(step) <= 1e-15:
+        if abs(step) <= NEWTON_TOLERANCE:
             break
     psi_t = x / duration
     return e_n, e_t, t_col, k_n, eta_n, m * psi_t * psi_t, 2.0 * m * psi_t, psi_n, omega_n, \
@@ -565,7 +737,7 @@ def _normal_prop(t, y0, yd0, psi, om):
 def _tang_prop(t, w0, wd0, a, psi_t):
     g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
     gt = g * t
-    if gt < 1e-4:
+    if gt < SINHC_SERIES_LIMIT:
         ch = 1.0 + 0.5 * gt * gt
         sh = t * (1.0 + gt * gt / 6.0)
     else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
@@ -768,8 +940,9 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, re
     if hold > v0n and v0n > 0.0:
         v0t = v0t * (hold / v0n)
         v0n = hold
-    (cf[i, s, 0], cf[i, s, 1], cf[i, s, 2], cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], cf[i, s, 6],
-     cf[i, s, 7], cf[i, s, 8], cf[i, s, 9]) = _onset_constants(
+    (cf[i, s, CF_E_N], cf[i, s, CF_E_T], cf[i, s, CF_T_COL], cf[i, s, CF_K_N],
+     cf[i, s, CF_ETA_N], cf[i, s, CF_K_T], cf[i, s, CF_ETA_T], cf[i, s, CF_PSI_N],
+     cf[i, s, CF_OMEGA_N], cf[i, s, CF_PSI_T]) = _onset_constants(
         mass[i], diam[i], v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         t_col_fixed, rule)
 
@@ -794,13 +967,13 @@ def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_
     c_stretch[i, s, 0] = 0.0
     c_stretch[i, s, 1] = 0.0
     c_steps[i, s] = 0
-    cf[i, s, 10] = rate
-    cf[i, s, 11] = t_now
-    cf[i, s, 12] = 0.0
-    cf[i, s, 13] = 0.0
-    cf[i, s, 14] = 0.0
-    cf[i, s, 15] = 0.0
-    cf[i, s, 16] = -1.0
+    cf[i, s, CF_DRAG_RATE] = rate
+    cf[i, s, CF_T_ONSET] = t_now
+    cf[i, s, CF_WORK_N] = 0.0
+    cf[i, s, CF_WORK_T] = 0.0
+    cf[i, s, CF_MAX_OVERLAP] = 0.0
+    cf[i, s, CF_OVERLAP] = 0.0
+    cf[i, s, CF_FACE] = -1.0
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -888,20 +1061,22 @@ def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_nor
         if n_ev < ev.shape[0] * ev.shape[2]:
             e = ev[n_ev // ev.shape[2]]
             k = n_ev % ev.shape[2]
-            e[0, k] = i
-            e[1, k] = c_element[i, s]
-            e[2, k] = c_wall[i, s]
-            e[3, k] = cf[i, s, 11]
-            e[4, k] = t_now
-            e[5, k], e[6, k] = c_x_in[i, s, 0], c_x_in[i, s, 1]
-            e[7, k], e[8, k] = c_v_in[i, s, 0], c_v_in[i, s, 1]
-            e[9, k], e[10, k] = v[i, 0], v[i, 1]
-            e[11, k], e[12, k] = c_n_in[i, s, 0], c_n_in[i, s, 1]
-            e[13, k], e[14, k], e[15, k] = cf[i, s, 12], cf[i, s, 13], cf[i, s, 14]
-            e[16, k] = c_steps[i, s]
-            e[17, k], e[18, k] = cf[i, s, 0], cf[i, s, 1]
+            e[EV_PARTICLE, k] = i
+            e[EV_ELEMENT, k] = c_element[i, s]
+            e[EV_WALL, k] = c_wall[i, s]
+            e[EV_T_ONSET, k] = cf[i, s, CF_T_ONSET]
+            e[EV_T_END, k] = t_now
+            e[EV_X_ONSET, k], e[EV_Y_ONSET, k] = c_x_in[i, s, 0], c_x_in[i, s, 1]
+            e[EV_VX_IN, k], e[EV_VY_IN, k] = c_v_in[i, s, 0], c_v_in[i, s, 1]
+            e[EV_VX_OUT, k], e[EV_VY_OUT, k] = v[i, 0], v[i, 1]
+            e[EV_NX, k], e[EV_NY, k] = c_n_in[i, s, 0], c_n_in[i, s, 1]
+            e[EV_WORK_NORMAL, k] = cf[i, s, CF_WORK_N]
+            e[EV_WORK_TANGENTIAL, k] = cf[i, s, CF_WORK_T]
+            e[EV_MAX_OVERLAP, k] = cf[i, s, CF_MAX_OVERLAP]
+            e[EV_STEPS, k] = c_steps[i, s]
+            e[EV_E_N_TARGET, k], e[EV_E_T_TARGET, k] = cf[i, s, CF_E_N], cf[i, s, CF_E_T]
         n_ev += 1
-        cf[i, s, 15] = 0.0
+        cf[i, s, CF_OVERLAP] = 0.0
     if n_end == 0:
         return n_ev
     if ended[0] == 1 and ended[1] == 0 and c_slots[i] == 2:
@@ -927,9 +1102,10 @@ def _best_new(fb, nf, fcont, r, touch_tol, need_over):
     ``touch_tol r`` where ``need_over``; ties: ``contact_features`` order. -1 if none."""
     bf = -1
     for f in range(nf):
-        if fcont[f] == 1 or (need_over and not fb[f, 0] > touch_tol * r):
+        if fcont[f] == 1 or (need_over and not fb[f, FEAT_OVERLAP] > touch_tol * r):
             continue
-        if bf < 0 or fb[f, 0] > fb[bf, 0] or (fb[f, 0] == fb[bf, 0] and _before(fb, f, bf)):
+        if bf < 0 or fb[f, FEAT_OVERLAP] > fb[bf, FEAT_OVERLAP] or (
+                fb[f, FEAT_OVERLAP] == fb[bf, FEAT_OVERLAP] and _before(fb, f, bf)):
             bf = f
     return bf
 
@@ -951,16 +1127,17 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         endg[s] = 0
     if paper:  # constants and v_0 at the first sub-step with delta_n > 0
         for s in range(ns):
-            if c_steps[i, s] == 0 and cf[i, s, 15] > 0.0:
+            if c_steps[i, s] == 0 and cf[i, s, CF_OVERLAP] > 0.0:
                 _set_constants(i, s, v[i, 0], v[i, 1], c_normal[i, s, 0], c_normal[i, s, 1],
                                floor_frac if ns == 2 else 0.0, mass, diam, cf, closure,
                                rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
                 c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
                 c_n_in[i, s, 0], c_n_in[i, s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
                 c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]
-                cf[i, s, 11] = t_now
+                cf[i, s, CF_T_ONSET] = t_now
                 c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
-                cf[i, s, 12], cf[i, s, 13], cf[i, s, 14] = 0.0, 0.0, 0.0
+                cf[i, s, CF_WORK_N], cf[i, s, CF_WORK_T] = 0.0, 0.0
+                cf[i, s, CF_MAX_OVERLAP] = 0.0
     v0x, v0y = v[i, 0], v[i, 1]
     t_col = np.inf
     fcx0, fcy0, fcx1, fcy1 = 0.0, 0.0, 0.0, 0.0
@@ -972,14 +1149,15 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
             continue
         n0, n1 = nrm[s, 0], nrm[s, 1]
         t0, t1 = -n1, n0
-        y0p[s] = cf[i, s, 15]
+        y0p[s] = cf[i, s, CF_OVERLAP]
         w0p[s] = c_stretch[i, s, 0] * t0 + c_stretch[i, s, 1] * t1
         forced[s] = 1 if (not paper or y0p[s] > 0.0) else 0
         if forced[s] == 1:
-            knp[s], enp[s], ktp[s], etp[s] = cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], cf[i, s, 6]
+            knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
+            ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
         else:
             knp[s] = enp[s] = ktp[s] = etp[s] = 0.0
-        t_col = min(t_col, cf[i, s, 2])
+        t_col = min(t_col, cf[i, s, CF_T_COL])
         vn0p[s] = v0x * n0 + v0y * n1
         vt0p[s] = v0x * t0 + v0y * t1
         fn0p[s] = knp[s] * y0p[s] - enp[s] * vn0p[s]
@@ -989,7 +1167,7 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         else:
             fcx1, fcy1 = fn0p[s] * n0 + ft0p[s] * t0, fn0p[s] * n1 + ft0p[s] * t1
     h = min(h_left, t_col / steps_per_contact)
-    rr = cf[i, 0, 10]
+    rr = cf[i, 0, CF_DRAG_RATE]
     mr = mi * rr
     f0x = (fcx0 + fcx1) + mr * (ux - v0x) + mi * gvx
     f0y = (fcy0 + fcy1) + mr * (uy - v0y) + mi * gvy
@@ -1078,22 +1256,23 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
                 dwn = -0.5 * h * (fn0p[s] * vn0p[s] + fn1 * vn1)
                 dwt = -0.5 * h * (ft0p[s] * vt0p[s] + ft1 * vt1)
                 peak = y1p[s]
-            cf[i, s, 12] += dwn
-            cf[i, s, 13] += dwt
-            cf[i, s, 14] = max(cf[i, s, 14], peak)
+            cf[i, s, CF_WORK_N] += dwn
+            cf[i, s, CF_WORK_T] += dwt
+            cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], peak)
             c_steps[i, s] += 1
         c_stretch[i, s, 0], c_stretch[i, s, 1] = w1p[s] * t0, w1p[s] * t1
-        cf[i, s, 15] = y1p[s]
+        cf[i, s, CF_OVERLAP] = y1p[s]
     x[i, 0] += dxx
     x[i, 1] += dxy
     v[i, 0], v[i, 1] = v1x, v1y
     return h
 
 
-ADVANCE_WS_FLOATS = MAX_FEATURES * 7 + 2 * 2 + 12 * 2 + 6 * 5 * 5 + 2 * 5 + 4 * 10 * 10
+ADVANCE_WS_FLOATS = (MAX_FEATURES * FEATURE_FIELDS + 2 * 2 + 12 * 2 + 6 * 5 * 5 + 2 * 5
+                     + 4 * 10 * 10)
 """Floats of :func:`advance`'s workspace, in the order it carves them: the feature table
-(``MAX_FEATURES`` x 7), two normals (2 x 2), twelve pairs of per-contact scalars, six 5 x 5
-and two 5-vectors, and four 10 x 10 matrices of the two-contact exponential."""
+(``MAX_FEATURES`` x ``FEATURE_FIELDS``), two normals (2 x 2), twelve pairs of per-contact
+scalars, six 5 x 5 and two 5-vectors, and four 10 x 10 matrices of the two-contact exponential."""
 ADVANCE_WS_INTS = 2 * MAX_FEATURES + 6 * 2
 """Integers of :func:`advance`'s workspace besides two per wall segment (the candidate list
 and its stamps): two feature flags each, and six pairs of per-contact flags."""
@@ -1119,30 +1298,30 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             ev, ev0, max_pieces, known, lead, wsf, wsi):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
-    The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``);
-    ``cf[i, s]`` holds slot ``s``'s floats in columns: 0 e_n, 1 e_t, 2 t_col, 3 k_n, 4 eta_n,
-    5 k_t, 6 eta_t, 7 psi_n, 8 omega_n, 9 psi_t, 10 drag_rate, 11 t_onset, 12 work_n,
-    13 work_t, 14 max_overlap, 15 overlap. ``rules`` are the two-contact constants of the
-    NumPy path: cos of the continuity angle, touch tolerance, bisections, onset floor, Taylor
-    degree, scaled norm and squarings of the exponential. ``integ``: the contact integrator, 0
-    ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev``
-    from event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or
-    -1 - i if particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` =
-    (``rho_f d / mu``, ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate;
-    ``gas_uniform``: every row of ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (rows of
-    :data:`KNOWN_FIELDS`, as many as ``idx`` or none) is the swept test's hit
-    :func:`settle_slots` found on particle ``idx[ii]``'s flight this step (``frac < 0``:
-    none): its first flight takes it instead of testing the same chord again. ``lead`` (s):
-    how far past the step's end a contact may run (``contact.lead_steps`` times ``dt``; 0 for
-    ``paper`` and ``verlet``; not where the gas moves or gravity acts): a contact piece has
-    ``remaining + lead``, and a particle ends the step with ``remaining`` down to ``-lead``
-    (``Simulation._spend``). ``wsf``, ``wsi``: the workspace, from :func:`advance_workspace`
-    (its values on entry do not matter).
+    The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``); ``cf[i, s]``
+    holds slot ``s``'s floats in the columns ``CF_E_N`` .. ``CF_FACE`` of
+    :mod:`particle_erosion.engine.layout` (``CONTACT_FIELDS``: the onset constants, drag rate, onset
+    time, works, largest and current overlap, face). ``rules`` are the two-contact constants of the
+    NumPy path (``RULE_COS_SAME`` .. ``RULE_EXPM_SQUARINGS``). ``integ``: the contact integrator, 0
+    ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev`` from
+    event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or -1 - i if
+    particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``, ``18
+    mu / (rho_p d^2)``): the factors of the flight's drag rate; ``gas_uniform``: every row of
+    ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (columns ``KNOWN_FRAC`` ..
+    ``KNOWN_FACE``, as many as ``idx`` or none) is the swept test's hit :func:`settle_slots` found
+    on particle ``idx[ii]``'s flight this step (``frac < 0``: none): its first flight takes it
+    instead of testing the same chord again. ``lead`` (s): how far past the step's end a contact may
+    run (``contact.lead_steps`` times ``dt``; 0 for ``paper`` and ``verlet``; not where the gas
+    moves or gravity acts): a contact piece has ``remaining + lead``, and a particle ends the step
+    with ``remaining`` down to ``-lead`` (``Simulation._spend``). ``wsf``, ``wsi``: the workspace,
+    from :func:`advance_workspace` (its values on entry do not matter).
     """
-    cos_same, touch_tol = rules[0], rules[1]
-    bisections = int(rules[2])
-    floor_frac = rules[3]
-    degree, norm_max, max_sq = int(rules[4]), rules[5], int(rules[6])
+    cos_same, touch_tol = rules[RULE_COS_SAME], rules[RULE_TOUCH_TOLERANCE]
+    bisections = int(rules[RULE_BISECTIONS])
+    floor_frac = rules[RULE_ONSET_FLOOR]
+    degree = int(rules[RULE_EXPM_DEGREE])
+    norm_max = rules[RULE_EXPM_NORM]
+    max_sq = int(rules[RULE_EXPM_SQUARINGS])
     n_ev = ev0
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here
@@ -1152,8 +1331,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     wsf[:] = 0.0
     wsi[:ADVANCE_WS_INTS] = 0
     o = 0
-    fb = wsf[o:o + MAX_FEATURES * 7].reshape((MAX_FEATURES, 7))
-    o += MAX_FEATURES * 7
+    fb = wsf[o:o + MAX_FEATURES * FEATURE_FIELDS].reshape((MAX_FEATURES, FEATURE_FIELDS))
+    o += MAX_FEATURES * FEATURE_FIELDS
     nrm = wsf[o:o + 4].reshape((2, 2))
     o += 4
     y0p, w0p, y1p, w1p = wsf[o:o + 2], wsf[o + 2:o + 4], wsf[o + 4:o + 6], wsf[o + 6:o + 8]
@@ -1195,7 +1374,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
         curved = ux != 0.0 or uy != 0.0 or gvx != 0.0 or gvy != 0.0
         lead_i = 0.0 if curved else lead  # a forced contact stops at the step's end
         pieces = 0
-        while status[i] == 1 and (remaining[i] > 0.0
+        while status[i] == ACTIVE and (remaining[i] > 0.0
                                   or (in_contact[i] and remaining[i] > -lead_i)):
             pieces += 1
             if pieces > max_pieces:
@@ -1204,18 +1383,20 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             if not in_contact[i]:
                 # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
                 # level differences from the NumPy reference)
-                hit_known = pieces == 1 and ii < known.shape[0] and known[ii, 0] >= 0.0
+                hit_known = (pieces == 1 and ii < known.shape[0]
+                             and known[ii, KNOWN_FRAC] >= 0.0)
                 if rho_f > 0.0:
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
-                    re = math.sqrt(sx * sx + sy * sy) * drag_k[i, 0]
+                    re = math.sqrt(sx * sx + sy * sy) * drag_k[i, DRAG_K_RE]
                     if drag_law == 0:
-                        rate = drag_k[i, 1]
+                        rate = drag_k[i, DRAG_K_STOKES]
                     elif drag_law > 1:
-                        rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, 1]
-                    elif re < 1000.0:
-                        rate = (1.0 + 0.15 * re**0.687) * drag_k[i, 1]
+                        rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
+                    elif re < NEWTON_REGIME_RE:
+                        rate = (1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
+                                ) * drag_k[i, DRAG_K_STOKES]
                     else:
-                        rate = (0.44 * re / 24.0) * drag_k[i, 1]
+                        rate = (NEWTON_DRAG_COEFF * re / STOKES_CD_RE) * drag_k[i, DRAG_K_STOKES]
                 else:
                     rate = 0.0
                 rh = rate * h
@@ -1240,9 +1421,9 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 ny = 0.0
                 face = -1
                 if hit_known:  # settle_slots' swept test of this chord (to round-off)
-                    frac, seg = known[ii, 0], int(known[ii, 1])
-                    nx, ny = known[ii, 2], known[ii, 3]
-                    face = int(known[ii, 4])
+                    frac, seg = known[ii, KNOWN_FRAC], int(known[ii, KNOWN_SEGMENT])
+                    nx, ny = known[ii, KNOWN_NX], known[ii, KNOWN_NY]
+                    face = int(known[ii, KNOWN_FACE])
                 elif _near_chord(x[i, 0], x[i, 1], x1, y1, travel, r, dg, dg_lower,
                                  dg_spacing):
                     query += 1
@@ -1281,7 +1462,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                            v, x, in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                            c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
                            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
-                cf[i, 0, 16] = face
+                cf[i, 0, CF_FACE] = face
                 if integ != 0:  # a second feature touched at the same moment: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]
@@ -1297,7 +1478,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     if bf >= 0:
                         rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i],
                                           rho_p, rho_f, mu, drag_law, gas_eps[g])
-                        _open_slot(i, 1, fb[bf, 1], fb[bf, 2], int(fb[bf, 6]), rate,
+                        _open_slot(i, 1, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
+                                   int(fb[bf, FEAT_SEGMENT]), rate,
                                    t_end_step - remaining[i], floor_frac, mass, diam, v, x,
                                    in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                                    c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
@@ -1339,39 +1521,41 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i], rho_p,
                                       rho_f, mu, drag_law, gas_eps[g])
                     sn = c_slots[i]
-                    _open_slot(i, sn, fb[bf, 1], fb[bf, 2], int(fb[bf, 6]), rate,
+                    _open_slot(i, sn, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
+                               int(fb[bf, FEAT_SEGMENT]), rate,
                                t_end_step - remaining[i], floor_frac, mass, diam, v, x,
                                in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                                c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
                                closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
                                rule, 0.0)
-                    cf[i, sn, 15] = fb[bf, 0]
+                    cf[i, sn, CF_OVERLAP] = fb[bf, FEAT_OVERLAP]
                 continue
             if c_slots[i] == 1:
                 # -- one contact: the exact piece, cut short at a second touch --------------
                 nx, ny = c_normal[i, 0, 0], c_normal[i, 0, 1]
                 tx, ty = -ny, nx
-                y0 = cf[i, 0, 15]
+                y0 = cf[i, 0, CF_OVERLAP]
                 yd0 = -(v[i, 0] * nx + v[i, 1] * ny)
                 w0 = c_stretch[i, 0, 0] * tx + c_stretch[i, 0, 1] * ty
                 wd0 = v[i, 0] * tx + v[i, 1] * ty
-                rr = cf[i, 0, 10]
-                psi_n, omega_n, psi_t = cf[i, 0, 7], cf[i, 0, 8], cf[i, 0, 9]
+                rr = cf[i, 0, CF_DRAG_RATE]
+                psi_n, omega_n = cf[i, 0, CF_PSI_N], cf[i, 0, CF_OMEGA_N]
+                psi_t = cf[i, 0, CF_PSI_T]
                 psi = psi_n + 0.5 * rr
                 w2 = omega_n * omega_n + psi_n * psi_n - psi * psi
                 if w2 <= 0.0:
-                    status[i] = 4  # flagged with its reason by the caller
+                    status[i] = ERROR  # flagged with its reason by the caller
                     in_contact[i] = False
                     c_slots[i] = 0
                     break
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
-                hmax = cf[i, 0, 2] / steps_per_contact
-                if cf[i, 0, 16] >= 0.0 and not curved:  # on a face, with no forcing: the
+                hmax = cf[i, 0, CF_T_COL] / steps_per_contact
+                if cf[i, 0, CF_FACE] >= 0.0 and not curved:  # on a face, with no forcing: the
                     # time it surely stays the contact feature, plus that rule
                     # (contact.face_pieces)
-                    hmax = hmax + _face_time(x0x, x0y, int(cf[i, 0, 16]), tx, ty, w0, wd0,
-                                             at, psi_t, a, tang, length, end_vertex, v_in)
+                    hmax = hmax + _face_time(x0x, x0y, int(cf[i, 0, CF_FACE]), tx, ty, w0,
+                                             wd0, at, psi_t, a, tang, length, end_vertex, v_in)
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                     min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
@@ -1390,32 +1574,36 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     if fcont[f] == 1:
                         continue
                     tf = _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at,
-                                     psi_t, fb[f, 5] == 1.0, fb[f, 3], fb[f, 4], fb[f, 1],
-                                     fb[f, 2], r, hp, bisections, touch_tol)
+                                     psi_t, fb[f, FEAT_VERTEX] == 1.0, fb[f, FEAT_PX],
+                                     fb[f, FEAT_PY], fb[f, FEAT_NX], fb[f, FEAT_NY], r, hp,
+                                     bisections, touch_tol)
                     if bf < 0 or tf < tau or (tf == tau and _before(fb, f, bf)):
                         bf = f
                         tau = tf
                 trunc = bf >= 0
                 if trunc:
-                    t_vertex = fb[bf, 5] == 1.0
-                    t_px, t_py, t_nx, t_ny = fb[bf, 3], fb[bf, 4], fb[bf, 1], fb[bf, 2]
-                    t_seg = int(fb[bf, 6])
+                    t_vertex = fb[bf, FEAT_VERTEX] == 1.0
+                    t_px, t_py = fb[bf, FEAT_PX], fb[bf, FEAT_PY]
+                    t_nx, t_ny = fb[bf, FEAT_NX], fb[bf, FEAT_NY]
+                    t_seg = int(fb[bf, FEAT_SEGMENT])
                     hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                         tau, y0, yd0, w0, wd0, psi, om, at, psi_t)
                     ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                     ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
-                cf[i, 0, 14] = max(cf[i, 0, 14], peak)
-                dn = _dissipation(mi, cf[i, 0, 3], cf[i, 0, 4], rr, y0, yd0, y1, yd1)
-                dt_ = _dissipation(mi, cf[i, 0, 5], cf[i, 0, 6], rr, w0, wd0, w1, wd1)
-                cf[i, 0, 12] += 0.5 * cf[i, 0, 3] * (y1 * y1 - y0 * y0) + dn
-                cf[i, 0, 13] += 0.5 * cf[i, 0, 5] * (w1 * w1 - w0 * w0) + dt_
+                cf[i, 0, CF_MAX_OVERLAP] = max(cf[i, 0, CF_MAX_OVERLAP], peak)
+                dn = _dissipation(mi, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N], rr, y0, yd0, y1,
+                                  yd1)
+                dt_ = _dissipation(mi, cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], rr, w0, wd0, w1,
+                                   wd1)
+                cf[i, 0, CF_WORK_N] += 0.5 * cf[i, 0, CF_K_N] * (y1 * y1 - y0 * y0) + dn
+                cf[i, 0, CF_WORK_T] += 0.5 * cf[i, 0, CF_K_T] * (w1 * w1 - w0 * w0) + dt_
                 x[i, 0], x[i, 1] = ex, ey
                 v[i, 0] = -yd1 * nx + wd1 * tx
                 v[i, 1] = -yd1 * ny + wd1 * ty
                 v[i, 0] += rr * hp * ux + hp * gvx
                 v[i, 1] += rr * hp * uy + hp * gvy
                 c_stretch[i, 0, 0], c_stretch[i, 0, 1] = w1 * tx, w1 * ty
-                cf[i, 0, 15] = y1
+                cf[i, 0, CF_OVERLAP] = y1
                 c_steps[i, 0] += 1
                 remaining[i] = -lead_i if hp >= h else remaining[i] - hp
                 if trunc:  # the surface touched a second feature: slot 1 opens there
@@ -1464,12 +1652,12 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             # -- two contacts: the exact flow of the linear pair --------------------------
             for s in range(2):
                 nrm[s, 0], nrm[s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
-                y0p[s] = cf[i, s, 15]
+                y0p[s] = cf[i, s, CF_OVERLAP]
                 w0p[s] = c_stretch[i, s, 0] * -nrm[s, 1] + c_stretch[i, s, 1] * nrm[s, 0]
-                knp[s], enp[s], ktp[s], etp[s] = cf[i, s, 3], cf[i, s, 4], cf[i, s, 5], \
-                    cf[i, s, 6]
-            rr = cf[i, 0, 10]
-            hp = min(h, min(cf[i, 0, 2], cf[i, 1, 2]) / steps_per_contact)
+                knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
+                ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
+            rr = cf[i, 0, CF_DRAG_RATE]
+            hp = min(h, min(cf[i, 0, CF_T_COL], cf[i, 1, CF_T_COL]) / steps_per_contact)
             v0x, v0y = v[i, 0], v[i, 1]
             scale = _pair_system(mi, hp, nrm, y0p, w0p, knp, enp, ktp, etp, rr, ux, uy, gvx,
                                  gvy, v0x, v0y, am, z0)
@@ -1508,7 +1696,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 y1s = 0.0 if ended[s] == 1 else y0p[s] - (d1x * n0 + d1y * n1)
                 w1s = w0p[s] + (d1x * t0 + d1y * t1)
                 y1p[s], w1p[s] = y1s, w1s
-                cf[i, s, 14] = max(cf[i, s, 14], y1s)
+                cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], y1s)
                 # largest overlap inside: where its rate changes sign, by bisection
                 if -(v0x * n0 + v0y * n1) > 0.0 and -(v1x * n0 + v1y * n1) <= 0.0:
                     lo, hi = 0.0, fr
@@ -1521,18 +1709,20 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                             hi = mid
                     _pair_state(am, z0, lo, z, w5, e5, b5, t5, degree, norm_max, max_sq)
                     y_top = y0p[s] - ((span * z[0]) * n0 + (span * z[1]) * n1)
-                    cf[i, s, 14] = max(cf[i, s, 14], y_top)
+                    cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], y_top)
                 qn = n0 * (g00 * n0 + g01 * n1) + n1 * (g10 * n0 + g11 * n1)
                 qt = t0 * (g00 * t0 + g01 * t1) + t1 * (g10 * t0 + g11 * t1)
-                cf[i, s, 12] += 0.5 * knp[s] * (y1s * y1s - y0p[s] * y0p[s]) + enp[s] * qn
-                cf[i, s, 13] += 0.5 * ktp[s] * (w1s * w1s - w0p[s] * w0p[s]) + etp[s] * qt
+                cf[i, s, CF_WORK_N] += (0.5 * knp[s] * (y1s * y1s - y0p[s] * y0p[s])
+                                        + enp[s] * qn)
+                cf[i, s, CF_WORK_T] += (0.5 * ktp[s] * (w1s * w1s - w0p[s] * w0p[s])
+                                        + etp[s] * qt)
             x[i, 0] = x0x + d1x
             x[i, 1] = x0y + d1y
             v[i, 0], v[i, 1] = v1x, v1y
             for s in range(2):
                 c_stretch[i, s, 0] = w1p[s] * -nrm[s, 1]
                 c_stretch[i, s, 1] = w1p[s] * nrm[s, 0]
-                cf[i, s, 15] = y1p[s]
+                cf[i, s, CF_OVERLAP] = y1p[s]
                 c_steps[i, s] += 1
             hs = fr * hp
             remaining[i] = -lead_i if hs >= h else remaining[i] - hs
@@ -1590,11 +1780,6 @@ LN2 = 0.6931471805599453
 EXP_MIN = -700.0
 """Below this the argument of :func:`exp_poly` is clamped (``e^-700`` ~ 1e-304)."""
 
-SN_EXPONENT = 0.687
-SN_COEFFICIENT = 0.15
-SN_RE_LIMIT = 1000.0
-"""Schiller-Naumann ``f = 1 + 0.15 Re^0.687`` below ``Re = 1000``, ``0.44 Re / 24`` above
-(``gas.drag``)."""
 
 
 @intrinsic
@@ -1727,20 +1912,14 @@ def expm1_neg(x):
     return x * (x * phi2_series(x) - 1.0)
 
 
-# rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous)
-(PX, PY, VX, VY, K0, K1, UX, UY, H, BUD, CON, OX, OY, OVX, OVY, TRAVEL, FAR, LRE) = range(18)
-HOT_ROWS = 18
-"""Rows of the hot state: position, velocity, drag factors (``Re`` per slip speed, Stokes
-rate), gas velocity, time to fly this step, carried clearance, in contact (1.0), the flight's
-results (end position and velocity, travel, verdict), and ``ln Re`` carried on straight
-flights (:func:`flight_hot`)."""
+# rows of the hot state (``hot[row, slot]``, one slot per particle in the domain, contiguous):
+# ``PX`` .. ``LRE`` and ``HOT_ROWS`` of :mod:`particle_erosion.engine.layout`
 
 HOT_BLOCK = 4096
 """Slots :func:`run_steps` takes through a step's phases together (flight, settling, the scalar
 path, the sides scan; ``Simulation`` passes it in ``run_p``): 18 rows of 4096 slots, 576 KiB,
 stay in the L2 cache from one phase to the next, and so does more of the scalar path's own
-data. Cascade benchmark, eight alternating runs: 25.0 -> 26.8 M particle-steps/s (median);
-2048 and 8192 do about as well, 512 and 1024 less."""
+data (the measurements: ``benchmarks/README.md``)."""
 
 DEAD = 2.0
 """Row ``CON`` of a slot whose particle left the domain or was flagged within the step (the
@@ -1757,8 +1936,8 @@ def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
     """The closed-form flight of one slot over ``hq`` (:func:`flight_hot`), with ``Re`` and
     ``ln Re`` given (scalars only, so that the loops calling it stay vectorised): (end
     position, end velocity, travel, ``rate h``)."""
-    low = 1.0 + SN_COEFFICIENT * exp_poly(SN_EXPONENT * lre)
-    f = low if re < SN_RE_LIMIT else (0.44 / 24.0) * re
+    low = 1.0 + SCHILLER_NAUMANN_COEFF * exp_poly(SCHILLER_NAUMANN_EXPONENT * lre)
+    f = low if re < NEWTON_REGIME_RE else NEWTON_FACTOR * re
     f = 1.0 if drag_law == 0 else f
     rate = f * k1 if drag else 0.0
     rh = rate * hq
@@ -1819,7 +1998,7 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
             ux, uy = c[UX, q], c[UY, q]
             sx, sy = ux - vx, uy - vy
             re = math.sqrt(sx * sx + sy * sy) * c[K0, q]
-            lre = log_poly(max(re, 1e-300))
+            lre = log_poly(max(re, LOG_RE_FLOOR))
             ox, oy, ovx, ovy, travel, rh = _flight(px, py, vx, vy, ux, uy,
                                                    max(c[H, q], 0.0), c[K1, q], re, lre, gvx,
                                                    gvy, drag_law, drag)
@@ -1833,7 +2012,7 @@ def flight_hot(c, q0, nb, gvx, gvy, drag_law, rho_f, straight):
 def set_log_re(c, q):
     """Row ``LRE`` of slot ``q`` from its state: ``ln Re`` of its slip (libm)."""
     sx, sy = c[UX, q] - c[VX, q], c[UY, q] - c[VY, q]
-    c[LRE, q] = math.log(max(math.sqrt(sx * sx + sy * sy) * c[K0, q], 1e-300))
+    c[LRE, q] = math.log(max(math.sqrt(sx * sx + sy * sy) * c[K0, q], LOG_RE_FLOOR))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -1938,8 +2117,9 @@ def _prefetch_particle(i, mass, diam, status, drag_k, in_contact, c_slots, cf, c
     _prefetch(cf, i, SLOT_ROW_BYTES - 1)
 
 
-SLOT_ROW_BYTES = 8 * 27
-"""Bytes of one contact slot in ``ParticleArrays``' float block (17 constants, 5 vectors)."""
+SLOT_ROW_BYTES = 8 * SLOT_ROW_FLOATS
+"""Bytes of one contact slot in ``ParticleArrays``' float block (17 contact columns, 5
+vectors: ``engine.layout.SLOT_ROW_FLOATS``)."""
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -1990,10 +2170,11 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
             if frac == np.inf:  # no clearance known: the grid is read next step
                 _take_flight(hot, q, -np.inf)
                 continue
-            known[n_slow, 0], known[n_slow, 1], known[n_slow, 2] = frac, seg, hnx
-            known[n_slow, 3], known[n_slow, 4] = hny, face
+            known[n_slow, KNOWN_FRAC], known[n_slow, KNOWN_SEGMENT] = frac, seg
+            known[n_slow, KNOWN_NX], known[n_slow, KNOWN_NY] = hnx, hny
+            known[n_slow, KNOWN_FACE] = face
         else:
-            known[n_slow, 0] = -1.0
+            known[n_slow, KNOWN_FRAC] = -1.0
         _store_slot(hot, q, i, x, v)
         remaining[i] = hot[H, q]
         hot[BUD, q] = -np.inf
@@ -2010,10 +2191,6 @@ STOP_STEPS, STOP_FINISHED, STOP_PYTHON, STOP_OUTPUT, STOP_BUFFER = 0, 1, 2, 3, 4
 a parcel close to a wall (done by the Python step), an output time was reached, the events of
 the call fill half the event buffer it was given."""
 
-KNOWN_FIELDS = 5
-"""Columns of a hit found by :func:`settle_slots` for ``advance`` (``known``): the fraction
-of the flight's chord, the segment, the contact normal, the face (``_swept``'s results)."""
-
 EVENTS_PER_PARTICLE = 4
 """Room kept in the event buffer, per particle taking :func:`advance` in a step, before it is
 called (the buffer grows if it has less; ``advance`` counts every event, and a step that
@@ -2027,13 +2204,13 @@ SIDE_INLET, SIDE_OUTLET, SIDE_SYMMETRY, SIDE_PERIODIC, SIDE_WALL = 0, 1, 2, 3, 4
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
-    status[i] = 4
+    status[i] = ERROR
     in_contact[i] = False
     c_slots[i] = 0
     remaining[i] = 0.0
     if n_err < err.shape[0]:
-        err[n_err, 0] = i
-        err[n_err, 1] = code
+        err[n_err, ERROR_PARTICLE] = i
+        err[n_err, ERROR_CODE] = code
     return n_err + 1
 
 
@@ -2062,11 +2239,12 @@ def _bilinear(arr, i0, i1, wx, j0, j1, wy):
 def sample_grid(px, py, gp, gu, gv, ge):
     """``GridCarrier.sample`` at one point: (u, v, eps_f), NaN outside. ``gp`` = (x0, y0,
     dx, dy, nx, ny, periodic x, periodic y, x0 + lx, y0 + ly)."""
-    x0, y0, dx, dy = gp[0], gp[1], gp[2], gp[3]
-    nx, ny = int(gp[4]), int(gp[5])
-    perx, pery = gp[6] != 0.0, gp[7] != 0.0
-    if (not (math.isfinite(px) and math.isfinite(py)) or (not perx and (px < x0 or px > gp[8]))
-            or (not pery and (py < y0 or py > gp[9]))):
+    x0, y0, dx, dy = gp[GRID_X0], gp[GRID_Y0], gp[GRID_DX], gp[GRID_DY]
+    nx, ny = int(gp[GRID_NX]), int(gp[GRID_NY])
+    perx, pery = gp[GRID_PERIODIC_X] != 0.0, gp[GRID_PERIODIC_Y] != 0.0
+    if (not (math.isfinite(px) and math.isfinite(py))
+            or (not perx and (px < x0 or px > gp[GRID_X1]))
+            or (not pery and (py < y0 or py > gp[GRID_Y1]))):
         return np.nan, np.nan, np.nan
     fi0, fi1, fwx = _axis(px, x0, dx, 0.0, nx + 1, perx, nx)
     ci0, ci1, cwx = _axis(px, x0, dx, 0.5, nx, perx, nx)
@@ -2082,21 +2260,21 @@ def _choose_dt(speed, dtp):
     """``Simulation._choose_dt``; ``dtp``: diameter fraction, smallest diameter, vacuum flag,
     largest gas speed, gas density, viscosity, drag law (0 Stokes), particle density, drag
     time fraction, end time (0: none)."""
-    d_min = dtp[1]
-    dt = dtp[0] * d_min / max(speed, 1e-30)
-    if dtp[2] == 0.0:
-        slip = max(speed, dtp[3])
-        re = dtp[4] * slip * d_min / dtp[5]
-        if dtp[6] == 0.0:
+    d_min = dtp[DT_D_MIN]
+    dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, SPEED_FLOOR)
+    if dtp[DT_VACUUM] == 0.0:
+        slip = max(speed, dtp[DT_GAS_MAX_SPEED])
+        re = dtp[DT_RHO_F] * slip * d_min / dtp[DT_MU]
+        if dtp[DT_DRAG] == 0.0:
             f = 1.0
-        elif re < 1000.0:
-            f = 1.0 + 0.15 * re**0.687
+        elif re < NEWTON_REGIME_RE:
+            f = 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
         else:
-            f = 0.44 * re / 24.0
-        rate = f * 18.0 * dtp[5] / (dtp[7] * d_min * d_min)
-        dt = min(dt, dtp[8] / rate)
-    if dtp[9] > 0.0:
-        dt = min(dt, dtp[9])
+            f = NEWTON_DRAG_COEFF * re / STOKES_CD_RE
+        rate = f * STOKES_RATE_FACTOR * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
+        dt = min(dt, dtp[DT_DRAG_TIME_FRACTION] / rate)
+    if dtp[DT_END_TIME] > 0.0:
+        dt = min(dt, dtp[DT_END_TIME])
     return dt
 
 
@@ -2128,28 +2306,27 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
               normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
               dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
               max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re, ws):
-    """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, uniform gas): the
+    """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, a uniform gas or a
+    ``GridCarrier``'s): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
 
-    ``st_f`` = (time, dt); ``st_i`` = (step, particle_steps, next parcel, active count, events,
-    errors, moving particles after the last step); ``active[:st_i[3]]`` the particles in the
-    domain; ``run_p`` = (injection speed, stall speed, next output time, inside-check period,
-    slots per block of a step's phases, :data:`HOT_BLOCK`; how far a contact may run past a
-    step's end, in steps, ``contact.lead_steps``: ``advance``'s ``lead``);
-    events go to ``ev`` from event ``st_i[4]`` on (blocks, :func:`_end_slots`), errors
-    (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every ``run_p[3]``-th step
-    (``DistanceGrid.inside_solid`` of the Python check) the particles near a wall whose
-    centre lies inside a closed wall (polygons ``poly_pts[poly_start[w]:poly_start[w + 1]]``)
-    are flagged. Returns (steps done, stop
-    reason, the event buffer: ``ev``, or a larger copy holding its rows if the call's events
-    needed more room). With ``gas_grid`` the gas is sampled from the grid field
-    (``sample_grid``) at each particle at the start of each step (``Simulation._sample_gas``);
-    a particle outside it is flagged. ``log_re`` (a row per particle: ``ln Re``, and the
-    velocity it goes with) carries :func:`flight_hot`'s ``ln Re`` from one call to the next, so
-    that where a run's calls end does not change its results. ``ws``: the call's workspace,
-    from :func:`run_workspace` (kept by the caller from one call to the next; its values on
-    entry do not matter).
+    ``st_f`` (``ST_TIME``, ``ST_DT``) and ``st_i`` (``ST_STEP`` .. ``ST_MOVING``) are the run's
+    state in and out, ``run_p`` its parameters (``RUN_INJECTION_SPEED`` .. ``RUN_LEAD_STEPS``; the
+    block size is :data:`HOT_BLOCK`), ``dtp`` the time step's (:func:`_choose_dt`):
+    :mod:`particle_erosion.engine.layout` names their entries. ``active[:st_i[ST_ACTIVE]]`` are the
+    particles in the domain; events go to ``ev`` from event ``st_i[ST_EVENTS]`` on (blocks,
+    :func:`_end_slots`), errors (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every
+    ``run_p[RUN_CHECK_EVERY]``-th step (``DistanceGrid.inside_solid`` of the Python check) the
+    particles near a wall whose centre lies inside a closed wall (polygons
+    ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop reason,
+    the event buffer: ``ev``, or a larger copy holding its rows if the call's events needed more
+    room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at each
+    particle at the start of each step (``Simulation._sample_gas``); a particle outside it is
+    flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with) carries
+    :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's calls end does
+    not change its results. ``ws``: the call's workspace, from :func:`run_workspace` (kept by the
+    caller from one call to the next; its values on entry do not matter).
 
     Within the call the particles in the domain live in hot slots (the section above):
     :func:`flight_hot` flies them all, :func:`settle_slots` decides the rest near walls,
@@ -2159,19 +2336,20 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     per-step Python path to round-off (the flight's polynomials), not bit for bit.
     """
     n = plan_time.size
-    inj_speed, stall, next_out = run_p[0], run_p[1], run_p[2]
-    check_every = int(run_p[3])
-    block = max(int(run_p[4]), 1)
-    lead_steps = run_p[5] if integ == 0 else 0.0
+    inj_speed, stall = run_p[RUN_INJECTION_SPEED], run_p[RUN_STALL_SPEED]
+    next_out = run_p[RUN_NEXT_OUTPUT]
+    check_every = int(run_p[RUN_CHECK_EVERY])
+    block = max(int(run_p[RUN_BLOCK]), 1)
+    lead_steps = run_p[RUN_LEAD_STEPS] if integ == 0 else 0.0
     stall2 = stall * stall
-    end_time = dtp[9]
-    time = st_f[0]
-    step = st_i[0]
-    p_steps = st_i[1]
-    nxt = st_i[2]
-    n_act = st_i[3]
-    n_ev = st_i[4]
-    n_err = st_i[5]
+    end_time = dtp[DT_END_TIME]
+    time = st_f[ST_TIME]
+    step = st_i[ST_STEP]
+    p_steps = st_i[ST_PARTICLE_STEPS]
+    nxt = st_i[ST_NEXT_PARCEL]
+    n_act = st_i[ST_ACTIVE]
+    n_ev = st_i[ST_EVENTS]
+    n_err = st_i[ST_ERRORS]
     stop = STOP_STEPS
     done = 0
     fast_flight = rho_f == 0.0 or drag_law <= 1
@@ -2204,7 +2382,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     m = 0
     for q in range(n_act):
         i = active[q]
-        if status[i] != 1:
+        if status[i] != ACTIVE:
             continue
         _load_slot(hot, hid, slot_of, m, i, x, v, drag_k, gas_u, gas_uniform, in_contact,
                    log_re)
@@ -2225,7 +2403,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         speed = np.hypot(fvx, fvy) if s2 >= 0.0 else 0.0
         if nxt < n:
             speed = max(speed, inj_speed)
-        dt = _choose_dt(max(max(speed, dtp[3]), stall), dtp)
+        dt = _choose_dt(max(max(speed, dtp[DT_GAS_MAX_SPEED]), stall), dtp)
         t0 = time
         t1 = t0 + dt
         i1 = np.searchsorted(plan_time, t1)
@@ -2239,12 +2417,12 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         if not clear:
             stop = STOP_PYTHON
             break
-        st_f[1] = dt
+        st_f[ST_DT] = dt
         lead = lead_steps * dt
         for q in range(n_hot):  # a slot whose contact ran past the last step's end (H < 0)
             hot[H, q] = dt + min(hot[H, q], 0.0)  # waits out its lead
         for j in range(nxt, i1):
-            status[j] = 1
+            status[j] = ACTIVE
             x[j, 0], x[j, 1] = plan_pos[j, 0], plan_pos[j, 1]
             v[j, 0], v[j, 1] = plan_vel[j, 0], plan_vel[j, 1]
             t_inject[j] = plan_time[j]
@@ -2273,8 +2451,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
         # whose clearance covers the flight fly in one vectorised pass; where it does not, the
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
-        # the slots are taken in blocks (run_p[4], HOT_BLOCK), each through every phase before
-        # the next (its rows stay in the cache); slot order, and so every result, is the same
+        # the slots are taken in blocks (run_p[RUN_BLOCK], HOT_BLOCK), each through every phase
+        # before the next (its rows stay in the cache); slot order, and so every result, is the same
         n_dead = 0
         s2, moving = -1.0, 0
         s2_q0 = 0  # the first block holding the largest squared speed (the fastest's search)
@@ -2318,8 +2496,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 n_ev += got
             for r_ in range(n_slow):  # the scalar path's particles back into their slots
                 i, q = slow[r_], slow_q[r_]
-                if status[i] != 1:
-                    if ok and status[i] == 4:  # advance's over-damped contact
+                if status[i] != ACTIVE:
+                    if ok and status[i] == ERROR:  # advance's over-damped contact
                         n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
                                       err, n_err)
                     hot[CON, q] = DEAD
@@ -2370,11 +2548,11 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                         hot[VX + axis, q] = -hot[VX + axis, q]
                         hot[BUD, q] = -np.inf
                     elif kind == SIDE_INLET or kind == SIDE_OUTLET:
-                        status[i] = 2
+                        status[i] = EXITED
                         exit_side[i] = side
                         exits[side] += 1
                         break
-                if status[i] != 1:
+                if status[i] != ACTIVE:
                     _store_slot(hot, q, i, x, v)
                     hot[CON, q] = DEAD
                     dead[n_dead] = q
@@ -2405,7 +2583,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                     break
         for q in range(traj_ids.size):
             j = traj_ids[q]
-            if status[j] == 1:
+            if status[j] == ACTIVE:
                 sl = slot_of[j]
                 traj[k, q, 0], traj[k, q, 1] = hot[PX, sl], hot[PY, sl]
             else:
@@ -2418,7 +2596,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 if hot[BUD, q] >= 0.0:
                     continue
                 i = hid[q]
-                if status[i] != 1:
+                if status[i] != ACTIVE:
                     continue
                 px, py = hot[PX, q], hot[PY, q]
                 bad = False
@@ -2448,7 +2626,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         time = t1
         step += 1
         done += 1
-        st_i[6] = moving
+        st_i[ST_MOVING] = moving
         if time >= next_out:
             stop = STOP_OUTPUT
             break
@@ -2457,7 +2635,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         i = hid[q]
         _store_slot(hot, q, i, x, v)
         remaining[i] = min(hot[H, q], 0.0)
-        log_re[i, 0], log_re[i, 1], log_re[i, 2] = hot[LRE, q], hot[VX, q], hot[VY, q]
+        log_re[i, LOG_RE] = hot[LRE, q]
+        log_re[i, LOG_RE_VX], log_re[i, LOG_RE_VY] = hot[VX, q], hot[VY, q]
     if 16 * n_hot >= slot_of.size:  # most particles in the domain: one pass over the ids
         m = 0
         for i in range(slot_of.size):
@@ -2466,13 +2645,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 m += 1
     else:
         active[:n_hot] = np.sort(hid[:n_hot])
-    st_f[0] = time
-    st_i[0] = step
-    st_i[1] = p_steps
-    st_i[2] = nxt
-    st_i[3] = n_hot
-    st_i[4] = n_ev
-    st_i[5] = n_err
+    st_f[ST_TIME] = time
+    st_i[ST_STEP] = step
+    st_i[ST_PARTICLE_STEPS] = p_steps
+    st_i[ST_NEXT_PARCEL] = nxt
+    st_i[ST_ACTIVE] = n_hot
+    st_i[ST_EVENTS] = n_ev
+    st_i[ST_ERRORS] = n_err
     return done, stop, ev
 
 
@@ -2484,13 +2663,13 @@ def _load_slot(hot, hid, slot_of, q, i, x, v, drag_k, gas_u, gas_uniform, in_con
     slot_of[i] = q
     hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
     hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
-    hot[K0, q], hot[K1, q] = drag_k[i, 0], drag_k[i, 1]
+    hot[K0, q], hot[K1, q] = drag_k[i, DRAG_K_RE], drag_k[i, DRAG_K_STOKES]
     g = 0 if gas_uniform else i
     hot[UX, q], hot[UY, q] = gas_u[g, 0], gas_u[g, 1]
     hot[BUD, q] = -np.inf
     hot[CON, q] = 1.0 if in_contact[i] else 0.0
-    if log_re[i, 1] == v[i, 0] and log_re[i, 2] == v[i, 1]:
-        hot[LRE, q] = log_re[i, 0]
+    if log_re[i, LOG_RE_VX] == v[i, 0] and log_re[i, LOG_RE_VY] == v[i, 1]:
+        hot[LRE, q] = log_re[i, LOG_RE]
     else:
         set_log_re(hot, q)
 
