@@ -117,12 +117,12 @@ def test_compare_against_the_run_and_direct_calls(cascade_run):
     run = read_run(cascade_run / "run.h5")
     ev = run["events"]
     assert c.n_events == ev["element"].size > 0
-    assert c.element_kg["work"].sum() == pytest.approx(np.nansum(ev["erosion"]), rel=1e-12)
+    assert c.element_kg["work"].sum() == pytest.approx(np.nansum(ev["erosion"]), rel=1e-12, abs=0.0)
     assert c.element_kg["work"].sum() == pytest.approx(run["elements"]["erosion_kg"].sum(),
-                                                       rel=1e-12)
+                                                       rel=1e-12, abs=0.0)
     direct = ev["weight"] * finnie.finnie_erosion(ev["mass"], ev["speed"], ev["angle"],
                                                   AL.flow_stress_pa, AL.density)
-    assert c.element_kg["finnie"].sum() == pytest.approx(direct.sum(), rel=1e-12)
+    assert c.element_kg["finnie"].sum() == pytest.approx(direct.sum(), rel=1e-12, abs=0.0)
     inj = run["injection"]["attrs"]
     exposure = inj["injected_mass_kg"] / inj["mass_flow_rate"]
     for name in c.models:
@@ -130,12 +130,13 @@ def test_compare_against_the_run_and_direct_calls(cascade_run):
         whole = rows[0]
         assert (whole["wall"], whole["side"]) == ("all", "all")
         assert sum(r["erosion_mg"] for r in rows[1:]) == pytest.approx(whole["erosion_mg"],
-                                                                       rel=1e-12)
+                                                                       rel=1e-12, abs=0.0)
         assert whole["erosion_mg_per_kg"] == pytest.approx(
-            whole["erosion_mg"] / inj["injected_mass_kg"], rel=1e-12)
-        assert whole["max_depth_um"] == pytest.approx(c.depth_m[name].max() * 1e6, rel=1e-12)
+            whole["erosion_mg"] / inj["injected_mass_kg"], rel=1e-12, abs=0.0)
+        assert whole["max_depth_um"] == pytest.approx(c.depth_m[name].max() * 1e6,
+                                                      rel=1e-12, abs=0.0)
         assert whole["max_rate_mm_per_year"] == pytest.approx(
-            c.depth_m[name].max() / exposure * SECONDS_PER_YEAR * 1e3, rel=1e-12)
+            c.depth_m[name].max() / exposure * SECONDS_PER_YEAR * 1e3, rel=1e-12, abs=0.0)
         assert all(r["erosion_mg"] >= 0.0 for r in rows)
     fams = {r["wall"] for r in c.totals}
     assert {"rotor", "stator"} <= fams

@@ -669,7 +669,7 @@ def test_fast_normal_impact_keeps_its_normal_erosion():
     ev = sim.events.columns()
     assert len(sim.events) == 1 and np.isfinite(ev["erosion"][0])
     expected = ev["weight"][0] * ev["mass"][0] * K3 * (-ev["vy_in"][0] * FEET_PER_METRE) ** 4
-    assert ev["erosion"][0] == pytest.approx(expected, rel=1e-12)
+    assert ev["erosion"][0] == pytest.approx(expected, rel=1e-12, abs=0.0)
     assert sim.state.out_of_range == 0
 
 
