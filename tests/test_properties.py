@@ -156,6 +156,7 @@ def test_grant_tabakoff_erosion_nonnegative(v, angle, form):
 
 @SETTINGS
 @given(v=speeds, angle=angles, form=st.sampled_from(EROSION_FORMS), d=diameters)
+@example(v=265.0, angle=46.0, form="paper", d=1e-3)  # V sin(beta) at the range's edge
 def test_erosion_nonnegative_where_rt_valid(v, angle, form, d):
     """Where R_T is in [0, 1], G&T and the work model (exact) give equal erosion >= 0."""
     b = math.radians(angle)

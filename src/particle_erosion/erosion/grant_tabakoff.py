@@ -93,6 +93,19 @@ RT_ROUNDOFF = 1e-12
 """Round-off allowed below ``R_T = 0`` at the edge of the range (dimensionless)."""
 
 
+def _rt(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
+    """``R_T = 1 - 0.0016 V sin(beta)`` (Eq. 45, ``V`` in ft/s) unchecked; ``speed`` in m/s."""
+    v_ft = np.asarray(speed, dtype=float) * FEET_PER_METRE
+    return 1.0 - RT_COEFF_S_PER_FT * v_ft * np.sin(beta)
+
+
+def tangential_in_range(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
+    """True where Eq. 45's ``R_T`` is ``>= 0`` to round-off (:data:`RT_ROUNDOFF`), i.e. the
+    normal speed is at most :data:`MAX_NORMAL_SPEED`: the tangential term's range. The one
+    test of the range, for the strict functions and for a run's table alike."""
+    return _rt(speed, beta) >= -RT_ROUNDOFF
+
+
 def tangential_restitution_ratio(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
     """``R_T = 1 - 0.0016 V sin(beta)`` with ``V`` in ft/s (Eq. 45); ``speed`` in m/s.
 
@@ -101,8 +114,7 @@ def tangential_restitution_ratio(speed: ArrayLike, beta: ArrayLike) -> np.ndarra
     InputError
         Where the normal speed exceeds :data:`MAX_NORMAL_SPEED` (``R_T < 0``).
     """
-    v_ft = np.asarray(speed, dtype=float) * FEET_PER_METRE
-    rt = 1.0 - RT_COEFF_S_PER_FT * v_ft * np.sin(beta)
+    rt = _rt(speed, beta)
     if np.any(rt < -RT_ROUNDOFF):
         vn = np.max(np.asarray(speed, dtype=float) * np.sin(beta))
         raise InputError("normal impact speed (m/s)", float(vn),
@@ -140,8 +152,7 @@ def tangential_left_out(speed: ArrayLike, beta: ArrayLike) -> np.ndarray:
     """True for the oblique impacts beyond the correlation's range (normal speed above
     :data:`MAX_NORMAL_SPEED`, ``R_T < 0``), whose tangential term has no value."""
     b = np.asarray(beta, dtype=float)
-    return (b < NORMAL_IMPACT_ANGLE) & (np.asarray(speed, dtype=float) * np.sin(b)
-                                        > MAX_NORMAL_SPEED)
+    return (b < NORMAL_IMPACT_ANGLE) & ~tangential_in_range(speed, b)
 
 
 def grant_tabakoff_erosion_split(mass: ArrayLike, speed: ArrayLike, beta: ArrayLike,

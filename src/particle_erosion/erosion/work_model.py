@@ -39,9 +39,9 @@ from numpy.typing import ArrayLike
 from particle_erosion.erosion.grant_tabakoff import (
     K1,
     K3,
-    MAX_NORMAL_SPEED,
     angle_function,
     tangential_erosion_per_mass,
+    tangential_in_range,
     tangential_restitution_ratio,
 )
 from particle_erosion.events import ImpactEvent
@@ -96,7 +96,8 @@ def work_erosion_columns(v0n: ArrayLike, speed: ArrayLike, beta: ArrayLike,
         ``C_n W_n`` and ``C_t W_t`` (kg), finite wherever the inputs are (module docstring:
         ``e = 1`` gives the closure's limit, the correlation's component).
     tangential_left_out : ndarray of bool
-        Oblique impacts whose normal speed exceeds :data:`MAX_NORMAL_SPEED` (``R_T < 0``):
+        Oblique impacts outside
+        :func:`~particle_erosion.erosion.grant_tabakoff.tangential_in_range` (``R_T < 0``):
         their tangential component is left out (0).
     """
     v0n = np.asarray(v0n, dtype=float)
@@ -106,7 +107,7 @@ def work_erosion_columns(v0n: ArrayLike, speed: ArrayLike, beta: ArrayLike,
     e_n = np.asarray(e_n_target, dtype=float)
     e_t = np.asarray(e_t_target, dtype=float)
     mass = np.asarray(mass, dtype=float)
-    in_range = v0n <= MAX_NORMAL_SPEED
+    in_range = tangential_in_range(speed, beta)
     left_out = tangential & ~in_range
     with np.errstate(invalid="ignore", divide="ignore"):
         c_n = normal_correlation_factor(v0n, e_n)
