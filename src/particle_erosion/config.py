@@ -443,7 +443,7 @@ and at a target of 1 on the flat plate it gains 3.4 % at 3, 0.4 % at 5, 0.02 % a
 
 
 def min_steps_per_contact(integrator: str) -> float:
-    """Fewest sub-steps per collision time allowed for ``integrator`` (1 for ``exact``, which
+    """Fewest sub-steps per collision time allowed for ``integrator`` (0 for ``exact``, which
     any positive value suits)."""
     return {"paper": PAPER_MIN_STEPS_PER_CONTACT,
             "verlet": VERLET_MIN_STEPS_PER_CONTACT}.get(integrator, 0.0)
