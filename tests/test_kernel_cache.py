@@ -118,3 +118,83 @@ def test_run_case_gives_the_notice_before_building_the_run(monkeypatch, tmp_path
     with pytest.raises(_Stop):
         run_case(cfg, tmp_path / "out", base_dir=path.parent, log=lines.append)
     assert lines == [*expected, "<simulation built>"]
+
+
+CONSTANTS = "FACTOR = {factor}\n"
+KERNEL_READING_AN_IMPORTED_CONSTANT = """
+import sys
+
+from numba import njit
+from tiny_constants import FACTOR
+
+from particle_erosion import kernel_cache
+
+
+@njit(cache=True)
+def scaled(x):
+    return FACTOR * x
+
+
+if {drop}:
+    kernel_cache.drop_stale_kernels(sys.modules[__name__])
+"""
+
+
+def _scaled_after_editing_the_constant(tmp_path, monkeypatch, drop: bool) -> tuple:
+    """``scaled(3)`` compiled with FACTOR = 2, then with FACTOR = 3 edited in its own module
+    (the kernel's file untouched), each in a fresh import."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    kernel = tmp_path / "tiny_scaled.py"
+    kernel.write_text(KERNEL_READING_AN_IMPORTED_CONSTANT.format(drop=drop))
+    out = []
+    for factor in (2.0, 3.0):
+        (tmp_path / "tiny_constants.py").write_text(CONSTANTS.format(factor=factor))
+        monkeypatch.delitem(sys.modules, "tiny_constants", raising=False)
+        out.append(_load_registered(kernel, monkeypatch).scaled(3.0))
+    return tuple(out)
+
+
+def _load_registered(path: Path, monkeypatch):
+    """As :func:`_load`, with the module in ``sys.modules`` while it runs (as an import
+    leaves it), so that it can hand itself to drop_stale_kernels."""
+    name = f"tiny_{uuid.uuid4().hex}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, name, module)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_numba_alone_keeps_a_kernel_compiled_with_an_old_imported_constant(tmp_path,
+                                                                            monkeypatch):
+    """The hazard drop_stale_kernels is for: Numba's cache checks the kernel's own file only,
+    so an edited constant in another module gives the old kernel back."""
+    assert _scaled_after_editing_the_constant(tmp_path, monkeypatch, drop=False) == (6.0, 6.0)
+
+
+def test_drop_stale_kernels_recompiles_after_an_imported_constant_changed(tmp_path,
+                                                                          monkeypatch):
+    assert _scaled_after_editing_the_constant(tmp_path, monkeypatch, drop=True) == (6.0, 9.0)
+
+
+def test_drop_stale_kernels_keeps_kernels_of_the_same_constants(tmp_path, monkeypatch):
+    """A second import with the same constants finds the stamp equal and keeps the cache."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "tiny_constants.py").write_text(CONSTANTS.format(factor=2.0))
+    kernel = tmp_path / "tiny_scaled.py"
+    kernel.write_text(KERNEL_READING_AN_IMPORTED_CONSTANT.format(drop=False))
+    first = _load(kernel)
+    assert kernel_cache.drop_stale_kernels(first)       # no stamp yet: dropped, stamp written
+    assert first.scaled(3.0) == 6.0
+    second = _load(kernel)
+    assert not kernel_cache.drop_stale_kernels(second)  # same constants: kept
+    assert kernel_cache.is_cached(second.scaled)
+
+
+def test_the_engine_kernels_stamp_their_constants():
+    from particle_erosion import kernels_numba as kn
+
+    stamp = (Path(kn.run_steps._cache._cache_path)
+             / ("kernels_numba" + kernel_cache.CONSTANTS_STAMP_SUFFIX))
+    assert stamp.read_text() == kernel_cache.constants_fingerprint(kn)
+    assert not kernel_cache.drop_stale_kernels(kn)

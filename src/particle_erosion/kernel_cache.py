@@ -11,7 +11,11 @@ compiling.
 
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
+
+import numpy as np
 
 ENGINE_COMPILE_S = 95.0
 """Seconds the first run spends compiling the engine's kernels with a cold cache: the CPU time
@@ -65,3 +69,60 @@ def compile_notice() -> str | None:
     except (AttributeError, TypeError, OSError):
         return None
     return f"compiling the engine's kernels, once: about {ENGINE_COMPILE_S:.0f} s"
+
+
+CONSTANTS_STAMP_SUFFIX = ".constants"
+"""Suffix of the file, beside a module's Numba cache index, that holds the fingerprint of the
+constants its kernels were compiled with (:func:`drop_stale_kernels`)."""
+
+
+def constants_fingerprint(module) -> str:
+    """SHA-256 of the values of ``module``'s global numbers, strings, tuples of them and
+    arrays: what Numba freezes into a kernel that reads a global, whichever module the name
+    was imported from."""
+    items = []
+    for name, value in sorted(vars(module).items()):
+        if name.startswith("__"):
+            continue
+        if isinstance(value, bool | int | float | complex | str | np.generic):
+            items.append(f"{name}={value!r}")
+        elif isinstance(value, tuple) and all(
+                isinstance(v, bool | int | float | str) for v in value):
+            items.append(f"{name}={value!r}")
+        elif isinstance(value, np.ndarray):
+            items.append(f"{name}={value.dtype.str}{value.shape}{value.tobytes().hex()}")
+    return hashlib.sha256("\n".join(items).encode()).hexdigest()
+
+
+def drop_stale_kernels(module) -> bool:
+    """Empty the on-disk cache of ``module``'s kernels if they were compiled with other values
+    of its global constants; True if it did.
+
+    Numba keys a module's cache on that module's source stamp only, but freezes the globals a
+    kernel reads, imported ones included (``engine.layout``'s indices, ``gas.drag``'s
+    constants): an edit of those alone would leave the cached kernels stale. The fingerprint
+    (:func:`constants_fingerprint`) is kept beside the cache index; where it cannot be written
+    (a read-only cache), nothing is dropped, so that a run never compiles twice for it.
+    """
+    from numba.core.caching import FunctionCache
+
+    kernels = [v for v in vars(module).values()
+               if isinstance(getattr(v, "_cache", None), FunctionCache)
+               and getattr(getattr(v, "py_func", None), "__module__", None) == module.__name__]
+    if not kernels:
+        return False
+    stamp = (Path(kernels[0]._cache._cache_path)
+             / (Path(module.__file__).stem + CONSTANTS_STAMP_SUFFIX))
+    fingerprint = constants_fingerprint(module)
+    try:
+        if stamp.read_text() == fingerprint:
+            return False
+    except OSError:
+        pass  # no stamp yet: the cache may hold kernels of any constants
+    try:
+        stamp.write_text(fingerprint)
+    except OSError:
+        return False
+    for kernel in kernels:
+        kernel._cache.flush()
+    return True

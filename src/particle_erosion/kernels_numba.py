@@ -23,6 +23,7 @@ them elsewhere, clear the cache (``src/particle_erosion/__pycache__/kernels_numb
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 from llvmlite import ir
@@ -30,6 +31,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from particle_erosion import kernel_cache as _kernel_cache
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
 from particle_erosion.contact.tangential import NEWTON_TOLERANCE
@@ -2741,3 +2743,8 @@ def _inside_polygon(px, py, pts, lo, hi):
                 inside = not inside
         j = k
     return inside
+
+
+# Last: the cached kernels are dropped if the constants they froze have changed since
+# (the cache itself only notices an edit of this file).
+_kernel_cache.drop_stale_kernels(sys.modules[__name__])
