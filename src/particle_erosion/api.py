@@ -189,10 +189,11 @@ def _check_max_steps(max_steps) -> int | None:
 
 
 def _progress_factory():
-    import click
+    from particle_erosion.progress import RunProgress
 
-    def bar(total: int, label: str = "particles"):
-        return click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True)
+    def bar(total: int, label: str = "particle steps"):
+        # the command line's bar: its time estimate starts at the first step
+        return RunProgress(total, label, file=sys.stderr)
 
     return bar
 

@@ -289,21 +289,11 @@ def run_command(case: str, out: Path | None, overrides: tuple[str, ...], max_ste
         click.echo(f"{PROG}: {result.status}; what was computed is in {result.folder}/",
                    err=True)
         raise SystemExit(1)
-    in_error = particles_in_error(result.files["hdf5"])
+    in_error = result.particles_in_error
     if in_error:
         click.echo(f"{PROG}: {in_error} particle(s) ended in error (an impossible state, "
                    f"see {result.folder / 'summary.txt'}); the results are incomplete", err=True)
         raise SystemExit(1)
-
-
-def particles_in_error(run_file: Path) -> int:
-    """How many particles of a run file ended with the error status."""
-    import h5py
-
-    from particle_erosion.particles import ERROR
-
-    with h5py.File(run_file, "r") as f:
-        return int((f["particles/status"][...] == ERROR).sum())
 
 
 @cli.command("verify")

@@ -56,6 +56,8 @@ class RunOutputs:
     summary: str
     status: str
     elapsed_s: float
+    particles_in_error: int = 0
+    """Particles that ended in an impossible state (the ledger's ``error``)."""
 
 
 def headline_of(sim: Simulation) -> tuple[str, dict[str, str]]:
@@ -445,7 +447,7 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     (out / "summary.txt").write_text(text + "\n")
     files["summary"] = out / "summary.txt"
     files["summary_json"] = write_json(out / "summary.json", data)
-    return RunOutputs(out, files, text, status, elapsed)
+    return RunOutputs(out, files, text, status, elapsed, data["ledger_parcels"]["error"])
 
 
 def _prepare_flow(cfg, solver, base_dir: Path | None, progress_factory):
