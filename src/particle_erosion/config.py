@@ -207,6 +207,12 @@ class NacaWall(Strict):
     for a flow in +x)."""
     leading_edge: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m"})
     """Where the leading edge is placed ``[x, y]``."""
+    row_offset: float = Field(0.0, allow_inf_nan=False, json_schema_extra={"unit": "m"})
+    """Shift in y of the wall and all its copies, added to ``leading_edge``'s y: a blade
+    row's offset from the row it is drawn level with (the cascade's stator: the paper's
+    0.9 mm between the leading edges, ``docs/cascade.md``; 0 gives the aligned rows). Less
+    than one pitch in size where the copies are shifted in y (whole pitches are
+    ``repeat.start``)."""
     mirror: bool = False
     """Mirror the section about its chord line before turning it (the side labels stay with
     their surfaces)."""
@@ -216,6 +222,16 @@ class NacaWall(Strict):
     """Close the trailing edge (thickness coefficient -0.1036); otherwise it is blunt."""
     repeat: Repeat = Repeat()
     """Copies of the wall (a cascade's rows)."""
+
+    @model_validator(mode="after")
+    def _offset_within_pitch(self) -> NacaWall:
+        pitch_y = self.repeat.pitch[1]
+        if self.repeat.count > 1 and pitch_y != 0.0 and abs(self.row_offset) >= abs(pitch_y):
+            raise ValueError(
+                f"row_offset: {self.row_offset:g} m is not allowed for wall {self.name!r}; "
+                f"must be less than the repeat's pitch in y ({abs(pitch_y):g} m) in size "
+                "(a shift by whole pitches is repeat.start)")
+        return self
 
 
 class FileWall(Strict):

@@ -54,7 +54,8 @@ def _make_body_walls(spec, base_dir: Path) -> list[Wall]:
         name = spec.name if rep.count == 1 else f"{spec.name}[{k}]"
         if isinstance(spec, NacaWall):
             af = naca4_airfoil(spec.code, spec.points, spec.chord, -spec.angle_deg,
-                               (spec.leading_edge[0] + dx, spec.leading_edge[1] + dy),
+                               (spec.leading_edge[0] + dx,
+                                spec.leading_edge[1] + spec.row_offset + dy),
                                spec.mirror, spec.closed_trailing_edge)
             out.append(Wall(name, af.points, True, af.side, af.surface_distance))
         elif isinstance(spec, FileWall):
