@@ -1,4 +1,4 @@
-"""Bit-for-bit check of a cascade run against a stored reference run.h5.
+r"""Bit-for-bit check of a cascade run against a stored reference run.h5.
 
 Compares every dataset of ``/events`` and ``/particles`` of two ``run.h5`` files with
 ``np.array_equal`` (NaN equal to NaN) and prints one line per dataset, then ``ALL EQUAL`` or
@@ -7,6 +7,14 @@ leaves the default ``particle-erosion run cascade`` unchanged:
 
     .venv/bin/particle-erosion run cascade --out /tmp/c --quiet --no-figures
     .venv/bin/python benchmarks/cascade_bitwise.py REFERENCE.h5 /tmp/c/run.h5
+
+The default cascade has the paper's geometry (the stator row raised by its ``row_offset``,
+leading edges 0.9 mm apart) since issue 14; a reference run.h5 of an earlier version (up to
+67034b0) holds the rows level with each other. Compare against one with the offset set to 0,
+which reproduces it bit for bit (checked against the run of 67034b0: ALL EQUAL):
+
+    .venv/bin/particle-erosion run cascade --set walls.1.row_offset=0 --out /tmp/c0 --quiet \
+        --no-figures
 """
 
 from __future__ import annotations

@@ -78,6 +78,10 @@ def test_fused_steps_equal_python_steps():
     assert fused.state.exits == steps.state.exits
     assert len(fused.events) == len(steps.events) > 20
     a, b = fused.events.columns(), steps.events.columns()
+    # the same events; two contacts ending in one step may be recorded in either order
+    # (the fused call by contact end, the per-step path by particle)
+    oa, ob = (np.lexsort((ev["t_onset"], ev["particle"])) for ev in (a, b))
+    a, b = ({c: ev[c][o] for c in COMPARED} for ev, o in ((a, oa), (b, ob)))
     for c in COMPARED:
         np.testing.assert_allclose(a[c].astype(float), b[c].astype(float), rtol=1e-9,
                                    atol=1e-12 * np.nanmax(np.abs(b[c].astype(float))),
