@@ -2,7 +2,7 @@
 
 Runs the built-in ``cascade`` case (NACA 6405 rotor-stator, 40 um quartz at 76.2 m/s,
 stagnant air) with N parcels released at once (``injection.parcel_rate = 1e11``: all enter
-within a few steps), for the Numba fast path and the NumPy reference, and prints wall time,
+within a few steps), and prints the engine's wall time,
 time steps, particle-steps (the sum over steps of the particles in the domain), impacts, and
 the two rates, with the contact pieces per impact (the events' ``steps``: each piece is one
 pass of the scalar path's contact code). The Numba kernels are compiled (or loaded from the
@@ -15,7 +15,7 @@ Optionally runs the LAMMPS peer (``../shared/peers/lammps/bench.py``: dilute sph
 two planar walls, dt = t_col/60) in the same sitting, if its venv exists.
 
     taskset -c 0 .venv/bin/python benchmarks/cascade_throughput.py [--parcels 100000]
-        [--numpy-parcels 10000] [--no-peer] [--profile] [--no-blades] [--json out.json]
+        [--no-peer] [--profile] [--no-blades] [--json out.json]
 """
 
 from __future__ import annotations
@@ -41,13 +41,13 @@ FAR_WALL = {"type": "polyline", "name": "far", "points": [[5e-3, -0.1e-3], [5e-3
 wall): the same particles and flight, no wall within reach."""
 
 
-def measure(backend: str, parcels: int, profile: bool = False, blades: bool = True) -> dict:
+def measure(parcels: int, profile: bool = False, blades: bool = True) -> dict:
     cfg, _ = load_run_config("cascade", [f"injection.parcels={parcels}",
                                          "injection.parcel_rate=1e11", "run.trajectories=0"])
     if not blades:
         cfg = cfg.model_validate({**cfg.model_dump(), "walls": [FAR_WALL]})
     t0 = time.perf_counter()
-    sim = Simulation(cfg, backend=backend)
+    sim = Simulation(cfg)
     setup = time.perf_counter() - t0
     warm = time.perf_counter()
     sim.run(max_steps=1)
@@ -64,12 +64,12 @@ def measure(backend: str, parcels: int, profile: bool = False, blades: bool = Tr
     if prof is not None:
         out = io.StringIO()
         pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(8)
-        print(f"# {backend}: where the time goes (cProfile, tottime)")
+        print("# where the time goes (cProfile, tottime)")
         print("\n".join(out.getvalue().splitlines()[4:22]))
     psteps = st.particle_steps - ps0
     impacts = len(sim.events) - ev0
     pieces = sim.events.columns()["steps"][ev0:]
-    return {"backend": backend, "parcels": parcels, "setup_s": setup, "warmup_s": warm,
+    return {"backend": "numba", "parcels": parcels, "setup_s": setup, "warmup_s": warm,
             "wall_s": wall, "steps": st.step, "particle_steps": psteps, "impacts": impacts,
             "particle_steps_per_s": psteps / wall, "impacts_per_s": impacts / wall,
             "particle_steps_per_impact": psteps / max(impacts, 1),
@@ -94,7 +94,6 @@ def peer(n: int) -> dict | None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parcels", type=int, default=100_000)
-    ap.add_argument("--numpy-parcels", type=int, default=10_000)
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--no-blades", action="store_true",
@@ -102,8 +101,7 @@ def main() -> None:
     ap.add_argument("--json")
     args = ap.parse_args()
     blades = not args.no_blades
-    rows = [measure("numba", args.parcels, args.profile, blades),
-            measure("numpy", args.numpy_parcels, blades=blades)]
+    rows = [measure(args.parcels, args.profile, blades)]
     print(f"{'backend':<8}{'parcels':>9}{'wall s':>9}{'steps':>8}{'particle-steps':>16}"
           f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}"
           f"{'pieces/impact':>15}")
@@ -113,8 +111,6 @@ def main() -> None:
               f"{r['particle_steps_per_s'] / 1e6:>11.3f}{r['impacts_per_s']:>11.0f}"
               f"{r['particle_steps_per_impact']:>15.1f}"
               f"{r['contact_pieces_per_impact']:>15.2f}")
-    speedup = rows[0]["particle_steps_per_s"] / rows[1]["particle_steps_per_s"]
-    print(f"# numba / numpy particle-steps per second: {speedup:.1f}x")
     peer_row = None if args.no_peer else peer(args.parcels)
     if peer_row is None:
         print("# LAMMPS peer skipped (set up ../shared/peers/lammps/setup_venv.sh, or --no-peer)")

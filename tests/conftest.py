@@ -1,6 +1,5 @@
-"""Shared helpers: an independent numerical solution of the linear spring-dashpot contact, the
-``backend`` fixture (NumPy reference and Numba fast path), and one particle hitting a plate in
-vacuum (``plate_case``).
+"""Shared helpers: an independent numerical solution of the linear spring-dashpot contact and
+one particle hitting a plate in vacuum (``plate_case``).
 
 The reference solutions here use only SciPy's ODE integrator on the equation of motion, never
 the package's closed forms, so that the package is checked against the physics.
@@ -110,14 +109,6 @@ def paper_mass() -> float:
     return PAPER_MASS
 
 
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    """The NumPy reference and the Numba fast path (skipped without Numba)."""
-    if request.param == "numba":
-        pytest.importorskip("numba")
-    return request.param
-
-
 # one parcel hitting a horizontal plate in vacuum (``plate_case``)
 D = 50e-6
 """Particle diameter (m)."""
@@ -133,7 +124,7 @@ N_STEPS = 30.0
 """``contact.steps_per_contact``."""
 
 
-def plate_case(backend: str, name: str, angle: float, fraction: float, walls=None,
+def plate_case(name: str, angle: float, fraction: float, walls=None,
                start=None, velocity=None, parcels=1, width=1e-30, end_time=None,
                parcel_rate=1e9, gravity=(0.0, 0.0), lead_steps=None) -> CaseConfig:
     """A parcel of ``D`` quartz at ``V`` hitting a horizontal plate at ``angle`` (deg), touching
@@ -143,7 +134,7 @@ def plate_case(backend: str, name: str, angle: float, fraction: float, walls=Non
     vhat = np.array([0.0, -1.0]) if angle == 90 else np.array([math.cos(b), -math.sin(b)])
     if start is None:
         start = np.array([0.0, R]) - START * vhat
-    run = {"backend": backend, "diameter_fraction_per_step": fraction, "trajectories": 0}
+    run = {"diameter_fraction_per_step": fraction, "trajectories": 0}
     if end_time is not None:
         run["end_time"] = end_time
     contact = {"restitution": f"{E_N},{E_T}", "integrator": name, "steps_per_contact": N_STEPS}

@@ -1,4 +1,6 @@
-"""The Numba fast path against the NumPy reference on the same case."""
+"""The engine's two ways of stepping, whole steps in one compiled call (``run_steps``) and one
+step at a time (``advance``), take the same steps; the compiled calls' buffers and blocks
+change no result."""
 
 from __future__ import annotations
 
@@ -12,62 +14,13 @@ COMPARED = ("element", "t_onset", "t_end", "vx_in", "vy_in", "vx_out", "vy_out",
             "work_normal", "work_tangential", "max_overlap", "erosion", "steps")
 
 
-@pytest.fixture(scope="module")
-def both():
-    cfg, _ = load_run_config("cascade", ["injection.parcels=150", "run.trajectories=0"])
-    out = {}
-    for backend in ("numpy", "numba"):
-        sim = Simulation(cfg, backend=backend)
-        sim.run()
-        out[backend] = sim
-    return out
-
-
-def test_same_ledger_and_impact_count(both):
-    """Both paths inject, move and remove the same particles and record as many impacts."""
-    a, b = both["numpy"], both["numba"]
-    la, lb = a.ledger(), b.ledger()
-    for f in ("injected", "active", "exited", "deposited", "error"):
-        assert getattr(la, f) == getattr(lb, f), f
-    assert la.time == pytest.approx(lb.time, rel=1e-9)
-    assert a.state.exits == b.state.exits
-    assert len(a.events) == len(b.events) > 100
-
-
-def test_first_impacts_agree_to_round_off(both):
-    """Each particle's first impact: identical element, velocities, works to 1e-9."""
-    cols = {k: both[k].events.columns() for k in both}
-    firsts = {}
-    for k, ev in cols.items():
-        order = np.lexsort((ev["t_onset"], ev["particle"]))
-        first = order[np.r_[True, np.diff(ev["particle"][order]) != 0]]
-        firsts[k] = {c: ev[c][first] for c in ("particle", *COMPARED)}
-    a, b = firsts["numpy"], firsts["numba"]
-    np.testing.assert_array_equal(a["particle"], b["particle"])
-    np.testing.assert_array_equal(a["element"], b["element"])
-    np.testing.assert_array_equal(a["steps"], b["steps"])
-    for c in COMPARED:
-        if c in ("element", "steps"):
-            continue
-        x, y = a[c].astype(float), b[c].astype(float)
-        scale = np.max(np.abs(y))
-        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12 * scale, err_msg=c)
-
-
-def test_final_positions_close(both):
-    """After the whole run (many bounces), positions still agree closely."""
-    a, b = both["numpy"].p, both["numba"].p
-    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-7)
-    np.testing.assert_array_equal(a.status, b.status)
-
-
 def test_fused_steps_equal_python_steps():
     """The Numba backend's whole-step calls (run without a progress callback) take the same
     steps as the per-step path (Simulation.step with the Numba advance)."""
     cfg, _ = load_run_config("cascade", ["injection.parcels=80", "run.trajectories=5"])
-    fused = Simulation(cfg, backend="numba")
+    fused = Simulation(cfg)
     fused.run(max_steps=400)
-    steps = Simulation(cfg, backend="numba")
+    steps = Simulation(cfg)
     for _ in range(400):
         if steps.finished:
             break
@@ -93,11 +46,10 @@ def test_a_compiled_call_grows_its_event_buffer_instead_of_stopping():
     a call stopped after any step that left less than 4 rows per particle in the domain."""
     cfg, _ = load_run_config("cascade", ["injection.parcels=200", "run.trajectories=0",
                                          "injection.parcel_rate=1e11"])
-    ref = Simulation(cfg, backend="numba")
+    ref = Simulation(cfg)
     ref.run(max_steps=300)
-    small = Simulation(cfg, backend="numba")
-    small._numba_setup()
-    small._ev = np.zeros((2, small._ev.shape[1], 8))  # 16 events, in blocks of 8
+    small = Simulation(cfg)
+    small.stepper.ev = np.zeros((2, small.stepper.ev.shape[1], 8))  # 16 events, blocks of 8
     calls = []
     fused = small._fused_steps
 
@@ -109,7 +61,7 @@ def test_a_compiled_call_grows_its_event_buffer_instead_of_stopping():
     small.run(max_steps=300)
     assert small.state.step == ref.state.step == 300
     assert len(small.events) == len(ref.events) > 100
-    assert small._ev.shape[0] * small._ev.shape[2] > 16
+    assert small.stepper.ev.shape[0] * small.stepper.ev.shape[2] > 16
     # a call stops for its buffer only once its events pass half of it (then the next call
     # starts with the grown buffer): a few calls of tens of steps each, not one per step
     assert len(calls) <= 4 and min(calls[:-1]) >= 50 and max(calls) >= 100
@@ -132,7 +84,7 @@ def test_blocks_of_slots_change_no_result(monkeypatch):
     runs = {}
     for block in (7, 1 << 30):
         monkeypatch.setattr(kn, "HOT_BLOCK", block)
-        sim = Simulation(cfg, backend="numba")
+        sim = Simulation(cfg)
         sim.run(max_steps=300)
         runs[block] = sim
     a, b = (runs[k] for k in runs)
@@ -145,12 +97,11 @@ def test_blocks_of_slots_change_no_result(monkeypatch):
     np.testing.assert_array_equal(a.p.status, b.p.status)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_centre_moved_inside_a_blade_is_flagged(backend):
+def test_centre_moved_inside_a_blade_is_flagged():
     """A particle put inside a closed wall is flagged at the next inside-solid check."""
     cfg, _ = load_run_config("cascade", ["injection.parcels=20", "run.trajectories=0",
                                          "injection.parcel_rate=1e11"])
-    sim = Simulation(cfg, backend=backend)
+    sim = Simulation(cfg)
     sim.run(max_steps=3)
     ws = sim.walls.collision
     i = int(sim.active_indices()[0])
@@ -188,24 +139,20 @@ def test_ctrl_c_waits_for_the_end_of_a_compiled_call():
         signal.signal(signal.SIGINT, before)
 
 
-def test_a_restitution_table_gives_the_same_targets_in_both_paths():
+def test_a_restitution_table_gives_numpys_interpolated_targets():
     """A user's restitution table (inline): the compiled onset (``kernels_numba._interp``)
-    takes the targets NumPy's ``np.interp`` gives at each recorded impact angle, and both
-    paths record the same impacts."""
+    takes the targets NumPy's ``np.interp`` gives at each recorded impact angle."""
     table = {"angle_deg": [0.0, 20.0, 45.0, 90.0], "e_n": [0.95, 0.8, 0.6, 0.5],
              "e_t": [0.99, 0.9, 0.8, 0.7]}
     spec = ("contact.restitution={angle_deg=[0.0, 20.0, 45.0, 90.0], "
             "e_n=[0.95, 0.8, 0.6, 0.5], e_t=[0.99, 0.9, 0.8, 0.7]}")
     cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0", spec])
-    ev = {}
-    for backend in ("numpy", "numba"):
-        sim = Simulation(cfg, backend=backend)
-        sim.run()
-        ev[backend] = sim.events.columns()
-    assert len(ev["numpy"]["particle"]) == len(ev["numba"]["particle"]) > 50
-    for cols in ev.values():
-        deg = np.degrees(cols["angle"])
-        for name in ("e_n", "e_t"):
-            want = np.interp(deg, table["angle_deg"], table[name])
-            np.testing.assert_allclose(cols[f"{name}_target"], want, rtol=0, atol=1e-12)
-    assert np.ptp(ev["numba"]["e_n_target"]) > 0.05  # the impacts span the table
+    sim = Simulation(cfg)
+    sim.run()
+    cols = sim.events.columns()
+    assert len(cols["particle"]) > 50
+    deg = np.degrees(cols["angle"])
+    for name in ("e_n", "e_t"):
+        want = np.interp(deg, table["angle_deg"], table[name])
+        np.testing.assert_allclose(cols[f"{name}_target"], want, rtol=0, atol=1e-12)
+    assert np.ptp(cols["e_n_target"]) > 0.05  # the impacts span the table

@@ -12,7 +12,7 @@ from particle_erosion.errors import InputError
 from particle_erosion.gas.field import GridCarrier, UniformCarrier
 from particle_erosion.gas.grid import StaggeredGrid
 from particle_erosion.particles import ACTIVE, ERROR
-from particle_erosion.simulation import Simulation, phi2
+from particle_erosion.simulation import Simulation
 
 D = 50e-6
 RHO = 2650.0
@@ -20,7 +20,7 @@ FAR_WALL = [{"type": "polyline", "name": "far", "points": [[9e-3, -0.1e-3], [9e-
 PLATE = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [2.9e-3, 0.0]]}]
 
 
-def case(backend, *, position, velocity, gas, walls=FAR_WALL, parcels=1, width=1e-30,
+def case(*, position, velocity, gas, walls=FAR_WALL, parcels=1, width=1e-30,
          sides=("outlet",) * 4, run=None, x=(-1.5e-3, 3e-3), y=(-1.5e-3, 1.5e-3)):
     return CaseConfig.model_validate({
         "domain": {"x": list(x), "y": list(y), "left": sides[0], "right": sides[1],
@@ -30,7 +30,7 @@ def case(backend, *, position, velocity, gas, walls=FAR_WALL, parcels=1, width=1
         "injection": {"position": list(position), "width": width, "velocity": list(velocity),
                       "parcels": parcels, "parcel_rate": 1e9},
         "contact": {"restitution": "0.6,0.8"},
-        "run": {"backend": backend, "trajectories": 0, **(run or {})},
+        "run": {"trajectories": 0, **(run or {})},
         "walls": walls,
     })
 
@@ -106,10 +106,15 @@ def test_grid_carrier_checks_shapes_and_bounds_speed():
 
 
 def test_phi2_series_and_closed_form_meet():
+    """The engine's ``phi2`` (``kernels_numba._phi2``): its Taylor series below
+    ``PHI2_SERIES_BELOW`` and its closed form above meet, and both are the closed form."""
+    pytest.importorskip("numba")
+    from particle_erosion.kernels_numba import _phi2
+
     z = np.array([0.0, 1e-8, 0.00999999, 0.01, 0.5, 40.0])
     exact = np.array([0.5, 0.5 - 1e-8 / 6.0, np.nan, np.nan, (0.5 - 1 + math.exp(-0.5)) / 0.25,
                       (40.0 - 1.0 + math.exp(-40.0)) / 1600.0])
-    got = phi2(z)
+    got = np.array([_phi2(v) for v in z])
     np.testing.assert_allclose(got[[0, 1, 4, 5]], exact[[0, 1, 4, 5]], rtol=1e-14)
     assert got[2] == pytest.approx(got[3], rel=1e-6)
 
@@ -120,12 +125,12 @@ def final_state(sim):
     return p.x[0].copy(), p.v[0].copy(), sim.state.time - p.t_inject[0]
 
 
-def test_particle_relaxes_to_a_uniform_moving_gas(backend):
+def test_particle_relaxes_to_a_uniform_moving_gas():
     """Stokes drag in a uniform stream: v = u + (v0 - u) e^{-t/tau}, x in closed form."""
     mu = 1e-2
     u, v0, x0 = np.array([10.0, -2.0]), np.array([-5.0, 3.0]), np.array([-1.0e-3, 0.5e-3])
     tp = tau(mu)
-    cfg = case(backend, position=x0, velocity=v0, run={"end_time": 4.0 * tp},
+    cfg = case(position=x0, velocity=v0, run={"end_time": 4.0 * tp},
                gas={"viscosity": mu, "velocity": list(u), "drag_law": "stokes"})
     sim = Simulation(cfg)
     sim.run()
@@ -136,11 +141,11 @@ def test_particle_relaxes_to_a_uniform_moving_gas(backend):
     np.testing.assert_allclose(x, x0 + u * t + (v0 - u) * tp * (1 - dec), rtol=0, atol=1e-15)
 
 
-def test_settling_reaches_terminal_velocity(backend):
+def test_settling_reaches_terminal_velocity():
     """Under gravity and Stokes drag from rest: v = g tau (1 - e^{-t/tau}) -> g tau."""
     g = np.array([0.0, -9.81])
     tp = tau(1.81e-5)
-    cfg = case(backend, position=(0.0, 0.0), velocity=(0.0, 0.0),
+    cfg = case(position=(0.0, 0.0), velocity=(0.0, 0.0),
                sides=("outlet", "outlet", "periodic", "periodic"),
                run={"end_time": 12.0 * tp, "stall_speed": 0.0, "diameter_fraction_per_step": 20},
                gas={"drag_law": "stokes", "gravity": list(g)})
@@ -158,10 +163,10 @@ def test_settling_reaches_terminal_velocity(backend):
     assert x[1] == pytest.approx(wrapped, abs=1e-12)
 
 
-def test_ballistic_flight_in_vacuum(backend):
+def test_ballistic_flight_in_vacuum():
     g = np.array([3e3, -9.81e4])
     x0, v0 = np.array([-1.4e-3, 0.0]), np.array([20.0, 10.0])
-    cfg = case(backend, position=x0, velocity=v0, run={"end_time": 1e-4},
+    cfg = case(position=x0, velocity=v0, run={"end_time": 1e-4},
                gas={"model": "vacuum", "gravity": list(g)})
     sim = Simulation(cfg)
     sim.run()
@@ -171,8 +176,8 @@ def test_ballistic_flight_in_vacuum(backend):
 
 
 # -- through a contact --------------------------------------------------------------------------
-def plate_case(backend, parcels=1, width=1e-30, velocity=(-3.0, 0.5)):
-    return case(backend, position=(-0.5e-3, 0.6e-3), velocity=(30.0, -40.0), parcels=parcels,
+def plate_case(parcels=1, width=1e-30, velocity=(-3.0, 0.5)):
+    return case(position=(-0.5e-3, 0.6e-3), velocity=(30.0, -40.0), parcels=parcels,
                 width=width, walls=PLATE, run={"end_time": 1.2e-4},
                 gas={"viscosity": 1e-3, "velocity": list(velocity),
                      "gravity": [0.0, -9.81e3]})
@@ -185,9 +190,9 @@ def constant_grid_carrier(cfg, u):
     return GridCarrier(grid, np.full(grid.u_shape, u[0]), np.full(grid.v_shape, u[1]))
 
 
-def test_constant_grid_field_equals_uniform_gas(backend):
+def test_constant_grid_field_equals_uniform_gas():
     """A GridCarrier holding a constant field gives the uniform gas's run to round-off."""
-    cfg = plate_case(backend, parcels=6, width=0.8e-3)
+    cfg = plate_case(parcels=6, width=0.8e-3)
     a = Simulation(cfg)
     a.run()
     b = Simulation(cfg, carrier=constant_grid_carrier(cfg, (-3.0, 0.5)))
@@ -204,7 +209,7 @@ def test_gravity_changes_rebound_by_its_impulse():
     """Gravity in vacuum: the rebound differs from no gravity by g times the time between."""
     runs = {}
     for g in (0.0, -9.81e3):
-        cfg = case("numpy", position=(-0.5e-3, 0.6e-3), velocity=(30.0, -40.0), walls=PLATE,
+        cfg = case(position=(-0.5e-3, 0.6e-3), velocity=(30.0, -40.0), walls=PLATE,
                    run={"end_time": 1.2e-4}, gas={"model": "vacuum", "gravity": [0.0, g]})
         sim = Simulation(cfg)
         sim.run()
@@ -231,46 +236,15 @@ def shear_carrier(cfg):
 
 
 @pytest.fixture(scope="module")
-def shear_runs():
-    pytest.importorskip("numba")
-    out = {}
-    for b in ("numpy", "numba"):
-        cfg = plate_case(b, parcels=12, width=1.0e-3)
-        sim = Simulation(cfg, carrier=shear_carrier(cfg))
-        sim.run()
-        out[b] = sim
-    return out
+def shear_run():
+    cfg = plate_case(parcels=12, width=1.0e-3)
+    sim = Simulation(cfg, carrier=shear_carrier(cfg))
+    sim.run()
+    return sim
 
 
-def test_numpy_and_numba_agree_in_a_non_uniform_field(shear_runs):
-    a, b = shear_runs["numpy"], shear_runs["numba"]
-    assert len(a.events) == len(b.events) >= 12
-    ea, eb = a.events.columns(), b.events.columns()
-    oa = np.lexsort((ea["t_onset"], ea["particle"]))
-    ob = np.lexsort((eb["t_onset"], eb["particle"]))
-    for c in ("particle", "element", "steps"):
-        np.testing.assert_array_equal(ea[c][oa], eb[c][ob], err_msg=c)
-    for c in ("t_onset", "t_end", "vx_in", "vy_in", "vx_out", "vy_out", "work_normal"):
-        np.testing.assert_allclose(ea[c][oa], eb[c][ob], rtol=1e-9,
-                                   atol=1e-12 * np.abs(eb[c]).max(), err_msg=c)
-    np.testing.assert_allclose(a.p.x, b.p.x, rtol=0, atol=1e-12)
-    # the gas at each particle is the field where it stands: positions that differ by dx give
-    # values within the field's steepest slope times dx in each coordinate (plus a few ulp of
-    # the speeds, from the two samplers' arithmetic)
-    car = a.carrier
-    grad = max(np.abs(np.diff(f, axis=k)).max() / h for f in (car.u, car.v)
-               for k, h in ((0, car.grid.dx), (1, car.grid.dy)))
-    dx = np.abs(a.p.x - b.p.x).max()
-    tol = 2.0 * grad * dx + 8.0 * np.spacing(np.abs(b.p.u_gas).max())
-    assert tol < 1e-9  # round-off, not a loose bound
-    np.testing.assert_allclose(a.p.u_gas, b.p.u_gas, rtol=0, atol=tol)
-    # the field really differs where the particles hit
-    onsets = np.column_stack([ea["x_onset"], ea["y_onset"]])
-    assert np.ptp(a.carrier.sample(onsets)[0][:, 1]) > 5.0
-
-
-def test_outside_the_gas_grid_is_an_error(backend):
-    cfg = plate_case(backend)
+def test_outside_the_gas_grid_is_an_error():
+    cfg = plate_case()
     grid = StaggeredGrid(4, 4, -1.5e-3, 0.3e-3, 3e-3, 1.2e-3)  # ends below the particle
     car = GridCarrier(grid, np.zeros(grid.u_shape), np.zeros(grid.v_shape))
     sim = Simulation(cfg, carrier=car)
@@ -308,14 +282,14 @@ def test_numba_grid_sampler_equals_numpy():
         np.testing.assert_allclose(got[:, 2], eps, rtol=0, atol=1e-14)
 
 
-def test_fused_numba_steps_in_a_grid_field_equal_python_steps(shear_runs):
+def test_fused_numba_steps_in_a_grid_field_equal_python_steps(shear_run):
     """The Numba run in the shear field (fused steps, gas sampled in the kernel) equals the
     per-step Python loop with the NumPy sampler."""
-    cfg = plate_case("numba", parcels=12, width=1.0e-3)
+    cfg = plate_case(parcels=12, width=1.0e-3)
     sim = Simulation(cfg, carrier=shear_carrier(cfg))
     while not sim.finished:
         sim.step()
-    fused = shear_runs["numba"]
+    fused = shear_run
     assert fused.state.step == sim.state.step
     assert fused.state.particle_steps == sim.state.particle_steps
     np.testing.assert_allclose(fused.p.x, sim.p.x, rtol=0, atol=1e-13)
@@ -324,7 +298,52 @@ def test_fused_numba_steps_in_a_grid_field_equal_python_steps(shear_runs):
     np.testing.assert_allclose(ea["vx_out"], eb["vx_out"], rtol=1e-12)
 
 
-def test_dense_drag_laws_relax_at_their_rate_in_a_crowded_gas(backend):
+class _WrappedField:
+    """A carrier that is no ``GridCarrier``: it counts its ``sample`` calls and gives the
+    compiled steps its inner grid's ``kernel_fields`` only if ``fused``."""
+
+    uniform = False
+
+    def __init__(self, inner: GridCarrier, fused: bool) -> None:
+        self.inner, self.samples = inner, 0
+        if fused:
+            self.kernel_fields = inner.kernel_fields
+
+    def sample(self, x):
+        self.samples += 1
+        return self.inner.sample(x)
+
+    def max_speed(self) -> float:
+        return self.inner.max_speed()
+
+
+def test_a_carrier_giving_kernel_fields_takes_the_fused_path(shear_run):
+    """The carrier protocol decides the path, not the carrier's class: any carrier that gives
+    ``kernel_fields()`` is sampled inside the compiled steps (its ``sample`` never called) and
+    runs bit for bit as the ``GridCarrier`` it wraps; one without it is sampled in Python at
+    every step, and takes the per-step path."""
+    cfg = plate_case(parcels=12, width=1.0e-3)
+    runs = {}
+    for fused in (True, False):
+        car = _WrappedField(shear_carrier(cfg), fused)
+        sim = Simulation(cfg, carrier=car)
+        assert sim.stepper.fused == fused
+        sim.run()
+        runs[fused] = (sim, car.samples)
+    sim, samples = runs[True]
+    assert samples == 0
+    assert sim.state.step == shear_run.state.step
+    a, b = sim.events.columns(), shear_run.events.columns()
+    assert len(a["t_end"]) >= 12
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    np.testing.assert_array_equal(sim.p.x, shear_run.p.x)
+    slow, samples = runs[False]
+    assert samples >= slow.state.step > 100
+    np.testing.assert_allclose(slow.p.x, shear_run.p.x, rtol=0, atol=1e-13)
+
+
+def test_dense_drag_laws_relax_at_their_rate_in_a_crowded_gas():
     """Wen-Yu in a gas of volume fraction 0.7 at vanishing Reynolds number: the slip decays
     as exp(-eps^-2.65 t / tau), the closed form of its Stokes limit; at eps_f = 1 Wen-Yu and
     Tenneti give the Schiller-Naumann run."""
@@ -332,7 +351,7 @@ def test_dense_drag_laws_relax_at_their_rate_in_a_crowded_gas(backend):
     u, v0, x0 = np.array([0.02, 0.0]), np.array([0.0, 0.0]), np.array([-1.0e-3, 0.5e-3])
     tp = tau(mu)
     eps = 0.7
-    cfg = case(backend, position=x0, velocity=v0, run={"end_time": 3.0 * tp, "stall_speed": 0.0},
+    cfg = case(position=x0, velocity=v0, run={"end_time": 3.0 * tp, "stall_speed": 0.0},
                gas={"viscosity": mu, "velocity": list(u), "drag_law": "wen-yu"})
     sim = Simulation(cfg, carrier=UniformCarrier(tuple(u), eps))
     sim.run()
@@ -351,7 +370,7 @@ def test_dense_drag_laws_relax_at_their_rate_in_a_crowded_gas(backend):
     assert slip < 0.5 * math.exp(-t / tp)      # much faster than the dilute Stokes decay
     runs = {}
     for law in ("schiller-naumann", "wen-yu", "tenneti"):
-        c = case(backend, position=x0, velocity=(5.0, 1.0), run={"end_time": 2.0 * tp},
+        c = case(position=x0, velocity=(5.0, 1.0), run={"end_time": 2.0 * tp},
                  gas={"viscosity": 1.8e-5, "velocity": [1.0, 0.0], "drag_law": law})
         s = Simulation(c)
         s.run()
@@ -360,14 +379,14 @@ def test_dense_drag_laws_relax_at_their_rate_in_a_crowded_gas(backend):
     np.testing.assert_allclose(runs["tenneti"], runs["schiller-naumann"], rtol=1e-12)
 
 
-def test_resolved_stress_force_drives_a_particle_down_a_pressure_gradient(backend):
+def test_resolved_stress_force_drives_a_particle_down_a_pressure_gradient():
     """V_p div(tau) of Eq. (10) with a uniform pressure gradient G in gas at rest, Stokes drag:
     v(t) = -(G / rho_p) tau (1 - e^{-t/tau}), the closed form."""
     mu = 1e-2
     grad_p = 4.0e5                                   # Pa/m along x
     tp = tau(mu)
     x0 = np.array([-1.0e-3, 0.5e-3])
-    cfg = case(backend, position=x0, velocity=(0.0, 0.0),
+    cfg = case(position=x0, velocity=(0.0, 0.0),
                run={"end_time": 2.0 * tp, "stall_speed": 0.0},
                gas={"viscosity": mu, "drag_law": "stokes"})
     sim = Simulation(cfg)

@@ -6,7 +6,7 @@ particle then being ahead of the step's end by its *lead* (``-remaining``), whic
 in the next steps. These tests check that this changes no impact (against the contact cut at
 every step's end, and against the single-impact model), that the particle's time is kept
 (ahead, then caught up), that the cap holds exactly, that forced contacts (a moving gas,
-gravity) still stop at each step's end, and that both backends agree where the cap cuts.
+gravity) still stop at each step's end.
 """
 
 from __future__ import annotations
@@ -31,11 +31,11 @@ COMPARED = ("t_onset", "t_end", "vx_out", "vy_out", "e_n", "e_t", "work_normal",
             "work_tangential", "max_overlap")
 
 
-def plate(backend: str, angle: float, lead: float, gravity=(0.0, 0.0),
+def plate(angle: float, lead: float, gravity=(0.0, 0.0),
           fraction: float = FRACTION, integrator: str = "exact") -> CaseConfig:
     """One parcel hitting a horizontal plate at ``angle`` (deg), touching it at the origin
     (``conftest.plate_case``), with ``contact.lead_steps = lead``."""
-    return plate_case(backend, integrator, angle, fraction, gravity=gravity, lead_steps=lead)
+    return plate_case(integrator, angle, fraction, gravity=gravity, lead_steps=lead)
 
 
 def run(cfg: CaseConfig) -> Simulation:
@@ -55,11 +55,11 @@ def steps_through_contact(sim: Simulation, max_steps: int = 50_000):
 
 
 @pytest.mark.parametrize("angle", [20.0, 60.0])
-def test_the_lead_changes_no_impact(backend, angle):
+def test_the_lead_changes_no_impact(angle):
     """The same hit with contacts cut at every step's end (``lead_steps = 0``), capped at half
     a step, and run to their end (the default): the same impact to round-off, that of the
     single-impact model on an analytic plane, in fewer pieces."""
-    sims = {lead: run(plate(backend, angle, lead)) for lead in (0.0, 0.5, 16.0)}
+    sims = {lead: run(plate(angle, lead)) for lead in (0.0, 0.5, 16.0)}
     cols = {lead: s.events.columns() for lead, s in sims.items()}
     for c in cols.values():
         assert c["t_end"].size == 1
@@ -88,12 +88,12 @@ def test_the_lead_changes_no_impact(backend, angle):
     assert cols[0.5]["steps"][0] > c16["steps"][0]
 
 
-def test_a_particle_ahead_waits_out_its_lead(backend):
+def test_a_particle_ahead_waits_out_its_lead():
     """After the step its contact started in, the particle has left the wall although the
     contact lasts several steps: it is ahead of the step's end by ``t_end - time``
     (``remaining = -lead``), stays put while the steps catch up, then flies on from ``t_end``
     with the rebound velocity."""
-    sim = Simulation(plate(backend, 20.0, 16.0))
+    sim = Simulation(plate(20.0, 16.0))
     seen = None
     for s in steps_through_contact(sim):
         if len(s.events):
@@ -125,11 +125,11 @@ def test_a_particle_ahead_waits_out_its_lead(backend):
     assert waited >= 2
 
 
-def test_the_cap_holds_exactly(backend):
+def test_the_cap_holds_exactly():
     """With ``lead_steps = 0.5`` a long contact is cut half a step past each step's end:
     between steps the particle is in contact with ``remaining = -dt / 2`` exactly, and the
     next step's time left is ``dt / 2`` (so no round-off accumulates)."""
-    sim = Simulation(plate(backend, 20.0, 0.5))
+    sim = Simulation(plate(20.0, 0.5))
     cut = 0
     for s in steps_through_contact(sim):
         if s.p.in_contact[0]:
@@ -140,10 +140,10 @@ def test_the_cap_holds_exactly(backend):
     assert cut >= 3
 
 
-def test_forced_contacts_stop_at_each_step_end(backend):
+def test_forced_contacts_stop_at_each_step_end():
     """Under gravity the contact's forcing is first order in a piece: it is not run ahead,
     every step ends with no lead, and a step ends with the particle still in contact."""
-    sim = Simulation(plate(backend, 20.0, 16.0, gravity=(0.0, -9.81)))
+    sim = Simulation(plate(20.0, 16.0, gravity=(0.0, -9.81)))
     in_contact = 0
     for s in steps_through_contact(sim):
         assert s.remaining[0] == 0.0 or s.p.status[0] != ACTIVE
@@ -157,34 +157,13 @@ def test_forced_contacts_stop_at_each_step_end(backend):
 def test_paper_and_verlet_take_no_lead():
     """The sub-stepped integrators stop at each step's end whatever ``lead_steps`` says."""
     for name in ("paper", "verlet"):
-        sim = Simulation(plate("numpy", 20.0, 16.0, integrator=name))
+        sim = Simulation(plate(20.0, 16.0, integrator=name))
         assert sim.lead_steps == 0.0
         for s in steps_through_contact(sim, 2000):
             assert s.remaining[0] >= 0.0 or s.p.status[0] != ACTIVE
             if len(s.events):
                 break
         assert len(sim.events) == 1
-
-
-def test_both_backends_agree_where_the_cap_cuts():
-    """A small cascade with the cap at a quarter step (most contacts cut by it): the NumPy
-    reference and the Numba path record the same impacts."""
-    cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0",
-                                         "contact.lead_steps=0.25"])
-    sims = {b: Simulation(cfg, backend=b) for b in ("numpy", "numba")}
-    for s in sims.values():
-        s.run()
-    a, b = sims["numpy"].events.columns(), sims["numba"].events.columns()
-    assert a["t_end"].size == b["t_end"].size > 50
-    oa = np.lexsort((a["t_onset"], a["particle"]))
-    ob = np.lexsort((b["t_onset"], b["particle"]))
-    np.testing.assert_array_equal(a["element"][oa], b["element"][ob])
-    np.testing.assert_array_equal(a["steps"][oa], b["steps"][ob])
-    for name in COMPARED:
-        x, y = a[name][oa], b[name][ob]
-        scale = np.nanmax(np.abs(y))
-        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12 * scale, err_msg=name)
-    np.testing.assert_allclose(sims["numpy"].p.x, sims["numba"].p.x, rtol=0, atol=1e-9)
 
 
 def test_a_negative_lead_is_refused():

@@ -35,11 +35,10 @@ def momenta(sim, solver) -> tuple[np.ndarray, np.ndarray]:
     return parts, gas_momentum(solver.grid, solver.u, solver.v, RHO, solver.eps)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_two_way_box_conserves_total_momentum(backend):
+def test_two_way_box_conserves_total_momentum():
     """Gas plus particles in a periodic box: the total momentum is conserved to round-off
     while a large share of the particles' momentum goes to the gas."""
-    sim, solver, run = box_run("two-way", [f'run.backend="{backend}"'])
+    sim, solver, run = box_run("two-way")
     run.step()  # injects every parcel (their momentum enters from outside)
     p0, g0 = momenta(sim, solver)
     for _ in range(20):

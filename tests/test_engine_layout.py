@@ -78,15 +78,14 @@ def test_simulation_fills_the_named_columns():
     from particle_erosion.simulation import Simulation
 
     cfg, _ = load_run_config("cascade", ["injection.parcels=40"])
-    sim = Simulation(cfg, backend="numba")
-    sim._numba_setup()
+    sim = Simulation(cfg)
     g, d = sim.gas, sim.p.diameter
-    np.testing.assert_allclose(sim._drag_k[:, lay.DRAG_K_RE],
+    np.testing.assert_allclose(sim.stepper.drag_k[:, lay.DRAG_K_RE],
                                particle_reynolds(1.0, d, g.density, g.viscosity), rtol=1e-15)
-    np.testing.assert_allclose(sim._drag_k[:, lay.DRAG_K_STOKES],
+    np.testing.assert_allclose(sim.stepper.drag_k[:, lay.DRAG_K_STOKES],
                                1.0 / stokes_relaxation_time(d, sim.plan.density, g.viscosity),
                                rtol=1e-15)
-    dtp = sim._dt_params
+    dtp = sim.stepper.dt_params
     assert dtp[lay.DT_D_MIN] == sim.plan.diameter.min()
     assert dtp[lay.DT_RHO_P] == sim.plan.density and dtp[lay.DT_MU] == g.viscosity
     assert dtp[lay.DT_DIAMETER_FRACTION] == cfg.run.diameter_fraction_per_step

@@ -4,7 +4,7 @@ On a flat plate in vacuum, with the ensemble's flight step equal to the single-i
 ``t_col / N``, the ensemble's sub-stepped contact is the single-impact integrator of the same
 name (:func:`particle_erosion.impact.simulate_impact`): same onset phase, same sub-steps, same
 update formulas. With a long flight step the sub-steps are cut differently at the step's end,
-and the result stays within the scheme's own discretisation error. NumPy and Numba agree.
+and the result stays within the scheme's own discretisation error.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from conftest import E_N, E_T, N_STEPS, RHO, START, D, R, V, plate_case
 
-from particle_erosion.config import load_run_config
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.gas.carrier import vacuum
 from particle_erosion.impact import ImpactSetup, simulate_impact, time_step
@@ -43,12 +42,12 @@ def event_in_wall_frame(sim):
 
 @pytest.mark.parametrize("name", ["paper", "verlet"])
 @pytest.mark.parametrize("angle", [20.0, 45.0, 90.0])
-def test_flat_plate_same_as_single_impact(backend, name, angle):
+def test_flat_plate_same_as_single_impact(name, angle):
     """Flight step = the single-impact step: the same contact to round-off. A second parcel,
     due after the run's end, keeps the step at the injection speed's (fixed) value."""
     res, dt = single(name, angle)
     ref = res.event
-    sim = Simulation(plate_case(backend, name, angle, dt * V / D, parcels=2, parcel_rate=1e4,
+    sim = Simulation(plate_case(name, angle, dt * V / D, parcels=2, parcel_rate=1e4,
                                 end_time=3e-5))
     sim.run(max_steps=50_000)
     assert not sim.state.errors
@@ -68,11 +67,11 @@ def test_flat_plate_same_as_single_impact(backend, name, angle):
 
 
 @pytest.mark.parametrize("name,margin", [("paper", 1e-3), ("verlet", 1e-4)])
-def test_flat_plate_long_flight_step_within_scheme_error(backend, name, margin):
+def test_flat_plate_long_flight_step_within_scheme_error(name, margin):
     """A flight step 20 diameters long: the contact is still sub-stepped at t_col/N. The
     sub-steps are cut where the flight steps end, so e_n is that of the single-impact scheme
     at some onset phase: within the range it spans over phases at N = 30."""
-    sim = Simulation(plate_case(backend, name, 45.0, 20.0))
+    sim = Simulation(plate_case(name, 45.0, 20.0))
     sim.run(max_steps=50_000)
     got = event_in_wall_frame(sim)
     assert sim.dt > 50 * got["contact_time"]
@@ -93,12 +92,12 @@ CORNER = [{"type": "polyline", "name": "corner",
 
 
 @pytest.mark.parametrize("name", ["paper", "verlet"])
-def test_concave_corner_two_contacts_sum_forces(backend, name):
+def test_concave_corner_two_contacts_sum_forces(name):
     """A particle driven into a concave corner along its bisector presses on both walls at
     once; it leaves along the bisector, outside both walls, with two impacts recorded."""
     c = np.array([-1.0, 1.0]) / math.sqrt(2.0)
     start = np.array([-R, R]) - 0.6e-3 * (-c)
-    cfg = plate_case(backend, name, 90.0, 0.5, walls=CORNER, start=start, velocity=-V * c)
+    cfg = plate_case(name, 90.0, 0.5, walls=CORNER, start=start, velocity=-V * c)
     sim = Simulation(cfg)
     sim.run(max_steps=50_000)
     assert sim.finished and not sim.state.errors
@@ -109,29 +108,3 @@ def test_concave_corner_two_contacts_sum_forces(backend, name):
     assert v @ c > 0.0
     assert abs(v[0] + v[1]) < 1e-6 * V  # symmetric rebound
     assert np.all(ev["max_overlap"] < 0.2 * D)
-
-
-def test_numpy_and_numba_agree_on_the_cascade():
-    pytest.importorskip("numba")
-    out = {}
-    for b in ("numpy", "numba"):
-        cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0",
-                                             "contact.integrator=verlet",
-                                             "contact.steps_per_contact=20",
-                                             f"run.backend={b}"])
-        sim = Simulation(cfg)
-        sim.run()
-        out[b] = sim
-    a, b = out["numpy"], out["numba"]
-    assert len(a.events) == len(b.events) > 40
-    ea, eb = a.events.columns(), b.events.columns()
-    oa = np.lexsort((ea["t_onset"], ea["particle"]))
-    ob = np.lexsort((eb["t_onset"], eb["particle"]))
-    first_a = oa[np.r_[True, np.diff(ea["particle"][oa]) != 0]]
-    first_b = ob[np.r_[True, np.diff(eb["particle"][ob]) != 0]]
-    for c in ("particle", "element", "steps"):
-        np.testing.assert_array_equal(ea[c][first_a], eb[c][first_b], err_msg=c)
-    for c in ("t_onset", "vx_out", "vy_out", "work_normal", "erosion"):
-        np.testing.assert_allclose(ea[c][first_a], eb[c][first_b], rtol=1e-9,
-                                   atol=1e-12 * np.nanmax(np.abs(eb[c])), err_msg=c)
-    assert a.ledger().balanced and b.ledger().balanced

@@ -130,19 +130,15 @@ def test_concave_margin_is_where_the_neighbour_becomes_deeper():
 # ---------------------------------------------------------------------------------------------
 # in a run
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_a_face_hit_takes_few_pieces(backend, tmp_path):
+def test_a_face_hit_takes_few_pieces(tmp_path):
     """An oblique hit on a flat plate: one exact piece per step the contact spans (plus the
     onset's), not ``steps_per_contact``."""
-    if backend == "numba":
-        pytest.importorskip("numba")
     from tests.test_simulation import make_case
 
     b = math.radians(30.0)
     vhat = np.array([math.cos(b), -math.sin(b)])
     walls = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}]
-    cfg = make_case(walls, np.array([0.0, 25e-6]) - 0.6e-3 * vhat, 76.2 * vhat,
-                    run={"backend": backend})
+    cfg = make_case(walls, np.array([0.0, 25e-6]) - 0.6e-3 * vhat, 76.2 * vhat)
     sim = Simulation(cfg)
     sim.run()
     ev = sim.events.columns()
@@ -153,15 +149,12 @@ def test_a_face_hit_takes_few_pieces(backend, tmp_path):
     assert ev["e_t"][0] == pytest.approx(0.8, abs=1e-9)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_with_gravity_pieces_keep_the_collision_time_rule(backend):
+def test_with_gravity_pieces_keep_the_collision_time_rule():
     """Gravity's impulse is first order in a piece: under it, face pieces are not longer."""
-    if backend == "numba":
-        pytest.importorskip("numba")
     from tests.test_simulation import make_case
 
     walls = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}]
-    cfg = make_case(walls, (0.0, 0.3e-3), (0.0, -76.2), run={"backend": backend})
+    cfg = make_case(walls, (0.0, 0.3e-3), (0.0, -76.2))
     cfg = cfg.model_copy(update={"gas": cfg.gas.model_copy(update={"gravity": [0.0, -9.81]})})
     sim = Simulation(cfg)
     sim.run()
@@ -169,30 +162,37 @@ def test_with_gravity_pieces_keep_the_collision_time_rule(backend):
     assert ev["steps"][0] >= sim.steps_per_contact
 
 
+NO_FACE_PIECES_GRAVITY = 1e-9
+"""A gravity (m/s^2) that makes every contact forced, so that its pieces are ``t_col /
+steps_per_contact`` (no face pieces), with an impulse over a contact (~1e-7 s) of ~1e-16 m/s."""
+
+
 def test_cascade_long_face_pieces_as_accurate_as_short_ones():
-    """On the cascade (NumPy reference), each particle's first impact with long face pieces
-    (the face's exact time plus ``t_col / steps_per_contact``) and with pieces of ``t_col /
-    steps_per_contact`` everywhere, both against a reference of pieces three times shorter:
-    the same elements; the long pieces' errors in the rebound and the normal work within 15 %
-    of the short pieces' (their worst within 2 %); the impacts that only meet one face the
-    same to round-off; and several times fewer pieces.
+    """On the cascade, each particle's first impact with long face pieces (the face's exact
+    time plus ``t_col / steps_per_contact``) and with pieces of ``t_col / steps_per_contact``
+    everywhere (the engine's pieces under a forcing: a gravity of ``NO_FACE_PIECES_GRAVITY``,
+    whose impulse over a contact is below 1e-15 of its speed), both against a reference of
+    pieces three times shorter: the same elements; the long pieces' errors in the rebound and
+    the normal work within 15 % of the short pieces' (their worst within 2 %); the impacts
+    that only meet one face the same to round-off; and several times fewer pieces.
 
     And in absolute terms, the long pieces' errors against the reference: the rebound velocity
     within 6e-4 of the impact speed on average and 5e-3 at worst (measured 3.96e-4 and
-    4.31e-3), the normal work within 8e-4 of the impact's kinetic energy on average and 1e-2
-    at worst (measured 5.27e-4 and 7.43e-3): margins of 1.16-1.5. With the face's time 4x
-    longer the errors are 4.0e-3 / 2.7e-2 and 3.2e-3 / 4.7e-2, with 4x its extension
-    (``t_col / steps_per_contact``) 1.2e-3 / 1.0e-2 and 1.9e-3 / 1.8e-2: each of the four
-    bounds fails under either. (The normal work's largest *relative* error, 0.2, is a grazing
-    impact's, whose normal work is 0.6 % of its energy, the same with both rules.)"""
+    4.32e-3), the normal work within 8e-4 of the impact's kinetic energy on average and 1e-2
+    at worst (measured 5.28e-4 and 7.45e-3): margins of 1.16-1.5. With the face's time 4x
+    longer the errors were 4.0e-3 / 2.7e-2 and 3.2e-3 / 4.7e-2, with 4x its extension
+    (``t_col / steps_per_contact``) 1.2e-3 / 1.0e-2 and 1.9e-3 / 1.8e-2 (the same rules in the
+    retired NumPy path): each of the four bounds fails under either. (The normal work's
+    largest *relative* error, 0.2, is a grazing impact's, whose normal work is 0.6 % of its
+    energy, the same with both rules.)"""
 
     def first_impacts(steps_per_contact, short):
-        cfg, _ = load_run_config("cascade", ["injection.parcels=60", "run.trajectories=0",
-                                             'run.backend="numpy"',
-                                             f"contact.steps_per_contact={steps_per_contact}"])
-        sim = Simulation(cfg)
+        sets = ["injection.parcels=60", "run.trajectories=0",
+                f"contact.steps_per_contact={steps_per_contact}"]
         if short:
-            sim._piece_limit = lambda idx, q: sim.p.c_t_col[idx, 0] / sim.steps_per_contact
+            sets.append(f"gas.gravity=[0.0, {-NO_FACE_PIECES_GRAVITY}]")
+        cfg, _ = load_run_config("cascade", sets)
+        sim = Simulation(cfg)
         sim.run()
         ev = sim.events.columns()
         order = np.lexsort((ev["t_onset"], ev["particle"]))

@@ -38,6 +38,15 @@ def run_plate(capsys, tmp_path, *sets: str, status: int = 2) -> str:
     return one_line_error(capsys, argv, status)
 
 
+def test_the_retired_numpy_backend_is_refused_naming_the_key(capsys, tmp_path):
+    """``run.backend = "numpy"`` (the retired NumPy ensemble path) is a one-line error naming
+    the key, the value and the one engine left; ``"numba"`` is still accepted."""
+    line = run_plate(capsys, tmp_path, 'run.backend="numpy"')
+    assert "run.backend" in line and "'numpy'" in line and '"numba"' in line, line
+    cfg, _ = load_run_config(PLATE, ['run.backend="numba"'])
+    assert cfg.run.backend == "numba"
+
+
 # -- 1: a computed gas flow and open polyline walls ---------------------------------------------
 
 def test_gas_flow_with_open_walls_is_refused(capsys, tmp_path):
@@ -64,11 +73,12 @@ def test_a_billion_parcels_is_refused_before_allocating(capsys, tmp_path):
 
 
 def test_parcels_beyond_the_memory_limit_are_refused(capsys, tmp_path, monkeypatch):
-    """With 1 MiB available, 2000 parcels (2 MiB at BYTES_PER_PARCEL) do not fit."""
+    """With 1 MiB available, 2000 parcels (4 MiB at BYTES_PER_PARCEL) do not fit."""
     monkeypatch.setattr(errors, "available_memory", lambda: 2**20)
     line = run_plate(capsys, tmp_path, "injection.parcels=2000")
-    assert "injection.parcels: 2000" in line and "at most 512 parcels" in line, line
-    check_parcel_memory(512, 2**20)   # the limit itself fits
+    limit = 2**20 // 2 // BYTES_PER_PARCEL  # half the memory
+    assert "injection.parcels: 2000" in line and f"at most {limit} parcels" in line, line
+    check_parcel_memory(limit, 2**20)   # the limit itself fits
 
 
 CLOSED_WALL = ["walls.0.closed=true", "walls.0.points=[[0.0, 0.0], [1e-4, 0.0], [0.0, 1e-4]]"]

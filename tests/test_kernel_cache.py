@@ -98,13 +98,12 @@ class _Stop(Exception):
     """Raised in place of building the simulation: the test only wants what came before."""
 
 
-@pytest.mark.parametrize(("cold", "backend", "expected"), [
-    (True, "numba", ["compiling the engine's kernels, once: about "
-                     f"{kernel_cache.ENGINE_COMPILE_S:.0f} s"]),
-    (False, "numba", []),
-    (True, "numpy", []),
+@pytest.mark.parametrize(("cold", "expected"), [
+    (True, ["compiling the engine's kernels, once: about "
+            f"{kernel_cache.ENGINE_COMPILE_S:.0f} s"]),
+    (False, []),
 ])
-def test_run_case_gives_the_notice_before_building_the_run(monkeypatch, tmp_path, cold, backend,
+def test_run_case_gives_the_notice_before_building_the_run(monkeypatch, tmp_path, cold,
                                                            expected):
     lines: list[str] = []
 
@@ -114,7 +113,7 @@ def test_run_case_gives_the_notice_before_building_the_run(monkeypatch, tmp_path
 
     monkeypatch.setattr(kernel_cache, "kernels_need_compiling", lambda *a: cold)
     monkeypatch.setattr("particle_erosion.runner.Simulation", no_simulation)
-    cfg, path = load_run_config("cascade", [f"run.backend={backend}"])
+    cfg, path = load_run_config("cascade")
     with pytest.raises(_Stop):
         run_case(cfg, tmp_path / "out", base_dir=path.parent, log=lines.append)
     assert lines == [*expected, "<simulation built>"]

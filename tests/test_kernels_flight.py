@@ -1,5 +1,5 @@
 """The vectorised flight of the Numba path (``kernels_numba``, hot slots): its polynomials
-against NumPy, and its flights against the closed form of the NumPy reference."""
+against NumPy, and its flights against the closed form of the flight under drag."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ pytest.importorskip("numba")
 
 from particle_erosion import kernels_numba as kf  # noqa: E402
 from particle_erosion.gas.drag import SCHILLER_NAUMANN_EXPONENT  # noqa: E402
-from particle_erosion.simulation import phi2  # noqa: E402
 
 ULP = np.finfo(float).eps
 
@@ -49,15 +48,31 @@ def test_expm1_and_phi2_series_over_the_drag_exponents_used():
     assert kf.expm1_neg(0.0) == 0.0 and kf.phi2_series(0.0) == 0.5
 
 
+def _phi2_reference(z):
+    """``(z - 1 + e^{-z}) / z^2`` in long double: its Taylor series below 1, else the closed
+    form."""
+    zl = np.asarray(z, dtype=np.longdouble)
+    series = np.zeros_like(zl)
+    term = np.full_like(zl, 0.5)
+    for k in range(40):
+        series += term
+        term *= -zl / (k + 3)
+    big = np.where(zl < 1.0, 1.0, zl)
+    closed = (big - 1.0 + np.exp(-big)) / (big * big)
+    return np.where(zl < 1.0, series, closed).astype(float)
+
+
 def _flight_reference(x0, v0, u, k0, k1, h, g, law):
-    """``Simulation._flight``'s closed form (NumPy)."""
+    """The closed form of a flight under drag of rate ``r`` (frozen over ``h``), a uniform gas
+    ``u`` and gravity ``g``."""
     slip = np.hypot(*(u - v0).T)
     re = slip * k0
     f = np.where(re < 1000.0, 1.0 + 0.15 * re**0.687, 0.44 * re / 24.0) if law else 1.0
     r = f * k1
     rh = r * h
     reach = -np.expm1(-rh) / r
-    x1 = x0 + u * h[:, None] + (v0 - u) * reach[:, None] + g * (h * h * phi2(rh))[:, None]
+    gravity = g * (h * h * _phi2_reference(rh))[:, None]
+    x1 = x0 + u * h[:, None] + (v0 - u) * reach[:, None] + gravity
     v1 = u + (v0 - u) * np.exp(-rh)[:, None] + g * reach[:, None]
     return x1, v1
 
@@ -310,7 +325,6 @@ def test_a_slowing_step_does_not_let_a_particle_through_a_wall():
         "injection": {"position": [-1.0e-3, 0.25e-3], "width": 1e-30,
                       "velocity": [5.0, -1.0], "parcels": 2},
         "contact": {"restitution": "0.6,0.8"},
-        "run": {"backend": "numba"},
         "walls": [{"type": "polyline", "name": "block", "closed": True,
                    "points": [[-0.6e-3, -0.4e-3], [0.6e-3, -0.4e-3], [0.6e-3, 0.0],
                               [-0.6e-3, 0.0]]}],

@@ -94,7 +94,7 @@ MODEL = ContactModel(closure="mp", restitution=ConstantRestitution(*TARGETS))
 """The contact model of the cases (``contact.restitution`` constant, default closure)."""
 
 
-def circle_case(y0: float, steps_per_contact: float, backend: str) -> CaseConfig:
+def circle_case(y0: float, steps_per_contact: float) -> CaseConfig:
     """A particle of the leading-edge set-up fired along x at height ``y0`` at a closed
     polygon of :data:`CIRCLE_SIDES` sides inscribed in a circle of :data:`CIRCLE_RADIUS`."""
     phi = np.linspace(0.0, 2.0 * math.pi, CIRCLE_SIDES, endpoint=False) + 0.1
@@ -109,24 +109,23 @@ def circle_case(y0: float, steps_per_contact: float, backend: str) -> CaseConfig
                       "parcels": 1, "mass_flow_rate": 1e-9},
         "contact": {"restitution": f"{TARGETS[0]},{TARGETS[1]}",
                     "steps_per_contact": steps_per_contact},
-        "run": {"trajectories": 0, "stall_speed": 0.0, "backend": backend},
+        "run": {"trajectories": 0, "stall_speed": 0.0},
         "walls": [{"type": "polyline", "name": "circle", "closed": True,
                    "points": points.tolist()}],
     })
 
 
-def leading_edge(k: int, steps_per_contact: float, backend: str) -> CaseConfig:
-    """The benchmark's case at its ``k``-th height on the given backend."""
-    cfg = leading_edge_case(LE[1] + OFFSETS[k], steps_per_contact)
-    return cfg.model_copy(update={"run": cfg.run.model_copy(update={"backend": backend})})
+def leading_edge(k: int, steps_per_contact: float) -> CaseConfig:
+    """The benchmark's case at its ``k``-th height."""
+    return leading_edge_case(LE[1] + OFFSETS[k], steps_per_contact)
 
 
-def circle(k: int, steps_per_contact: float, backend: str) -> CaseConfig:
-    return circle_case(CIRCLE_OFFSETS[k], steps_per_contact, backend)
+def circle(k: int, steps_per_contact: float) -> CaseConfig:
+    return circle_case(CIRCLE_OFFSETS[k], steps_per_contact)
 
 
 CASES = {"leading_edge": leading_edge, "circle": circle}
-"""Case builders ``(k, steps_per_contact, backend) -> CaseConfig`` of each geometry."""
+"""Case builders ``(k, steps_per_contact) -> CaseConfig`` of each geometry."""
 
 STARTS = {"leading_edge": [(START_X, LE[1] + dy) for dy in OFFSETS],
           "circle": [(CIRCLE_START_X, y0) for y0 in CIRCLE_OFFSETS]}
@@ -161,19 +160,19 @@ def first_order_term(ref: ReferenceContact, max_overlap: float, steps: float) ->
 @functools.cache
 def references(geometry: str) -> tuple[tuple[ReferenceContact, ...], WallSet]:
     """The reference contact of each case of ``geometry`` (``leading_edge``, ``circle``)."""
-    walls = Simulation(CASES[geometry](0, 30, "numpy")).walls.collision
+    walls = Simulation(CASES[geometry](0, 30)).walls.collision
     return tuple(verlet_contact(walls, start, (SPEED, 0.0), D, RHO, MODEL, n_sub=N_SUB)
                  for start in STARTS[geometry]), walls
 
 
 @functools.cache
-def engine_errors(geometry: str, backend: str, steps: float) -> np.ndarray:
+def engine_errors(geometry: str, steps: float) -> np.ndarray:
     """Per case of ``geometry``: the engine's rebound error and the first-order term (both
     fractions of the impact speed)."""
     refs, _ = references(geometry)
     out = []
     for k, ref in enumerate(refs):
-        got = first_impact(CASES[geometry](k, steps, backend))
+        got = first_impact(CASES[geometry](k, steps))
         err = float(np.hypot(*(got["v_out"] - ref.v_out))) / SPEED
         out.append((err, first_order_term(ref, got["max_overlap"], steps)))
     return np.array(out)
@@ -188,10 +187,10 @@ def reference_error(geometry: str, k: int) -> float:
     return float(np.hypot(*(refs[k].v_out - coarse.v_out))) / SPEED
 
 
-def test_leading_edge_worst_rebound_error_is_the_readme_figure(backend):
+def test_leading_edge_worst_rebound_error_is_the_readme_figure():
     """At ``steps_per_contact = 30`` the largest rebound error over the benchmark's heights is
     the README's 0.83 % of the impact speed (to its digits, within the reference's error)."""
-    err = engine_errors("leading_edge", backend, 30)[:, 0]
+    err = engine_errors("leading_edge", 30)[:, 0]
     k = int(np.argmax(err))
     ref_err = reference_error("leading_edge", k)
     assert ref_err < 0.05 * err[k]  # the reference resolves the error it measures
@@ -200,10 +199,10 @@ def test_leading_edge_worst_rebound_error_is_the_readme_figure(backend):
 
 @pytest.mark.parametrize("geometry", ["leading_edge", "circle"])
 @pytest.mark.parametrize("steps", STEPS_PER_CONTACT)
-def test_curved_wall_rebounds_within_the_first_order_bound(backend, geometry, steps):
+def test_curved_wall_rebounds_within_the_first_order_bound(geometry, steps):
     """Every rebound within ``C (h / 2) omega J`` of the reference (module docstring), at
     ``steps_per_contact`` 10 and 30 with the same ``C``."""
-    e = engine_errors(geometry, backend, steps)
+    e = engine_errors(geometry, steps)
     c = C_BOUND[geometry]
     assert np.all(e[:, 0] <= c * e[:, 1]), e[:, 0] / e[:, 1]
     assert np.max(e[:, 0] / e[:, 1]) > 0.2 * c  # not vacuous: the normals turn

@@ -35,8 +35,8 @@ as ``G(t) = exp(sqrt(b) t)`` (``b`` its largest value on the path), and, since `
     |x - x_ref| <= G (h / 2) int_0^t int_0^t' |q| dt'' dt',
 
 to first order in ``h``. ``q``, ``J``, ``grad(eps_f)``, ``r_s`` and ``r_eps`` are evaluated
-along the reference path by central differences of the sampler and of the drag law. Measured
-on both backends (the same to the digits quoted), the errors are 0.84-0.90 (Schiller-Naumann)
+along the reference path by central differences of the sampler and of the drag law. Measured,
+the errors are 0.84-0.90 (Schiller-Naumann)
 and 0.66-0.85 (Wen-Yu) of the first-order terms, ``G`` is 2.0-2.2 and 2.7-3.2, and halving
 the step halves them (ratios 1.994-2.002; asserted within 2.5 %): a field or drag law
 differing from the reference's would leave an error that does not vanish with the step. The
@@ -102,7 +102,7 @@ def carrier(law: str) -> GridCarrier:
 CARRIERS = {law: carrier(law) for law in LAWS}
 
 
-def case(backend: str, law: str, fraction: float) -> CaseConfig:
+def case(law: str, fraction: float) -> CaseConfig:
     return CaseConfig.model_validate({
         "domain": {"x": list(X), "y": list(Y), "left": "outlet", "right": "outlet",
                    "bottom": "outlet", "top": "outlet"},
@@ -111,7 +111,7 @@ def case(backend: str, law: str, fraction: float) -> CaseConfig:
         "injection": {"position": [-1.2e-3, 0.0], "width": 1.6e-3, "velocity": [5.0, 2.0],
                       "parcels": PARCELS, "parcel_rate": 1e9},
         "contact": {"restitution": "0.6,0.8"},
-        "run": {"backend": backend, "trajectories": 0, "end_time": END_TIME,
+        "run": {"trajectories": 0, "end_time": END_TIME,
                 "diameter_fraction_per_step": fraction, "stall_speed": 0.0},
         "walls": [{"type": "polyline", "name": "far", "points": [[9e-3, -0.1e-3],
                                                                  [9e-3, 0.1e-3]]}],
@@ -129,7 +129,7 @@ def acceleration(law: str, x: np.ndarray, v: np.ndarray) -> np.ndarray:
 def reference(law: str):
     """The reference paths of the parcels, each from its injection (dense output in the time
     since injection); one system, so the field is sampled for all parcels at once."""
-    sim = Simulation(case("numpy", law, FRACTIONS[0]), carrier=CARRIERS[law])
+    sim = Simulation(case(law, FRACTIONS[0]), carrier=CARRIERS[law])
     x0, v0 = sim.plan.position, sim.plan.velocity
 
     def rhs(_t, y):
@@ -182,11 +182,11 @@ def first_order_terms(law: str, t_end: np.ndarray, h: float, samples: int = 400)
 
 
 @functools.cache
-def engine_errors(backend: str, law: str, fraction: float):
+def engine_errors(law: str, fraction: float):
     """Per parcel: position and velocity errors against the reference, and the first-order
     terms of the run's step."""
     car = CARRIERS[law]
-    sim = Simulation(case(backend, law, fraction), carrier=car)
+    sim = Simulation(case(law, fraction), carrier=car)
     sim.run()
     p = sim.p
     assert np.all(p.status == ACTIVE)  # all still in flight, in the field
@@ -202,9 +202,9 @@ def engine_errors(backend: str, law: str, fraction: float):
 
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("fraction", FRACTIONS)
-def test_flight_in_a_gas_with_gradients_within_the_first_order_bound(backend, law, fraction):
+def test_flight_in_a_gas_with_gradients_within_the_first_order_bound(law, fraction):
     """Every parcel's position and velocity within ``G`` times the first-order terms."""
-    ex, ev, terms = engine_errors(backend, law, fraction)
+    ex, ev, terms = engine_errors(law, fraction)
     bx, bv, g = terms.T
     assert np.all(ex <= g * bx), (ex / bx, g)
     assert np.all(ev <= g * bv), (ev / bv, g)
@@ -213,10 +213,10 @@ def test_flight_in_a_gas_with_gradients_within_the_first_order_bound(backend, la
 
 
 @pytest.mark.parametrize("law", LAWS)
-def test_flight_in_a_gas_with_gradients_converges_at_first_order(backend, law):
+def test_flight_in_a_gas_with_gradients_converges_at_first_order(law):
     """Halving the step halves the errors: the engine's only departure from the reference is
     the frozen gas of a step."""
-    coarse, fine = (engine_errors(backend, law, f) for f in FRACTIONS)
+    coarse, fine = (engine_errors(law, f) for f in FRACTIONS)
     for k in (0, 1):  # position, velocity
         ratio = coarse[k] / fine[k]
         assert np.all(np.abs(ratio - 2.0) < 0.05), ratio

@@ -65,15 +65,14 @@ def cli_run(case: str, out: Path, *args: str) -> int:
     return main(["run", case, *QUIET, "--out", str(out), *args])
 
 
-@pytest.mark.parametrize("backend, setting", [
-    ("numba", "run.seed=3"), ("numpy", "run.seed=3"),
-    ("numba", "contact.lead_steps=0"), ("numpy", 'contact.integrator="verlet"')])
-def test_max_steps_then_resume_equals_the_whole_run(backend, setting, tmp_path):
+@pytest.mark.parametrize("setting", [
+    "run.seed=3", "contact.lead_steps=0", 'contact.integrator="verlet"'])
+def test_max_steps_then_resume_equals_the_whole_run(setting, tmp_path):
     """Stopped at step 37 and at 37 + 33 = 70 (where a contact's lead, or with
     ``lead_steps = 0`` and ``verlet`` a contact itself, runs across the step's end), resumed
     twice: the same run file as the whole run (events, particles, elements, ledger,
     trajectories), and the same tracks."""
-    sets = ["--set", f'run.backend="{backend}"', "--set", setting,
+    sets = ["--set", setting,
             "--set", "output.tracks.sample=3", "--set", "output.tracks.every=4"]
     assert cli_run(PLATE, tmp_path / "whole", *sets) == 0
     assert cli_run(PLATE, tmp_path / "cut", *sets, "--max-steps", "37") == 0

@@ -130,18 +130,16 @@ def test_impact_command_bad_table_is_one_line(capsys, tmp_path):
 def test_case_file_restitution_forms(tmp_path):
     """A case takes 'forder', an inline table and a table file next to the case file, which is
     stored inline in the resolved configuration."""
-    cfg, _ = load_run_config(PLATE, ['contact.restitution="forder"', 'run.backend="numpy"'])
+    cfg, _ = load_run_config(PLATE, ['contact.restitution="forder"'])
     assert cfg.contact.restitution == "forder"
     cfg, _ = load_run_config(PLATE, ["contact.restitution={angle_deg=[0, 90], e_n=[0.9, 0.5], "
-                                     "e_t=[0.9, 0.8]}", 'run.backend="numpy"'])
+                                     "e_t=[0.9, 0.8]}"])
     assert isinstance(parse_restitution(cfg.contact.restitution), TableRestitution)
     (tmp_path / "rebound.csv").write_text("angle_deg,e_n,e_t\n0,0.9,0.95\n90,0.5,0.7\n")
     case = tmp_path / "case.toml"
     case.write_text(open(PLATE).read().replace('restitution = "0.6,0.8"',
                                               'restitution = "table:rebound.csv"')
                     + '\n[erosion]\ntarget = "stainless-316"\n')
-    text = case.read_text().replace("[run]\n", '[run]\nbackend = "numpy"\n', 1)
-    case.write_text(text)
     cfg, _ = load_run_config(str(case))
     assert cfg.contact.restitution.e_n == [0.9, 0.5]
     assert "rebound.csv" not in cfg.model_dump_json() and "0.95" in cfg.model_dump_json()
@@ -153,23 +151,17 @@ def test_case_file_restitution_forms(tmp_path):
 
 @pytest.mark.parametrize("spec", ['"forder"', "{angle_deg=[0, 30, 90], e_n=[0.95, 0.7, 0.4], "
                                   "e_t=[0.99, 0.8, 0.7]}"])
-def test_numba_and_numpy_give_the_same_targets(spec):
-    """The Numba kernels evaluate Forder's polynomials and a user's table as the NumPy path
-    does: the same impacts with the same targets."""
+def test_the_engine_gives_the_models_targets(spec):
+    """The Numba kernels evaluate Forder's polynomials and a user's table as the restitution
+    model does (``restitution.py``, NumPy): each impact's targets at its recorded angle."""
     from particle_erosion.simulation import Simulation
 
-    runs = {}
-    for backend in ("numpy", "numba"):
-        cfg, path = load_run_config(PLATE, [f"contact.restitution={spec}",
-                                            f'run.backend="{backend}"',
-                                            "injection.parcels=40"])
-        sim = Simulation(cfg, path.parent)
-        sim.run()
-        runs[backend] = sim.events.columns()
-    a, b = runs["numpy"], runs["numba"]
-    assert len(a["e_n_target"]) == len(b["e_n_target"]) > 20
-    np.testing.assert_allclose(b["e_n_target"], a["e_n_target"], rtol=1e-9)
-    np.testing.assert_allclose(b["e_t_target"], a["e_t_target"], rtol=1e-9)
+    cfg, path = load_run_config(PLATE, [f"contact.restitution={spec}", "injection.parcels=40"])
+    sim = Simulation(cfg, path.parent)
+    sim.run()
+    b = sim.events.columns()
+    assert len(b["e_n_target"]) > 20
     model = parse_restitution(cfg.contact.restitution)
-    e_n, _ = model.targets(np.asarray(b["angle"]))
+    e_n, e_t = model.targets(np.asarray(b["angle"]))
     np.testing.assert_allclose(b["e_n_target"], e_n, rtol=1e-9)
+    np.testing.assert_allclose(b["e_t_target"], e_t, rtol=1e-9)

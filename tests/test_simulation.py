@@ -1,4 +1,4 @@
-"""The ensemble engine (NumPy reference) against closed-form physics.
+"""The ensemble engine against closed-form physics.
 
 Every case is small: a domain of a few millimetres, 50 um quartz parcels in vacuum with constant
 restitution targets, so that a rebound has an analytic answer (the single-impact model of
@@ -47,23 +47,6 @@ ALL_OUT = ("outlet", "outlet", "outlet", "outlet")
 FAR_WALL = [{"type": "polyline", "name": "far", "points": [[5e-3, -0.1e-3], [5e-3, 0.1e-3]]}]
 """A wall well outside the domain (a case needs one), never reached."""
 
-_BACKEND = {"name": "numpy"}
-"""Backend the cases of :func:`make_case` run on (set by the ``backend`` fixture)."""
-
-
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    """Run the test on the NumPy reference and on the Numba fast path."""
-    if request.param == "numba":
-        pytest.importorskip("numba")
-    _BACKEND["name"] = request.param
-    yield request.param
-    _BACKEND["name"] = "numpy"
-
-
-both_backends = pytest.mark.usefixtures("backend")
-
-
 def make_case(walls, position, velocity, *, parcels=1, width=1e-30, x=(-1.5e-3, 1.5e-3),
               y=(-1.5e-3, 1.5e-3), sides=ALL_OUT, run=None, parcel_rate=None,
               particles=None) -> CaseConfig:
@@ -73,7 +56,7 @@ def make_case(walls, position, velocity, *, parcels=1, width=1e-30, x=(-1.5e-3, 
                  "parcels": parcels}
     if parcel_rate is not None:
         injection["parcel_rate"] = parcel_rate
-    run = {"backend": _BACKEND["name"], **(run or {})}
+    run = dict(run or {})
     return CaseConfig.model_validate({
         "domain": {"x": list(x), "y": list(y), "left": sides[0], "right": sides[1],
                    "bottom": sides[2], "top": sides[3]},
@@ -149,7 +132,6 @@ def face_case(kind: str, angle: float, fraction: float):
 @pytest.mark.parametrize("fraction", [0.5, 20.0], ids=["dt-small", "dt-20d"])
 @pytest.mark.parametrize("kind", ["polyline", "rectangle"])
 @pytest.mark.parametrize("angle", [20.0, 45.0, 90.0])
-@both_backends
 def test_face_bounce_matches_analytic_plane(angle, kind, fraction):
     """A face hit recovers the targets and the analytic plane's rebound and works, at any dt."""
     cfg, t, n = face_case(kind, angle, fraction)
@@ -181,7 +163,7 @@ def test_face_bounce_matches_analytic_plane(angle, kind, fraction):
     assert_clean(sim)
 
 
-def test_contact_starting_at_the_end_of_a_step_gives_one_event(backend, request):
+def test_contact_starting_at_the_end_of_a_step_gives_one_event():
     """A drop whose touch falls exactly on a step boundary records one event, e_n = target."""
     walls = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}]
     cfg = make_case(walls, (0.0, R + 20 * D), (0.0, -V),
@@ -206,7 +188,6 @@ def diagonal_hit() -> Simulation:
     return run_to_end(make_case(SQUARE, (0.9e-3, 0.9e-3), (c, c)))
 
 
-@both_backends
 def test_convex_corner_head_on_rebounds_along_the_bisector():
     """A hit along a square's diagonal: vertex normal, rebound along it at e_n * v."""
     sim = diagonal_hit()
@@ -227,7 +208,6 @@ def test_convex_corner_head_on_rebounds_along_the_bisector():
     assert sim.ledger().error == 0
 
 
-@both_backends
 def test_convex_corner_head_on_has_no_tangential_restitution():
     """A head-on vertex hit is a normal impact: e_t is NaN, not a round-off ratio."""
     ev = diagonal_hit().events.columns()
@@ -239,7 +219,6 @@ PLATE_END = [{"type": "polyline", "name": "plate", "points": [[-1.0e-3, 0.0], [0
 
 
 @pytest.mark.parametrize("offset", [0.0, 0.4, 0.9])
-@both_backends
 def test_polyline_end_vertex_normal_and_energy(offset):
     """A drop onto a plate's end: normal from the vertex to the centre; energy = works."""
     sim = run_to_end(make_case(PLATE_END, (offset * R, 1.0e-3), (0.0, -V)))
@@ -286,7 +265,6 @@ def step_through(sim: Simulation, max_steps: int = 100_000):
 
 @pytest.mark.parametrize("fraction", [0.5, 20.0])
 @pytest.mark.parametrize("angle", [30.0, 45.0, 60.0])
-@both_backends
 def test_concave_corner_particle_stays_out_and_leaves(angle, fraction):
     """Driven into a 90 deg corner: centre never crosses a wall, leaves, energy balanced."""
     sim = Simulation(corner_case(angle, fraction))
@@ -305,7 +283,6 @@ def test_concave_corner_particle_stays_out_and_leaves(angle, fraction):
     assert_clean(sim)
 
 
-@both_backends
 def test_concave_corner_overlap_within_face_limit():
     """In a concave corner the overlap with each wall stays within max_overlap_fraction * d."""
     sim = Simulation(corner_case(30.0, 0.5))
@@ -317,7 +294,6 @@ def test_concave_corner_overlap_within_face_limit():
     assert np.all(deepest <= 0.1 * D * (1 + 1e-9)), deepest / D
 
 
-@both_backends
 def test_concave_corner_symmetric_hit_rebounds_symmetrically():
     """A 45 deg hit into a 90 deg corner rebounds mirror-symmetrically, whatever dt."""
     results = []
@@ -337,7 +313,6 @@ LONG_PLATE = [{"type": "polyline", "name": "plate", "points": [[-1.0, 0.0], [1.0
 
 
 @pytest.mark.parametrize("speed,angle", [(1e4, 1.0), (150.0, 90.0), (200.0, 45.0)])
-@both_backends
 def test_thin_plate_is_never_tunnelled(speed, angle):
     """With a step 1000 diameters long, no parcel is ever beyond a thin plate after a step."""
     b = math.radians(angle)
@@ -367,7 +342,6 @@ def test_thin_plate_is_never_tunnelled(speed, angle):
     assert_clean(sim)
 
 
-@both_backends
 def test_fast_normal_impact_does_not_crash_the_run():
     """A 1e4 m/s normal impact is refused up front or completes, never raises mid-run."""
     try:
@@ -394,7 +368,6 @@ def gate_case(seed: int = 1) -> CaseConfig:
                      run={"output_interval": 2e-6, "seed": seed})
 
 
-@both_backends
 def test_ledger_at_every_output_and_exits_by_side():
     """At each output the counts match the plan and positions; exits are counted by side."""
     sim = Simulation(gate_case())
@@ -432,7 +405,6 @@ def test_ledger_at_every_output_and_exits_by_side():
     assert_clean(sim)
 
 
-@both_backends
 def test_corner_exit_counted_once():
     """A parcel leaving through the domain's corner is counted under one side only."""
     c = V * math.sqrt(0.5)
@@ -449,7 +421,6 @@ LY = CHANNEL[1] - CHANNEL[0]
 
 
 @pytest.mark.parametrize("kind", ["periodic", "symmetry"])
-@both_backends
 def test_periodic_wraps_and_symmetry_reflects(kind):
     """Periodic: position wraps, velocity kept; symmetry: mirrored path, vertical speed flips."""
     start, vel = np.array([-1.5e-3, 0.3e-3]), np.array([30.0, 40.0])
@@ -490,7 +461,6 @@ domain and is met through its ghost at y -0.5..-0.2 mm."""
 
 
 @pytest.mark.parametrize("y0,element", [(0.35e-3, 0), (-0.35e-3, 1), (-0.45e-3, 1)])
-@both_backends
 def test_blade_across_periodic_line_hit_through_ghost(y0, element):
     """A hit on a ghost copy is a normal bounce attributed to the primary element."""
     cfg = make_case(BLADE, (-1.0e-3, y0), (V, 0.0), y=CHANNEL,
@@ -511,7 +481,6 @@ def test_blade_across_periodic_line_hit_through_ghost(y0, element):
 # ---------------------------------------------------------------------------------------------
 # 7. Determinism and the injection plan
 # ---------------------------------------------------------------------------------------------
-@both_backends
 def test_same_seed_same_run_different_seed_different_parcels():
     """Same seed: identical events and positions; another seed: other injection positions."""
     a, b, c = (run_to_end(gate_case(seed)) for seed in (1, 1, 2))
@@ -656,7 +625,6 @@ def test_rosin_rammler_spread_at_most_3_needs_a_minimum():
     assert m[d > 30e-6].sum() / m.sum() == pytest.approx(math.exp(-1.0) / cut, abs=0.01)
 
 
-@both_backends
 def test_fast_normal_impact_keeps_its_normal_erosion():
     """Beyond Grant & Tabakoff's R_T range a normal impact loses nothing: its erosion is the
     normal term (work model's closure), finite, and nothing is counted as left out."""
@@ -673,10 +641,9 @@ def test_fast_normal_impact_keeps_its_normal_erosion():
     assert sim.state.out_of_range == 0
 
 
-@both_backends
 def test_parcels_injected_onto_a_wall_are_flagged():
     """Parcels whose injection point overlaps a wall are errors with their ids; the others
-    fly (the Numba backend's whole-step calls hand such a step to the Python step)."""
+    fly (the whole-step calls hand such a step to the per-step path)."""
     plate = [{"type": "polyline", "name": "plate", "points": [[-1.4e-3, 0.0], [1.4e-3, 0.0]]}]
     cfg = make_case(plate, (-1.0e-3, 0.0), (V, 0.0), parcels=12, width=0.6e-3,
                     parcel_rate=1e6)
@@ -694,11 +661,10 @@ def test_parcels_injected_onto_a_wall_are_flagged():
 PRESSED = str(Path(__file__).parent / "cases" / "pressed_block.toml")
 
 
-@both_backends
-def test_gas_pressing_small_particles_on_a_wall_does_not_push_them_through(backend):
+def test_gas_pressing_small_particles_on_a_wall_does_not_push_them_through():
     """5 um parcels carried onto a block by a 2 m/s gas bounce, then rest on its face: the
     spring set from a slow re-contact holds the drag (contact.model.HOLD_FACTOR)."""
-    cfg, path = load_run_config(PRESSED, [f'run.backend="{backend}"'])
+    cfg, path = load_run_config(PRESSED)
     sim = Simulation(cfg, path.parent)
     sim.run()
     led = sim.ledger()
@@ -706,16 +672,3 @@ def test_gas_pressing_small_particles_on_a_wall_does_not_push_them_through(backe
     assert led.active == 30 and sim.stalled().sum() == 30      # resting on the face
     assert np.all(sim.p.x[:, 0] < 0.1e-3)                      # upstream of the block
     assert len(sim.events) >= 30
-
-
-def test_without_the_stiffness_floor_the_gas_pushes_them_in(monkeypatch):
-    """The same case with the floor switched off (NumPy path): every parcel ends inside the
-    block, which the run flags."""
-    from particle_erosion import simulation
-
-    monkeypatch.setattr(simulation, "HOLD_FACTOR", 0.0)
-    cfg, path = load_run_config(PRESSED, ['run.backend="numpy"'])
-    sim = Simulation(cfg, path.parent)
-    sim.run()
-    assert sim.ledger().error == 30
-    assert all("inside a solid" in why for _, why in sim.state.errors)

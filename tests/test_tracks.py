@@ -29,8 +29,7 @@ def simulate(case: str, sets: list[str]) -> Simulation:
     return sim
 
 
-@pytest.mark.parametrize("case, sets", [(PLATE, []), (PLATE, ['run.backend="numpy"']),
-                                        ("cascade", ["injection.parcels=20"])])
+@pytest.mark.parametrize("case, sets", [(PLATE, []), ("cascade", ["injection.parcels=20"])])
 def test_tracks_do_not_change_the_physics(case, sets):
     """With tracks (every 3rd step: the compiled calls end there) the events, particles,
     trajectories and ledger are those of the run without."""

@@ -724,9 +724,9 @@ class RunConfig(Strict):
     seed: int = Field(1, json_schema_extra={"unit": "1"})
     """Seed of the random generator of the injection (positions and diameters): the same seed
     gives the same particles."""
-    backend: Literal["numpy", "numba"] = "numba"
-    """``numba``: the compiled engine; ``numpy``: the reference path (much slower, the same
-    steps)."""
+    backend: Literal["numba"] = "numba"
+    """The engine: ``numba``, the compiled one (the only one; the NumPy ensemble path was
+    retired, ``docs/architecture.md``)."""
     output_interval: Positive | None = Field(None, json_schema_extra={"unit": "s"})
     """Simulated time between checkpoints (the particle ledger and ``run.h5`` rewritten);
     unset: only at the end."""
@@ -735,6 +735,14 @@ class RunConfig(Strict):
     stall_speed: NonNegative = Field(0.01, json_schema_extra={"unit": "m/s"})
     """Particles slower than this are stalled (at rest in a stagnant gas): counted in the
     domain and not waited for."""
+
+    @field_validator("backend", mode="before")
+    @classmethod
+    def _only_numba(cls, value):
+        if value != "numba":
+            why = "the NumPy ensemble path was retired" if value == "numpy" else "no such engine"
+            raise ValueError(f'{why}: only "numba" exists now')
+        return value
 
 
 class TracksConfig(Strict):

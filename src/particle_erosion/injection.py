@@ -30,12 +30,13 @@ from particle_erosion.config import (
 )
 from particle_erosion.errors import require_fits_in_memory
 
-BYTES_PER_PARCEL = 1024
+BYTES_PER_PARCEL = 2048
 """Memory a run takes per parcel (bytes), for the size check made before anything is
-allocated: a run's set-up allocates about 650 B per parcel (the injection plan, the particle
-arrays and their contact slots, the compiled path's workspace and event buffer; measured with
-``tracemalloc``, tested in ``tests/test_input_guards.py``), and the rest leaves room for the
-impact events the run records."""
+allocated: a run's set-up allocates about 1.6 kB per parcel (the injection plan, the particle
+arrays and their contact slots, the compiled path's workspace and event buffer, all made by the
+``Simulation`` constructor; measured with ``tracemalloc``, tested in
+``tests/test_input_guards.py``), and the rest leaves room for the impact events the run
+records."""
 
 def check_parcel_memory(parcels: int, available: int | None = None) -> None:
     """Refuse, naming ``injection.parcels``, a parcel count whose memory

@@ -35,6 +35,7 @@ from particle_erosion import kernel_cache as _kernel_cache
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
 from particle_erosion.contact.tangential import NEWTON_TOLERANCE
+from particle_erosion.engine.laws import PHI2_SERIES_BELOW
 from particle_erosion.engine.layout import (
     BUD,
     CF_DRAG_RATE,
@@ -174,7 +175,6 @@ from particle_erosion.gas.drag import (
 )
 from particle_erosion.geometry.walls import WallSet
 from particle_erosion.particles import ACTIVE, ERROR, EXITED
-from particle_erosion.simulation import PHI2_SERIES_BELOW
 
 __all__ = ["EVENT_FIELDS", "HOT_ROWS", "KNOWN_FIELDS"]  # (from engine.layout, re-exported)
 

@@ -357,7 +357,7 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
     """
     t0 = time.perf_counter()
     snap, saved_flow = _resume_point(cfg, out) if resume else (None, {})
-    if log is not None and cfg.run.backend == "numba":
+    if log is not None:
         from particle_erosion.kernel_cache import compile_notice
 
         if notice := compile_notice():

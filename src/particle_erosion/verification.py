@@ -488,7 +488,7 @@ def _check_two_way_box(quick: bool, out: Path | None) -> list[CheckResult]:
     from particle_erosion.particles import ACTIVE
     from particle_erosion.simulation import Simulation
 
-    cfg, path = load_run_config(str(case_path("periodic_box")), ['run.backend="numpy"'])
+    cfg, path = load_run_config(str(case_path("periodic_box")))
     sim = Simulation(cfg, path.parent)
     grid = StaggeredGrid(16, 16, 0.0, 0.0, *np.diff([cfg.domain.x, cfg.domain.y]).ravel())
     rho = cfg.gas.density

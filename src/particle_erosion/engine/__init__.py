@@ -1,5 +1,9 @@
-"""The ensemble engine's parts that the compiled kernels and the Python step share.
+"""The ensemble engine's parts outside the compiled kernels (``docs/architecture.md``).
 
-:mod:`~particle_erosion.engine.layout` names the columns and rows of the engine's packed
-arrays (the event row, the contact state, the parameter vectors, the hot state).
+:mod:`~particle_erosion.engine.build` builds a run from its case (walls, domain, carrier,
+injection); :mod:`~particle_erosion.engine.stepper` holds the stepping state and the compiled
+kernels' buffers and calls the kernels; :mod:`~particle_erosion.engine.layout` names the
+columns and rows of the engine's packed arrays (the event row, the contact state, the parameter
+vectors, the hot state); :mod:`~particle_erosion.engine.laws` holds constants of the laws the
+kernels compute.
 """

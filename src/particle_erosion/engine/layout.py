@@ -7,10 +7,10 @@ for the kernels, :class:`~particle_erosion.simulation.Simulation`,
 Every index is a plain module-level ``int``: Numba reads it as a compile-time constant, so a
 name costs nothing against a number.
 
-Numba's on-disk cache of a kernel is keyed on the source file of that kernel only: after
-changing an index here, clear the cache (``src/particle_erosion/__pycache__/kernels_numba.*``)
-or the cached kernels keep the old layout (``tests/test_backends.py``, which compares the
-compiled path's events with the NumPy path's, would then fail).
+Numba freezes these indices into the kernels that read them, and keys its on-disk cache on
+the kernels' own source file only: after an index here changes, the cached kernels are dropped
+on the next import of the kernels (:func:`~particle_erosion.kernel_cache.drop_stale_kernels`)
+and compiled again.
 """
 
 from __future__ import annotations

@@ -10,6 +10,10 @@ frozen over the step (first order in the gas gradient along a step, see ``docs/e
   centres), interpolated bilinearly; periodic directions wrap. A point outside the grid's
   rectangle (on a non-periodic direction) gets NaN, which the engine flags as an error for
   that particle: the field is not extrapolated.
+
+A carrier decides how the engine samples it: one whose ``kernel_fields()`` gives its grid
+arrays (:class:`KernelFields`) is sampled inside the compiled steps (whole steps in one call),
+any other carrier in Python at the start of each step (:func:`kernel_fields`).
 """
 
 from __future__ import annotations
@@ -19,8 +23,22 @@ from typing import Protocol
 
 import numpy as np
 
+from particle_erosion.engine import layout as lay
 from particle_erosion.errors import InputError
 from particle_erosion.gas.grid import StaggeredGrid
+
+
+@dataclass(frozen=True)
+class KernelFields:
+    """A gas field as the compiled steps sample it (``kernels_numba.sample_grid``, bilinear
+    on a staggered grid): the grid's parameters (``engine.layout.GRID_*``: origin, spacing,
+    cells, periodic directions, far corner, in m) and its arrays ``u`` (nx + 1, ny), ``v``
+    (nx, ny + 1) in m/s and ``eps_f`` (nx, ny)."""
+
+    params: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    eps_f: np.ndarray
 
 
 class Carrier(Protocol):
@@ -37,6 +55,18 @@ class Carrier(Protocol):
     def max_speed(self) -> float:
         """An upper bound of the gas speed anywhere in the field (m/s), for the time step."""
         ...
+
+    def kernel_fields(self) -> KernelFields | None:
+        """The field's grid arrays for the compiled steps, whose sampler must give what
+        ``sample`` gives; None (or no such method) to be sampled in Python each step."""
+        ...
+
+
+def kernel_fields(carrier) -> KernelFields | None:
+    """``carrier.kernel_fields()``, or None for a carrier without that method: the engine
+    then samples it with ``sample`` at the start of each step."""
+    method = getattr(carrier, "kernel_fields", None)
+    return method() if method is not None else None
 
 
 @dataclass(frozen=True)
@@ -56,6 +86,10 @@ class UniformCarrier:
 
     def max_speed(self) -> float:
         return float(np.hypot(*self.velocity))
+
+    def kernel_fields(self) -> None:
+        """None: a uniform gas is sampled once, not on a grid."""
+        return None
 
 
 def _axis(coord: np.ndarray, origin: float, step: float, offset: float, n_nodes: int,
@@ -158,6 +192,17 @@ class GridCarrier:
     def max_speed(self) -> float:
         """``sqrt(max u^2 + max v^2)``: bilinear values never exceed the nodes' extremes."""
         return float(np.hypot(np.abs(self.u).max(), np.abs(self.v).max()))
+
+    def kernel_fields(self) -> KernelFields:
+        """The grid and its arrays (the compiled sampler is :meth:`sample`, to round-off)."""
+        g = self.grid
+        gp = np.zeros(lay.GRID_PARAMS)
+        gp[lay.GRID_X0], gp[lay.GRID_Y0], gp[lay.GRID_DX], gp[lay.GRID_DY] = g.x0, g.y0, g.dx, g.dy
+        gp[lay.GRID_NX], gp[lay.GRID_NY] = g.nx, g.ny
+        gp[lay.GRID_PERIODIC_X] = float(self.periodic[0])
+        gp[lay.GRID_PERIODIC_Y] = float(self.periodic[1])
+        gp[lay.GRID_X1], gp[lay.GRID_Y1] = g.x0 + g.lx, g.y0 + g.ly
+        return KernelFields(gp, self.u, self.v, self.eps_f)
 
 
 def carrier_from_config(gas_cfg) -> UniformCarrier:

@@ -1,0 +1,12 @@
+"""Constants of the laws the engine's kernels compute, beside the kernels' own.
+
+Numba freezes an imported constant into every kernel that reads it: after changing one here,
+the cached kernels are dropped on the next import of :mod:`particle_erosion.kernels_numba`
+(:func:`~particle_erosion.kernel_cache.drop_stale_kernels`).
+"""
+
+from __future__ import annotations
+
+PHI2_SERIES_BELOW = 1e-2
+"""Below this ``r h`` (drag rate times piece, dimensionless) the flight's gravity term
+``phi2(z) = (z - 1 + e^{-z}) / z^2`` is summed as its Taylor series (no cancellation)."""

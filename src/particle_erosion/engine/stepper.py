@@ -1,0 +1,526 @@
+"""The stepper: the particles' state between steps and the compiled engine that moves it.
+
+A :class:`Stepper` owns what the steps change (positions, velocities, contacts in
+:class:`~particle_erosion.particles.ParticleArrays`, the time left in a step, the particles in
+the domain, the next parcel to inject, the step ``dt``) and the buffers of the compiled
+kernels (:mod:`particle_erosion.kernels_numba`: wall tables, cell grid, workspaces, event
+buffer, packed parameters), all made once in its constructor. It moves the run in two ways
+that take the same steps:
+
+* :meth:`Stepper.step`, one step: injection, the gas sampled at the particles (Python), the
+  pieces of every particle in one ``advance`` call, the domain's sides and the checks;
+* :meth:`Stepper.run_steps`, up to ``k_max`` whole steps in one ``run_steps`` call, where the
+  carrier can be sampled inside the kernels: a uniform gas, or a carrier whose
+  ``kernel_fields()`` gives its grid (:func:`~particle_erosion.gas.field.kernel_fields`).
+
+Ended contacts are handed to ``record_events(n)`` (the run loop's event table) as the kernels
+wrote them into :attr:`Stepper.ev`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from particle_erosion.domain import SIDES
+from particle_erosion.engine import layout as lay
+from particle_erosion.engine.build import RunParts
+from particle_erosion.gas.drag import drag_rate
+from particle_erosion.gas.field import Carrier, kernel_fields
+from particle_erosion.geometry.query import contact_features
+from particle_erosion.particles import ACTIVE, ERROR, EXITED, ParticleArrays
+
+if TYPE_CHECKING:
+    from particle_erosion.config import CaseConfig
+
+MAX_PIECES_PER_STEP = 100_000
+"""Guard on the pieces (flights, contact pieces) one step may take."""
+
+INSIDE_CHECK_EVERY = 16
+"""Steps between two inside-solid checks of the particles near walls."""
+
+COS_SAME_CONTACT = math.cos(math.radians(30.0))
+"""A feature whose normal is within 30 deg of a contact slot's normal continues that contact
+(or one the particle already overlapped at the piece's start); any other is a new touch."""
+
+TOUCH_TOLERANCE = 1e-9
+"""Overlap (in radii) at a piece's start below which a feature counts as not yet touched."""
+
+BISECTIONS = 60
+"""Halvings of every bisection (second touch, an overlap's return to zero, largest overlap):
+the time to ``2^-60`` of the piece."""
+
+EXPM_TAYLOR_DEGREE = 16
+"""Degree of the Taylor polynomial of the matrix exponential (error ~ 0.5^17 / 17!)."""
+
+EXPM_SCALED_NORM = 0.5
+"""Inf-norm the matrix is scaled down to before the Taylor polynomial."""
+
+EXPM_MAX_SQUARINGS = 64
+"""Guard on the squarings of the matrix exponential (non-finite input)."""
+
+ONSET_NORMAL_FLOOR = 0.05
+"""Least normal speed, as a fraction of the speed, from which the constants of a contact in a
+corner are set (a grazing touch still gets a finite impact angle)."""
+
+INTEGRATOR_CODES = {"exact": 0, "paper": 1, "verlet": 2}
+"""Contact integrators as the kernels number them."""
+
+
+def error_reasons(kn) -> dict[int, str]:
+    """The kernels' error codes (``kernels_numba.ERR_*``) and the reasons the run records."""
+    return {kn.ERR_OVERDAMPED: "drag over-damps the contact",
+            kn.ERR_PIECES: f"more than {MAX_PIECES_PER_STEP} pieces in one step",
+            kn.ERR_NONFINITE: "non-finite position or velocity",
+            kn.ERR_INSIDE: "centre inside a solid wall",
+            kn.ERR_GAS: "outside the gas field"}
+
+
+class Stepper:
+    """The stepping state and the compiled engine's buffers of one run (module docstring).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    parts : RunParts
+        The built run (:func:`~particle_erosion.engine.build.build_run`).
+    p : ParticleArrays
+        The particles (changed in place).
+    state : RunState
+        The run's counters (time, step, errors, exits), changed in place.
+    record_events : callable
+        ``record_events(n)`` records the first ``n`` events of :attr:`ev`.
+    """
+
+    def __init__(self, cfg: CaseConfig, parts: RunParts, p: ParticleArrays, state,
+                 record_events: Callable[[int], None]) -> None:
+        from particle_erosion import kernels_numba as kn
+
+        self.cfg = cfg
+        self.kn = kn
+        self.domain, self.gas, self.gravity = parts.domain, parts.gas, parts.gravity
+        self.carrier: Carrier = parts.carrier
+        self.model = parts.model
+        self.steps_per_contact, self.integrator = parts.steps_per_contact, parts.integrator
+        self.lead_steps = parts.lead_steps
+        self.plan, self.injection_speed = parts.plan, parts.injection_speed
+        self.walls, self.grid = parts.walls, parts.grid
+        self.p = p
+        self.state = state
+        self.record_events = record_events
+        self.lead = np.zeros(p.n)
+        """This step's lead cap of each particle (s): ``lead_steps dt``, 0 where the gas moves
+        or gravity acts (a forced contact stops at each step's end, where its forcing is
+        sampled again)."""
+        self.dt = self.choose_dt()
+        self.remaining = np.zeros(p.n)
+        """Time (s) each particle has left in the current step; after the step 0, or minus
+        the lead of a particle whose contact ran past the step's end (``contact.lead_steps``)."""
+        self.next_inject = 0
+        self.active = np.zeros(0, dtype=np.int64)
+        """The particles in the domain (kept up to date by :meth:`active_indices`)."""
+        self.uniform_sampled = False
+        self.stress: Carrier | None = None
+        """Resolved-stress field ``div(tau)`` (N/m^3, Eq. 8) sampled like the gas velocity, or
+        None: the force ``V_p div(tau)`` of Eq. (10) on the particles."""
+        self.dt_cap: float | None = None
+        """Upper bound on the next step (s), set while sub-cycling to a gas step's end."""
+        self.moving: tuple[int, int] | None = None
+        """(step, particles still moving after it), as the fused steps count them."""
+        self._make_buffers()
+
+    def _make_buffers(self) -> None:
+        """The compiled calls' inputs and workspace, kept from one call to the next."""
+        kn = self.kn
+        walls = self.walls.collision
+        self.tables = kn.wall_tables(walls)
+        r_max = float(self.p.radius.max())
+        cell = max(r_max, float(np.median(walls.length)))
+        self.cells = kn.CellGrid(walls, self.grid.lower, self.grid.upper, cell, r_max * 1.001)
+        m = self.model
+        self.model_args = (
+            1 if m.closure == "mp" else 0,
+            *kn.restitution_table(m.restitution),
+            float(m.max_overlap_fraction or 0.0),
+            float(m.collision_time or 0.0), 1 if m.overlap_rule == "general" else 0)
+        self.wall_of = np.asarray(self.walls.primary.wall_index, dtype=np.int64)
+        n_seg = self.tables["a"].shape[0]
+        # (advance's workspace is the tail of run_steps')
+        self.run_ws = kn.run_workspace(self.p.n, n_seg)
+        self.adv_ws = self.run_ws[-2:]
+        # blocks of events, a row per field in each (the rows become the event table's columns)
+        rows = kn.EVENTS_PER_PARTICLE * self.p.n + 128
+        self.ev = np.zeros((-(-rows // kn.EVENT_BLOCK), lay.EVENT_FIELDS, kn.EVENT_BLOCK))
+        n = self.p.n
+        g = self.gas
+        d = self.p.diameter
+        self.drag_k = np.empty((n, lay.DRAG_K_FIELDS))  # the factors of the drag rate
+        self.drag_k[:, lay.DRAG_K_RE] = g.density * d / g.viscosity
+        self.drag_k[:, lay.DRAG_K_STOKES] = (kn.STOKES_RATE_FACTOR * g.viscosity
+                                             / (self.plan.density * d * d))
+        self.act_buf = np.zeros(n, dtype=np.int64)
+        self.log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
+        self.err = np.zeros((n + 1, lay.ERROR_FIELDS), dtype=np.int64)
+        self.plan_clear = (self.grid.lower_bound(self.plan.position)
+                           >= self.p.radius).astype(np.int64)
+        dm = self.domain
+        self.bounds = np.array([dm.xmin, dm.xmax, dm.ymin, dm.ymax], dtype=float)
+        polys = [np.asarray(w.points, dtype=float) for w in walls.walls if w.closed]
+        self.poly_pts = (np.ascontiguousarray(np.concatenate(polys)) if polys
+                         else np.zeros((0, 2)))
+        self.poly_start = np.concatenate([[0], np.cumsum([len(q) for q in polys])]
+                                         ).astype(np.int64)
+        codes = {"inlet": kn.SIDE_INLET, "outlet": kn.SIDE_OUTLET,
+                 "symmetry": kn.SIDE_SYMMETRY, "periodic": kn.SIDE_PERIODIC,
+                 "wall": kn.SIDE_WALL}
+        self.sides = np.array([codes[getattr(dm, s)] for s in SIDES], dtype=np.int64)
+        r = self.cfg.run
+        dtp = np.zeros(lay.DT_PARAMS)  # the compiled time-step choice's inputs
+        dtp[lay.DT_DIAMETER_FRACTION] = r.diameter_fraction_per_step
+        dtp[lay.DT_D_MIN] = float(self.plan.diameter.min())
+        dtp[lay.DT_VACUUM] = 1.0 if self.gas.is_vacuum else 0.0
+        dtp[lay.DT_GAS_MAX_SPEED] = self.carrier.max_speed()
+        dtp[lay.DT_RHO_F] = float(self.gas.density)
+        dtp[lay.DT_MU] = float(self.gas.viscosity)
+        dtp[lay.DT_DRAG] = 0.0 if self.gas.drag_law == "stokes" else 1.0
+        dtp[lay.DT_RHO_P] = float(self.plan.density)
+        dtp[lay.DT_DRAG_TIME_FRACTION] = r.drag_time_fraction
+        dtp[lay.DT_END_TIME] = r.end_time if r.end_time is not None else 0.0
+        self.dt_params = dtp
+        rules = np.zeros(lay.RULES)  # the two-contact constants
+        rules[lay.RULE_COS_SAME] = COS_SAME_CONTACT
+        rules[lay.RULE_TOUCH_TOLERANCE] = TOUCH_TOLERANCE
+        rules[lay.RULE_BISECTIONS] = BISECTIONS
+        rules[lay.RULE_ONSET_FLOOR] = ONSET_NORMAL_FLOOR
+        rules[lay.RULE_EXPM_DEGREE] = EXPM_TAYLOR_DEGREE
+        rules[lay.RULE_EXPM_NORM] = EXPM_SCALED_NORM
+        rules[lay.RULE_EXPM_SQUARINGS] = EXPM_MAX_SQUARINGS
+        self.rules = rules
+
+    # -- the time step ---------------------------------------------------------------------------
+    def choose_dt(self, speed: float | None = None) -> float:
+        """``dt = min(f_d d_min / v_max, f_tau / r_max)``: a fraction of the smallest diameter
+        per step at the largest speed, and a fraction of the shortest drag time."""
+        r = self.cfg.run
+        if speed is None:
+            speed = self.injection_speed
+        d_min = float(self.plan.diameter.min())
+        dt = r.diameter_fraction_per_step * d_min / max(speed, 1e-30)
+        if not self.gas.is_vacuum:
+            slip = max(speed, self.carrier.max_speed())
+            # the drag rate f(Re)/tau falls with the diameter: the smallest sets the limit
+            rate = self._max_rate(slip, d_min)
+            dt = min(dt, r.drag_time_fraction / rate)
+        if r.end_time is not None:
+            dt = min(dt, r.end_time)
+        return dt
+
+    def _max_rate(self, slip: float, d: float) -> float:
+        g = self.gas
+        re = g.density * slip * d / g.viscosity
+        f = 1.0 if g.drag_law == "stokes" else (
+            1.0 + 0.15 * re**0.687 if re < 1000.0 else 0.44 * re / 24.0)
+        return f * 18.0 * g.viscosity / (self.plan.density * d * d)
+
+    def adapt_dt(self) -> None:
+        """Re-choose ``dt`` from the fastest particle in the domain (and the injection speed
+        while particles are still to come)."""
+        p = self.p
+        act = self.active_indices()
+        speed = float(np.hypot(p.v[act, 0], p.v[act, 1]).max()) if act.size else 0.0
+        if self.next_inject < p.n:
+            speed = max(speed, self.injection_speed)
+        gas = self.carrier.max_speed()
+        self.dt = self.choose_dt(max(speed, gas, self.cfg.run.stall_speed))
+        if self.dt_cap is not None:
+            self.dt = min(self.dt, self.dt_cap)
+
+    def set_carrier(self, carrier: Carrier) -> None:
+        """Replace the gas field; it is sampled at the start of the next step (and its largest
+        speed bounds the compiled steps' ``dt`` from then on)."""
+        self.carrier = carrier
+        self.uniform_sampled = False
+        self.dt = self.choose_dt(max(self.injection_speed, carrier.max_speed()))
+        self.dt_params[lay.DT_GAS_MAX_SPEED] = carrier.max_speed()
+
+    @property
+    def fused(self) -> bool:
+        """Whether whole steps can run in one compiled call: no resolved stress, and a gas the
+        kernels sample themselves (uniform, or one that gives its ``kernel_fields``)."""
+        return self.stress is None and (self.carrier.uniform
+                                        or kernel_fields(self.carrier) is not None)
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def _drag(self, idx: np.ndarray) -> np.ndarray:
+        if self.gas.is_vacuum or idx.size == 0:
+            return np.zeros(idx.size)
+        slip = np.hypot(*(self.p.u_gas[idx] - self.p.v[idx]).T)
+        return drag_rate(self.gas.drag_law, slip, self.p.diameter[idx], self.plan.density,
+                         self.gas.density, self.gas.viscosity, self.p.eps_f[idx])
+
+    def inject(self, t0: float, t1: float) -> None:
+        """The parcels of the injection plan due in ``[t0, t1)`` enter the domain."""
+        i0 = self.next_inject
+        i1 = int(np.searchsorted(self.plan.time, t1, side="left"))
+        if i1 <= i0:
+            return
+        new = np.arange(i0, i1)
+        p = self.p
+        p.status[new] = ACTIVE
+        p.x[new] = self.plan.position[new]
+        p.v[new] = self.plan.velocity[new]
+        p.t_inject[new] = self.plan.time[new]
+        self.remaining[new] = t1 - np.maximum(self.plan.time[new], t0)
+        inside = self.grid.lower_bound(p.x[new]) < p.radius[new]
+        if np.any(inside):
+            cf = contact_features(p.x[new[inside]], p.radius[new[inside]],
+                                  self.walls.collision)
+            bad = new[inside][np.unique(cf.particle)]
+            self.flag(bad, "injected overlapping a wall")
+        self.next_inject = i1
+        self.active = np.concatenate([self.active, new[p.status[new] == ACTIVE]])
+
+    def sample_gas(self, idx: np.ndarray) -> None:
+        """The carrier's gas velocity and volume fraction at particles ``idx``, frozen over
+        the step; a particle where the field is not defined (NaN) is flagged."""
+        if idx.size == 0:
+            return
+        p = self.p
+        if self.carrier.uniform and self.uniform_sampled and self.stress is None:
+            return
+        u, eps = self.carrier.sample(p.x[idx])
+        p.u_gas[idx] = u
+        p.eps_f[idx] = eps
+        if self.carrier.uniform and self.stress is None:  # the same everywhere: fill once
+            p.u_gas[:] = u[0]
+            p.eps_f[:] = eps[0]
+            self.uniform_sampled = True
+            return
+        bad = ~(np.isfinite(u).all(axis=1) & np.isfinite(eps))
+        if self.stress is not None and not self.gas.is_vacuum:
+            a = self.stress.sample(p.x[idx])[0] / self.plan.density
+            rate = self._drag(idx)
+            ok = (rate > 0.0) & np.isfinite(a).all(axis=1)
+            p.u_gas[idx[ok]] += a[ok] / rate[ok, None]
+        if np.any(bad):
+            self.flag(idx[bad], "outside the gas field")
+
+    def forced(self, idx) -> np.ndarray:
+        """Whether the contacts of particles ``idx`` are forced: the gas moves at the particle
+        or gravity acts (their impulse is first order in a piece)."""
+        return np.any(self.p.u_gas[idx] != 0.0, axis=1) | bool(np.any(self.gravity != 0.0))
+
+    def has_time(self, idx) -> np.ndarray:
+        """Whether particles ``idx`` (indices or a slice) move further in this step: time
+        left, or a contact that may still run into its lead (``contact.lead_steps``)."""
+        r = self.remaining[idx]
+        return (r > 0.0) | (self.p.in_contact[idx] & (r > -self.lead[idx]))
+
+    def flag(self, idx: np.ndarray, why: str) -> None:
+        """Particles ``idx`` are in error (``why``): out of the run, their ids recorded."""
+        if idx.size == 0:
+            return
+        self.p.status[idx] = ERROR
+        self.p.in_contact[idx] = False
+        self.p.c_slots[idx] = 0
+        self.remaining[idx] = 0.0
+        self.state.errors.extend((int(i), why) for i in idx)
+
+    def active_indices(self) -> np.ndarray:
+        """Indices of the particles in the domain, kept up to date in O(active) per call."""
+        act = self.active
+        act = act[self.p.status[act] == ACTIVE]
+        self.active = act
+        return act
+
+    def stalled_among(self, act: np.ndarray) -> np.ndarray:
+        """Which of particles ``act`` are slower than ``run.stall_speed``."""
+        p = self.p
+        return np.hypot(p.v[act, 0], p.v[act, 1]) < self.cfg.run.stall_speed
+
+    @property
+    def finished(self) -> bool:
+        """All parcels injected and none left moving in the domain (stalled particles stay
+        and are counted as in the domain), or past ``run.end_time``."""
+        if self.cfg.run.end_time is not None and self.state.time >= self.cfg.run.end_time:
+            return True
+        if self.next_inject < self.p.n:
+            return False
+        if self.moving is not None and self.moving[0] == self.state.step:
+            return self.moving[1] == 0
+        act = self.active_indices()
+        return bool(np.all(self.stalled_among(act)))
+
+    # -- one step --------------------------------------------------------------------------------
+    def advance(self, idx: np.ndarray) -> None:
+        """The pieces of particles ``idx`` to the end of the step (one ``advance`` call)."""
+        p, t, c = self.p, self.tables, self.cells
+        law = self.kn.DRAG_LAW_CODES[self.gas.drag_law]
+        n_ev = self.kn.advance(
+            idx, self.state.time + self.dt, self.remaining, p.x, p.v, p.diameter, p.mass,
+            float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element,
+            p.c_wall, p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps,
+            p.cf, self.walls.element, self.wall_of,
+            p.u_gas, p.eps_f, self.gravity, float(self.gas.density),
+            float(self.gas.viscosity), law, self.drag_k, int(self.uniform_sampled),
+            *self.model_args,
+            float(self.steps_per_contact), INTEGRATOR_CODES[self.integrator], self.rules,
+            t["a"], t["b"], t["tang"], t["normal"], t["length"], t["seg_closed"],
+            t["end_vertex"],
+            t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
+            self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
+            c.ny, c.start, c.items, self.ev, 0, MAX_PIECES_PER_STEP,
+            np.empty((0, self.kn.KNOWN_FIELDS)), self.lead_steps * self.dt,
+            *self.adv_ws)
+        if n_ev > self.ev.shape[0] * self.ev.shape[2]:  # (advance writes no further)
+            raise RuntimeError("event buffer overflow")  # pragma: no cover
+        if n_ev < 0:
+            bad = np.array([-1 - n_ev])
+            self.flag(bad, f"more than {MAX_PIECES_PER_STEP} pieces in one step")
+            return
+        if n_ev:
+            self.record_events(n_ev)
+        # (``advance`` sets ERROR only there; the lead may leave no time in the step)
+        self.flag(idx[p.status[idx] == ERROR], "drag over-damps the contact")
+
+    def step(self) -> None:
+        """Advance every particle by one time step (re-chosen from the current speeds)."""
+        self.adapt_dt()
+        t0 = self.state.time
+        t1 = t0 + self.dt
+        act = self.active_indices()
+        # a particle whose contact ran past the last step's end waits out its lead
+        self.remaining[act] = self.dt + np.minimum(self.remaining[act], 0.0)
+        self.inject(t0, t1)
+        active = self.active_indices()
+        self.sample_gas(active)
+        active = self.active_indices()
+        if self.lead_steps > 0.0:
+            self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
+        self.state.particle_steps += int(active.size)
+        live = active[self.has_time(active)]
+        self.advance(live.astype(np.int64))
+        self.boundaries()
+        self.check()
+        self.state.time = t1
+        self.state.step += 1
+
+    def boundaries(self) -> None:
+        """The domain's sides act on the particles in flight."""
+        p = self.p
+        act = self.active_indices()
+        idx = act[~p.in_contact[act]]
+        gone = self.domain.apply(p.x, p.v, idx)
+        for side, sel in gone.items():
+            p.status[sel] = EXITED
+            p.exit_side[sel] = SIDES.index(side)
+            self.state.exits[side] += int(sel.size)
+
+    def check(self) -> None:
+        """Flag impossible states: non-finite values (every step), and centres inside a solid
+        (every :data:`INSIDE_CHECK_EVERY` steps and at the end)."""
+        p = self.p
+        act = self.active_indices()
+        finite = np.isfinite(p.x[act]).all(axis=1) & np.isfinite(p.v[act]).all(axis=1)
+        if not finite.all():
+            self.flag(act[~finite], "non-finite position or velocity")
+        if self.state.step % INSIDE_CHECK_EVERY and not self.finished:
+            return
+        act = self.active_indices()
+        near = act[self.grid.lower_bound(p.x[act]) < p.radius[act]]
+        if near.size:
+            inside = near[self.grid.inside_solid(p.x[near])]
+            self.flag(inside, "centre inside a solid wall")
+
+    def check_inside(self) -> np.ndarray:
+        """Flag the particles near a wall whose centre is inside a solid; returns them."""
+        p = self.p
+        act = self.active_indices()
+        near = act[self.grid.lower_bound(p.x[act]) < p.radius[act]]
+        inside = near[self.grid.inside_solid(p.x[near])] if near.size else near
+        self.flag(inside, "centre inside a solid wall")
+        return inside
+
+    # -- whole steps in one call -----------------------------------------------------------------
+    def gas_grid_args(self) -> tuple:
+        """``run_steps``' gas-grid arguments: (flag, parameters, u, v, eps_f)."""
+        fields = kernel_fields(self.carrier)
+        if fields is None:
+            z = np.zeros((1, 1))
+            return False, np.zeros(lay.GRID_PARAMS), z, z, z
+        return True, fields.params, fields.u, fields.v, fields.eps_f
+
+    def run_steps(self, k_max: int, next_out: float, trajectory_ids: np.ndarray
+                  ) -> tuple[int, np.ndarray]:
+        """Up to ``k_max`` steps in one compiled call; returns the steps done (0: the next
+        step must be :meth:`step`, it injects a parcel near a wall) and the positions of the
+        particles ``trajectory_ids`` after each (NaN where not in the domain)."""
+        kn = self.kn
+        p, t, c = self.p, self.tables, self.cells
+        if self.carrier.uniform and not self.uniform_sampled:
+            self.sample_gas(np.arange(min(p.n, 1)))
+        act = self.active_indices()
+        self.act_buf[:act.size] = act
+        st_f = np.zeros(lay.ST_FLOATS)
+        st_f[lay.ST_TIME], st_f[lay.ST_DT] = self.state.time, self.dt
+        st_i = np.zeros(lay.ST_INTS, dtype=np.int64)
+        st_i[lay.ST_STEP] = self.state.step
+        st_i[lay.ST_PARTICLE_STEPS] = self.state.particle_steps
+        st_i[lay.ST_NEXT_PARCEL] = self.next_inject
+        st_i[lay.ST_ACTIVE] = act.size
+        st_i[lay.ST_MOVING] = -1
+        run_p = np.zeros(lay.RUN_PARAMS)
+        run_p[lay.RUN_INJECTION_SPEED] = self.injection_speed
+        run_p[lay.RUN_STALL_SPEED] = self.cfg.run.stall_speed
+        run_p[lay.RUN_NEXT_OUTPUT] = next_out
+        run_p[lay.RUN_CHECK_EVERY] = INSIDE_CHECK_EVERY
+        run_p[lay.RUN_BLOCK] = kn.HOT_BLOCK
+        run_p[lay.RUN_LEAD_STEPS] = self.lead_steps
+        exits = np.zeros(4, dtype=np.int64)
+        traj = np.empty((k_max, trajectory_ids.size, 2))
+        law = kn.DRAG_LAW_CODES[self.gas.drag_law]
+        done, stop, self.ev = kn.run_steps(
+            k_max, st_f, st_i, self.act_buf, self.dt_params, run_p,
+            self.plan.time, self.plan.position, self.plan.velocity, self.plan_clear,
+            self.bounds, self.sides, exits, p.t_inject, p.exit_side, trajectory_ids,
+            traj, self.err, self.remaining, p.x, p.v, p.diameter, p.mass,
+            float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element, p.c_wall,
+            p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps, p.cf,
+            self.walls.element, self.wall_of, p.u_gas, self.gravity, float(self.gas.density),
+            float(self.gas.viscosity), law, self.drag_k, int(self.uniform_sampled),
+            *self.model_args,
+            float(self.steps_per_contact),
+            INTEGRATOR_CODES[self.integrator], self.rules, t["a"], t["b"], t["tang"],
+            t["normal"], t["length"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
+            t["v_out"], t["v_closed"], t["n_mid"], self.grid.distance, self.grid.lower,
+            self.grid.spacing, c.lower, c.cell, c.nx, c.ny, c.start, c.items, self.ev,
+            MAX_PIECES_PER_STEP, self.poly_pts, self.poly_start, *self.gas_grid_args(),
+            p.eps_f, self.log_re, self.run_ws)
+        self.state.time, self.dt = float(st_f[lay.ST_TIME]), float(st_f[lay.ST_DT])
+        self.state.step = int(st_i[lay.ST_STEP])
+        self.state.particle_steps = int(st_i[lay.ST_PARTICLE_STEPS])
+        self.next_inject = int(st_i[lay.ST_NEXT_PARCEL])
+        self.active = self.act_buf[:st_i[lay.ST_ACTIVE]].copy()
+        for side, count in zip(SIDES, exits, strict=True):
+            self.state.exits[side] += int(count)
+        n_err = int(st_i[lay.ST_ERRORS])
+        if n_err:
+            reasons = error_reasons(kn)
+            err = self.err[:n_err]
+            self.state.errors.extend(
+                (int(i), reasons[int(code)]) for i, code in zip(
+                    err[:, lay.ERROR_PARTICLE], err[:, lay.ERROR_CODE], strict=True))
+        n_ev = int(st_i[lay.ST_EVENTS])
+        if n_ev:
+            self.record_events(n_ev)
+        self.moving = (self.state.step, int(st_i[lay.ST_MOVING]))
+        if done and self.finished and (self.state.step - 1) % INSIDE_CHECK_EVERY:
+            flagged = self.check_inside()  # and at the end (as Stepper.check)
+            if flagged.size:
+                self.moving = None
+                if trajectory_ids.size:
+                    traj[done - 1][np.isin(trajectory_ids, flagged)] = np.nan
+        return int(done), traj
