@@ -7,6 +7,10 @@ leaves the default ``particle-erosion run cascade`` unchanged:
 
     .venv/bin/particle-erosion run cascade --out /tmp/c --quiet --no-figures
     .venv/bin/python benchmarks/cascade_bitwise.py REFERENCE.h5 /tmp/c/run.h5
+
+With ``--common`` a dataset that only one file has (a column added to the event table since
+the reference was written) is listed as ``only in ...`` and not counted as a difference; the
+datasets both have must still be equal.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("reference")
     ap.add_argument("candidate")
+    ap.add_argument("--common", action="store_true",
+                    help="compare only the datasets both files have")
     args = ap.parse_args(argv)
     bad = 0
     with h5py.File(args.reference, "r") as ref, h5py.File(args.candidate, "r") as new:
@@ -41,9 +47,13 @@ def main(argv: list[str] | None = None) -> int:
             names = sorted(set(ref[group]) | set(new[group]))
             for name in names:
                 if name not in ref[group] or name not in new[group]:
-                    print(f"{group}/{name}: missing in "
-                          f"{'candidate' if name in ref[group] else 'reference'}")
-                    bad += 1
+                    where = "reference" if name in ref[group] else "candidate"
+                    if args.common:
+                        print(f"{group}/{name}: only in {where} (not compared)")
+                    else:
+                        print(f"{group}/{name}: missing in "
+                              f"{'candidate' if where == 'reference' else 'reference'}")
+                        bad += 1
                     continue
                 a, b = ref[group][name][()], new[group][name][()]
                 ok = equal(a, b)

@@ -50,6 +50,7 @@ from particle_erosion.erosion.materials import (
     particle_from,
     target_from,
 )
+from particle_erosion.erosion.spread import run_file_shares
 from particle_erosion.errors import InputError
 from particle_erosion.io.hdf5 import read_run
 from particle_erosion.io.jsonout import write_json
@@ -88,7 +89,8 @@ class Comparison:
     not_applicable : dict
         Model -> why it does not apply to this pair.
     element_kg : dict
-        Model -> eroded mass per wall element (kg).
+        Model -> eroded mass per wall element (kg), each impact's spread over its contact
+        footprint (:mod:`particle_erosion.erosion.spread`).
     depth_m : dict
         Model -> erosion depth per element (m): mass / (target density x length x span).
     impacts : ndarray
@@ -212,8 +214,9 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
     span = float(erosion_cfg.get("span", 1.0))
     length = np.asarray(w["length"], dtype=float)
     element_kg, depth = {}, {}
+    shares = run_file_shares(run)
     for name, eps in per_event.items():
-        element_kg[name] = np.bincount(el, weights=np.nan_to_num(eps), minlength=n_el)
+        element_kg[name] = shares.per_element(np.nan_to_num(eps))
         depth[name] = element_kg[name] / (t.density * length * span)
     names = [_text(n) for n in np.atleast_1d(w["names"])]
     wall_index = np.asarray(w["wall_index"], dtype=np.int64)

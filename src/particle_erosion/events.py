@@ -106,6 +106,8 @@ EVENT_COLUMNS = (
     ("t_end", "f8", "s", "time contact ended"),
     ("x_onset", "f8", "m", "centre x at onset"),
     ("y_onset", "f8", "m", "centre y at onset"),
+    ("x_end", "f8", "m", "centre x at the contact's end (NaN: not recorded)"),
+    ("y_end", "f8", "m", "centre y at the contact's end"),
     ("vx_in", "f8", "m/s", "velocity just before contact, x"),
     ("vy_in", "f8", "m/s", "velocity just before contact, y"),
     ("vx_out", "f8", "m/s", "velocity just after contact, x"),

@@ -86,7 +86,9 @@ from particle_erosion.engine.layout import (
     EV_WALL,
     EV_WORK_NORMAL,
     EV_WORK_TANGENTIAL,
+    EV_X_END,
     EV_X_ONSET,
+    EV_Y_END,
     EV_Y_ONSET,
     EVENT_FIELDS,
     FAR,
@@ -1049,12 +1051,12 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_normal,
+def _end_slots(i, ended, t_now, x, v, in_contact, c_slots, c_element, c_wall, c_normal,
                c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf, ev, n_ev):
     """Write the events of particle ``i``'s slots with ``ended[s] == 1`` and close them; a
     remaining slot 1 moves to slot 0. Event ``k`` is ``ev[k // B, :, k % B]`` (``B`` =
-    ``ev.shape[2]``, :data:`EVENT_BLOCK`: blocks of events, a row per field in each). Returns
-    the new event count."""
+    ``ev.shape[2]``, :data:`EVENT_BLOCK`: blocks of events, a row per field in each); ``x[i]``
+    is the centre at the contact's end (``EV_X_END``). Returns the new event count."""
     n_end = 0
     for s in range(ended.shape[0]):
         if ended[s] == 0:
@@ -1077,6 +1079,7 @@ def _end_slots(i, ended, t_now, v, in_contact, c_slots, c_element, c_wall, c_nor
             e[EV_MAX_OVERLAP, k] = cf[i, s, CF_MAX_OVERLAP]
             e[EV_STEPS, k] = c_steps[i, s]
             e[EV_E_N_TARGET, k], e[EV_E_T_TARGET, k] = cf[i, s, CF_E_N], cf[i, s, CF_E_T]
+            e[EV_X_END, k], e[EV_Y_END, k] = x[i, 0], x[i, 1]
         n_ev += 1
         cf[i, s, CF_OVERLAP] = 0.0
     if n_end == 0:
@@ -1516,7 +1519,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                 for s in range(2):
                     ended[s] = 1 if (act[s] == 1 and (lost[s] == 1 or endg[s] == 1)) else 0
-                n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
+                n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact, c_slots,
                                   c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in,
                                   c_x_in, c_steps, cf, ev, n_ev)
                 if bf >= 0 and c_slots[i] < 2:  # touched during the sub-step: a new contact
@@ -1647,7 +1650,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                     ended[0] = lost[0]
                 if ended[0] == 1:
-                    n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact,
+                    n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact,
                                       c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
                                       c_n_in, c_x_in, c_steps, cf, ev, n_ev)
                 continue
@@ -1740,7 +1743,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
             for s in range(2):
                 ended[s] = 1 if (ended[s] == 1 or lost[s] == 1) else 0
-            n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
+            n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact, c_slots,
                               c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
                               c_steps, cf, ev, n_ev)
     return n_ev - ev0

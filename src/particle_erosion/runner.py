@@ -25,6 +25,7 @@ from particle_erosion.erosion.catalogue import HEADLINE_ORDER, headline_model
 from particle_erosion.erosion.evaluate import applicability, evaluate_models
 from particle_erosion.erosion.maps import element_erosion, exposure_time, finite_sums
 from particle_erosion.erosion.materials import erosion_materials
+from particle_erosion.erosion.spread import WallChain, event_shares
 from particle_erosion.gas.coupled_run import (
     CoupledRun,
     carrier_of,
@@ -76,17 +77,19 @@ def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
     """Per-element erosion of the run so far, of the headline model (:func:`headline_of`),
     with its rates at the case's mass flow rate, and every applicable model's eroded mass
     (``erosion_kg_<model>``) evaluated on the same impacts, with the number of impacts it has
-    no finite value for and leaves out (``impacts_left_out_<model>``)."""
+    no finite value for and leaves out (``impacts_left_out_<model>``). Each impact's erosion
+    is spread over its contact footprint (:mod:`particle_erosion.erosion.spread`)."""
     w = sim.walls.primary
     ev = sim.events.columns()
     per_event = evaluate_models(ev, *erosion_materials(sim.cfg.erosion))
+    shares = event_shares(ev, WallChain.of(w), np.unique(sim.walls.shift, axis=0))
     out = element_erosion(ev, w.n_segments, np.asarray(w.length),
                           sim.cfg.erosion.target_density, sim.cfg.erosion.span,
                           sim.injected_mass(), sim.cfg.injection.mass_flow_rate,
-                          erosion=per_event[headline_of(sim)[0]])
+                          erosion=per_event[headline_of(sim)[0]], shares=shares)
     el = np.asarray(ev["element"], dtype=np.int64)
     for name, eps in per_event.items():
-        kg, left_out = finite_sums(el, eps, w.n_segments)
+        kg, left_out = finite_sums(el, eps, w.n_segments, shares)
         out[f"erosion_kg_{name}"] = kg
         out[f"impacts_left_out_{name}"] = left_out
     return out

@@ -1220,14 +1220,16 @@ class Simulation:
                 n_in=et[lay.EV_NX:lay.EV_NY + 1].T, work_n=et[lay.EV_WORK_NORMAL],
                 work_t=et[lay.EV_WORK_TANGENTIAL], max_overlap=et[lay.EV_MAX_OVERLAP],
                 steps=et[lay.EV_STEPS].astype(np.int64), e_n_target=et[lay.EV_E_N_TARGET],
-                e_t_target=et[lay.EV_E_T_TARGET], owned=True, count=False)
+                e_t_target=et[lay.EV_E_T_TARGET],
+                x_end=et[lay.EV_X_END:lay.EV_Y_END + 1].T, owned=True, count=False)
         self._count_impacts(np.concatenate(ids))
 
     def _record_events(self, idx, *, element, wall, t_onset, t_end, x_in, v_in, v_out, n_in,
                        work_n, work_t, max_overlap, steps, e_n_target, e_t_target,
-                       owned: bool = False, count: bool = True) -> None:
+                       x_end=None, owned: bool = False, count: bool = True) -> None:
         """Append ended contacts to the event table, with their derived columns (recovered
         restitution against the onset normal, angle, speed, erosion of the work model).
+        ``x_end``: the centres at the contacts' ends (the compiled path's; NaN if not given).
         ``owned``: the arrays given are the caller's own, not to be changed later (the table
         keeps them without a copy). ``count``: add them to the particles' impact counts (else
         the caller does, :meth:`_count_impacts`)."""
@@ -1235,9 +1237,11 @@ class Simulation:
         n = idx.size
         speed, beta, e_n, e_t, eps = self._derive_events(v_in, v_out, n_in, work_n, work_t,
                                                          e_n_target, e_t_target, p.mass[idx])
+        if x_end is None:
+            x_end = np.full((n, 2), np.nan)
         self.events.append(
             particle=idx, element=element, wall=wall, t_onset=t_onset, t_end=t_end,
-            x_onset=x_in[:, 0], y_onset=x_in[:, 1],
+            x_onset=x_in[:, 0], y_onset=x_in[:, 1], x_end=x_end[:, 0], y_end=x_end[:, 1],
             vx_in=v_in[:, 0], vy_in=v_in[:, 1], vx_out=v_out[:, 0], vy_out=v_out[:, 1],
             nx=n_in[:, 0], ny=n_in[:, 1], speed=speed, angle=beta,
             e_n_target=e_n_target, e_t_target=e_t_target, e_n=e_n, e_t=e_t,

@@ -21,20 +21,21 @@ from __future__ import annotations
 # integer ones (particle, element, wall, steps) stored as floats.
 EVENT_ROW = ("particle", "element", "wall", "t_onset", "t_end", "x_onset", "y_onset",
              "vx_in", "vy_in", "vx_out", "vy_out", "nx", "ny", "work_normal",
-             "work_tangential", "max_overlap", "steps", "e_n_target", "e_t_target")
+             "work_tangential", "max_overlap", "steps", "e_n_target", "e_t_target", "x_end",
+             "y_end")
 """Fields of the compiled path's event row, in order (their units: ``events.EVENT_COLUMNS``):
 particle id, wall element and wall, onset and end time (s), centre at onset (m), velocity
 before and after the contact (m/s), normal at onset, normal and tangential work (J), largest
-overlap (m), contact pieces, target restitutions."""
+overlap (m), contact pieces, target restitutions, centre at the contact's end (m)."""
 
 (EV_PARTICLE, EV_ELEMENT, EV_WALL, EV_T_ONSET, EV_T_END, EV_X_ONSET, EV_Y_ONSET, EV_VX_IN,
  EV_VY_IN, EV_VX_OUT, EV_VY_OUT, EV_NX, EV_NY, EV_WORK_NORMAL, EV_WORK_TANGENTIAL,
- EV_MAX_OVERLAP, EV_STEPS, EV_E_N_TARGET, EV_E_T_TARGET) = range(19)
+ EV_MAX_OVERLAP, EV_STEPS, EV_E_N_TARGET, EV_E_T_TARGET, EV_X_END, EV_Y_END) = range(21)
 """Row of each field of :data:`EVENT_ROW` (``EV_X_ONSET:EV_Y_ONSET + 1`` and the other x, y
 pairs are adjacent)."""
 
 EVENT_FIELDS = len(EVENT_ROW)
-"""Floats per recorded event (19)."""
+"""Floats per recorded event (21)."""
 
 # -- the contact state ---------------------------------------------------------------------------
 # ``cf[i, slot, column]``: the floats of a particle's contact slot (``ParticleArrays.cf``; its
