@@ -34,7 +34,7 @@ PLATE = Path(__file__).parent / "cases" / "plate.toml"
 
 PLATE_ANGLE_DEG = 20.0
 """Inclination of the plate to the (horizontal) injection velocity: the impact angle (deg);
-oblique, so the contact slides about 35 um along the plate."""
+oblique, so the contact point slides 40 um along the plate."""
 
 PLATE_START = np.array([-1.3e-3, -0.45e-3])
 """First point of the plate (m)."""

@@ -605,7 +605,10 @@ def test_cascade_outputs_consistent(cascade_run):
     assert ev["particle"].size > 20
     ero = np.nan_to_num(ev["erosion"])
     assert np.all(ero >= 0.0) and ero.sum() > 0.0
-    per_element = np.bincount(ev["element"], weights=ero, minlength=n_el)
+    from particle_erosion.erosion.spread import run_file_shares
+    from particle_erosion.io.hdf5 import read_run
+
+    per_element = run_file_shares(read_run(out / "run.h5")).per_element(ero)  # footprints
     np.testing.assert_allclose(el["erosion_kg"], per_element, rtol=1e-12, atol=0)
     assert el["erosion_kg"].sum() == pytest.approx(ero.sum(), rel=1e-12, abs=0)
     np.testing.assert_array_equal(el["impacts"], np.bincount(ev["element"], minlength=n_el))
