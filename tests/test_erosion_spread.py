@@ -152,6 +152,19 @@ def test_spread_keeps_the_total_eroded_mass(refined_plates):
     assert np.all(np.bincount(shares.event) >= 6)
 
 
+def test_end_point_is_the_centre_where_the_contact_ends(refined_plates):
+    """``x_end``, ``y_end`` (written by the engine where it closes a contact) are the centre
+    where the overlap is back to zero: one radius from the plate, as the onset centre is, and
+    downstream of it (the contact slides along the plate's direction)."""
+    ev = refined_plates[-1].events.columns()
+    normal = np.array([-PLATE_TANGENT[1], PLATE_TANGENT[0]])
+    for at in ("onset", "end"):
+        x = np.column_stack([ev[f"x_{at}"], ev[f"y_{at}"]])
+        np.testing.assert_allclose((x - PLATE_START) @ normal, ev["diameter"] / 2, rtol=1e-12)
+    slide = _plate_s(ev["x_end"], ev["y_end"]) - _plate_s(ev["x_onset"], ev["y_onset"])
+    assert np.all(slide > 20e-6)
+
+
 def test_footprint_across_a_vertex_is_shared_by_length():
     """A plate cut at 30 % of one impact's footprint: its erosion is shared 0.3 / 0.7 between
     the two elements (uniform along the footprint), the end point recorded by the engine."""
