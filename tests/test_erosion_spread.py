@@ -231,6 +231,49 @@ def test_footprint_on_an_open_wall_stops_at_its_end():
                                [0, 0, 0, 0, 0.1 / 0.15, 0.05 / 0.15], rtol=1e-12)
 
 
+def _brute_force_shares(k0: int, x_on: np.ndarray, x_end: np.ndarray, a: np.ndarray,
+                        b: np.ndarray) -> np.ndarray:
+    """Shares of one footprint on an open polyline ``a``-``b``, by the global closest point
+    of the whole polyline (not a walk) and the overlap of the footprint with each segment."""
+    length = np.hypot(*(b - a).T)
+    start = np.r_[0.0, np.cumsum(length)[:-1]]
+
+    def arc(q: np.ndarray, only: int | None = None) -> float:
+        d = b - a
+        t = np.clip(np.einsum("ij,ij->i", q - a, d) / length**2, 0.0, 1.0)
+        dist = np.hypot(*(q - a - t[:, None] * d).T)
+        k = int(np.argmin(dist)) if only is None else only
+        return start[k] + t[k] * length[k]
+
+    lo, hi = sorted((arc(x_on, only=k0), arc(x_end)))
+    over = np.clip(np.minimum(hi, start + length) - np.maximum(lo, start), 0.0, None)
+    return over / over.sum()
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_footprint_along_a_curved_wall_matches_the_closest_point(inside):
+    """A particle sliding 30 degrees along a 90-degree arc of 1 mm radius in 40 segments, on its
+    concave (inside) or convex side: the walk from the onset element finds the same end point
+    as the closest point of the whole arc, and the shares are the footprint's length on each
+    segment."""
+    theta = np.linspace(0.0, 0.5 * np.pi, 41)
+    pts = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+    w = WallSet([Wall("arc", pts, False)])
+    rc = 1e-3 - R if inside else 1e-3 + R
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        t0 = rng.uniform(0.05, 1.0)
+        t1 = t0 + np.radians(30.0) * rng.choice([-1.0, 1.0]) * rng.uniform(0.1, 1.0)
+        t1 = float(np.clip(t1, 0.0, 0.5 * np.pi))
+        x_on = rc * np.array([[np.cos(t0), np.sin(t0)]])
+        x_end = rc * np.array([[np.cos(t1), np.sin(t1)]])
+        k0 = int(np.searchsorted(theta, t0) - 1)
+        sh = footprint_shares(np.array([k0]), x_on, x_end, WallChain.of(w))
+        want = _brute_force_shares(k0, x_on[0], x_end[0], np.asarray(w.a), np.asarray(w.b))
+        np.testing.assert_allclose(sh.per_element(np.ones(1)), want, rtol=1e-9, atol=1e-12)
+        assert np.count_nonzero(want) >= 3
+
+
 def test_footprint_on_a_ghost_copy_and_across_a_periodic_side():
     """A contact with a ghost copy (centres one period away from the primary wall), and one
     whose end was wrapped across the periodic side: the same shares as on the primary wall."""
