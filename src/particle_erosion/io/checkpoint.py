@@ -36,8 +36,9 @@ from particle_erosion import __version__
 from particle_erosion.errors import InputError
 
 GROUP = "checkpoint"
-FORMAT = 1
-"""Version of the group's layout."""
+FORMAT = 2
+"""Version of the group's layout (2: the event table has the centre at the contact's end,
+``x_end``, ``y_end``)."""
 
 
 class ResumeError(InputError):
