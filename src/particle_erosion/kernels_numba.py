@@ -182,7 +182,7 @@ __all__ = ["EVENT_FIELDS", "HOT_ROWS", "KNOWN_FIELDS"]  # (from engine.layout, r
 
 EVENT_BLOCK = 8192
 """Events per block of the compiled path's event buffer ``ev[block, field, event]`` (each
-block holds a row per field, 1.2 MiB; the kernels take the size from ``ev.shape[2]``): the
+block holds a row per field, 1.3 MiB; the kernels take the size from ``ev.shape[2]``): the
 buffer is written in order from its start, and each block's rows are contiguous columns for
 the event table."""
 
