@@ -568,6 +568,26 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _keep_energy(i, s, y_old, y_new, v, mass, cf):
+    """Slot ``s``'s normal spring energy change where its overlap is measured again on the
+    contact feature (``y_old`` at the piece's end, ``y_new`` on the feature found there, 0
+    where the contact is lost), given back to the kinetic energy by scaling the velocity and
+    counted in the slot's normal work: a piece change makes and destroys no energy
+    (``docs/integrators.md``, "Energy across pieces")."""
+    jump = 0.5 * cf[i, s, CF_K_N] * (y_new * y_new - y_old * y_old)
+    s2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+    if jump == 0.0 or not s2 > 0.0:
+        return
+    f = 1.0 - 2.0 * jump / (mass[i] * s2)
+    if not f > 0.0:
+        return
+    g = math.sqrt(f)
+    v[i, 0] *= g
+    v[i, 1] *= g
+    cf[i, s, CF_WORK_N] += jump
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, stamp, query):
     """Candidate segments of the cells covering the box of ``(x0, y0)-(x1, y1)``, each once
     (``stamp[k] == query`` marks a segment already taken by this query)."""
@@ -1646,6 +1666,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                            fbest, fcont)
                     _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                     ended[0] = lost[0]
+                _keep_energy(i, 0, y1, 0.0 if ended[0] == 1 else cf[i, 0, CF_OVERLAP], v, mass,
+                             cf)
                 if ended[0] == 1:
                     n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact,
                                       c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
