@@ -1762,6 +1762,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
             for s in range(2):
                 ended[s] = 1 if (ended[s] == 1 or lost[s] == 1) else 0
+                _keep_energy(i, s, y1p[s], 0.0 if ended[s] == 1 else cf[i, s, CF_OVERLAP], v,
+                             mass, cf)
             n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
                               c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
                               c_steps, cf, ev, n_ev)
