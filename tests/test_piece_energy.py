@@ -158,6 +158,14 @@ def energy_changes(ev: dict) -> tuple[np.ndarray, np.ndarray]:
     return gain, works + gain
 
 
+def alone(ev: dict) -> np.ndarray:
+    """Events whose contact overlaps no other contact of the same particle in time (where two
+    do, the particle's energy change is shared between their events)."""
+    p, t0, t1 = ev["particle"], ev["t_onset"], ev["t_end"]
+    both = (p[:, None] == p[None, :]) & (t0[:, None] < t1[None, :]) & (t0[None, :] < t1[:, None])
+    return np.sum(both, axis=1) == 1
+
+
 def events(kind: str, arg: float, steps: float, restitution: str = ELASTIC) -> dict:
     ev = _events(kind, arg, steps, restitution)
     assert len(ev["t_onset"]) >= 1, "nothing hit"
@@ -196,20 +204,24 @@ def test_cascade_blades_keep_the_energy(steps):
     assert np.max(np.abs(ledger)) <= ROUND_OFF
 
 
-DAMPED = "0.99,0.995"
-"""Restitution targets close to 1, where a spurious gain would show above the loss."""
+DAMPED = "0.95,1"
+"""Restitution targets where a spurious gain shows above the dashpot's loss (on the arc at
+grazing incidence the normal speed, and so its loss, is small)."""
 
 
 @pytest.mark.parametrize("steps", (10, 30))
 @pytest.mark.parametrize(("kind", "arg", "restitution"), [
-    ("arc", 1.0, DAMPED), ("arc", 10.0, DAMPED), ("circle", 0.95e-3, DAMPED),
-    ("cascade", 0.0, DAMPED), ("cascade", 0.0, "grant-tabakoff")])
+    ("arc", 1.0, DAMPED), ("arc", 10.0, DAMPED), ("arc", 1.0, "0.9,0.999"),
+    ("circle", 0.95e-3, DAMPED), ("cascade", 0.0, DAMPED), ("cascade", 0.0, "grant-tabakoff")])
 def test_no_event_gains_energy_with_damping(kind, arg, restitution, steps):
     """With ``e < 1`` no event leaves faster than it came (to round-off) and the works equal
-    the kinetic energy lost."""
-    gain, ledger = energy_changes(events(kind, arg, steps, restitution))
+    the kinetic energy lost (in each contact alone in its time, :func:`alone`)."""
+    ev = events(kind, arg, steps, restitution)
+    gain, ledger = energy_changes(ev)
     assert np.max(gain) <= ROUND_OFF, gain.max()
-    assert np.max(np.abs(ledger)) <= ROUND_OFF, ledger
+    single = alone(ev)
+    assert np.mean(single) > 0.5
+    assert np.max(np.abs(ledger[single])) <= ROUND_OFF, ledger[single]
 
 
 N_SUB = 1000
