@@ -78,6 +78,11 @@ def test_fused_steps_equal_python_steps():
     assert fused.state.exits == steps.state.exits
     assert len(fused.events) == len(steps.events) > 20
     a, b = fused.events.columns(), steps.events.columns()
+    # events ending in the same step come in the order the particles were advanced, which
+    # differs between the two paths: compare them by particle and onset
+    oa = np.lexsort((a["t_onset"], a["particle"]))
+    ob = np.lexsort((b["t_onset"], b["particle"]))
+    a, b = {c: v[oa] for c, v in a.items()}, {c: v[ob] for c, v in b.items()}
     for c in COMPARED:
         np.testing.assert_allclose(a[c].astype(float), b[c].astype(float), rtol=1e-9,
                                    atol=1e-12 * np.nanmax(np.abs(b[c].astype(float))),
