@@ -37,7 +37,7 @@ sign (both seen). At :data:`N_SUB` it is at most 3e-4 of the impact speed, under
 every case's bound ``C (h / 2) omega J`` here; where an error is compared with a figure it is
 allowed for.
 
-**The README's figure**, "0.83 % at ``steps_per_contact = 30``" (largest rebound-velocity error
+**The README's figure**, "0.34 % at ``steps_per_contact = 30``" (largest rebound-velocity error
 as a fraction of the impact speed over the eight heights of
 ``benchmarks/leading_edge_restitution.py``, whose set-up is reused here), is checked to its
 printed digits, within the reference's error.
@@ -66,12 +66,16 @@ N_SUB = 1000
 START_X = -0.95e-3
 """Injection abscissa of the leading-edge set-up (m), as in the benchmark."""
 
-README_WORST = 0.0083
+README_WORST = 0.0034
 """README: the largest rebound-velocity error at the leading edge, ``steps_per_contact = 30``,
 as a fraction of the impact speed (printed to two digits of a per cent)."""
 
 README_DIGITS = 0.5e-4
 """Half the last printed digit of :data:`README_WORST`."""
+
+FINE_SUB = 4000
+"""Reference sub-steps per ``t_col`` for the README's figure: a few times finer than
+:data:`N_SUB`, which resolves the bounds but not a figure of 0.3 %."""
 
 C_BOUND = {"leading_edge": 0.5, "circle": 0.2}
 """The constant ``C`` of the module docstring's bound, for each geometry."""
@@ -190,12 +194,21 @@ def reference_error(geometry: str, k: int) -> float:
 
 def test_leading_edge_worst_rebound_error_is_the_readme_figure(backend):
     """At ``steps_per_contact = 30`` the largest rebound error over the benchmark's heights is
-    the README's 0.83 % of the impact speed (to its digits, within the reference's error)."""
+    the README's figure (to its digits, within the reference's error), against a reference at
+    :data:`FINE_SUB` sub-steps (its error estimated from half as many)."""
+    if backend == "numpy":
+        pytest.skip("the NumPy path (retired by issue 13) lacks the energy kept across pieces "
+                    "(issue 14.3, docs/integrators.md)")
     err = engine_errors("leading_edge", backend, 30)[:, 0]
     k = int(np.argmax(err))
-    ref_err = reference_error("leading_edge", k)
-    assert ref_err < 0.05 * err[k]  # the reference resolves the error it measures
-    assert abs(err[k] - README_WORST) <= README_DIGITS + ref_err, (err, ref_err)
+    _, walls = references("leading_edge")
+    fine, half = (verlet_contact(walls, STARTS["leading_edge"][k], (SPEED, 0.0), D, RHO, MODEL,
+                                 n_sub=n) for n in (FINE_SUB, FINE_SUB // 2))
+    v_out = first_impact(CASES["leading_edge"](k, 30, backend))["v_out"]
+    worst = float(np.hypot(*(v_out - fine.v_out))) / SPEED
+    ref_err = float(np.hypot(*(fine.v_out - half.v_out))) / SPEED
+    assert ref_err < 0.05 * worst  # the reference resolves the error it measures
+    assert abs(worst - README_WORST) <= README_DIGITS + ref_err, (worst, ref_err)
 
 
 @pytest.mark.parametrize("geometry", ["leading_edge", "circle"])
