@@ -783,8 +783,38 @@ def _gap(x, y, vertex, px, py, fnx, fny, r):
 @njit(cache=True, error_model="numpy")
 def _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, vertex, px,
                 py, fnx, fny, r, h, bisections, touch_tol):
-    """When slot 0's piece brings the surface to a new feature (``_touch_times``)."""
+    """When slot 0's piece brings the surface to a new feature (``_touch_times``); ``inf``
+    where it does not: touching it already (within ``touch_tol``) but moving away, and still
+    moving away at the piece's end.
+
+    Touching it already at the start is a touch at once (0) only where the centre moves
+    towards it; moving away (a slot just ended there, or a corner's second face grazed), the
+    touch is its return: after the gap's largest value (where its rate turns negative, by
+    bisection), where the gap closes again (a touch at once there would open a slot with
+    no overlap, moving away, ended at once: a piece of no length, repeated)."""
     lo, hi = 0.0, h
+    receding = False
+    if _gap(x0x, x0y, vertex, px, py, fnx, fny, r) <= 0.0:
+        if _gap_rate(0.0, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                     vertex, px, py, fnx, fny) <= 0.0:
+            return 0.0
+        if _gap_rate(h, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                     vertex, px, py, fnx, fny) > 0.0:
+            return np.inf
+        for _ in range(bisections):
+            mid = 0.5 * (lo + hi)
+            if _gap_rate(mid, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                         vertex, px, py, fnx, fny) > 0.0:
+                lo = mid
+            else:
+                hi = mid
+        y, _ = _normal_prop(lo, y0, yd0, psi, om)
+        w, _ = _tang_prop(lo, w0, wd0, at, psi_t)
+        if _gap(x0x + (-(y - y0) * nx + (w - w0) * tx), x0y + (-(y - y0) * ny + (w - w0) * ty),
+                vertex, px, py, fnx, fny, r) <= 0.0:
+            return hi  # never parted beyond round-off: the touch is where it turns back
+        hi = h
+        receding = True
     for _ in range(bisections):
         mid = 0.5 * (lo + hi)
         y, _ = _normal_prop(mid, y0, yd0, psi, om)
@@ -795,9 +825,24 @@ def _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, 
             lo = mid
         else:
             hi = mid
-    if _gap(x0x, x0y, vertex, px, py, fnx, fny, r) > 0.0 and hi > touch_tol * h:
+    if receding or (_gap(x0x, x0y, vertex, px, py, fnx, fny, r) > 0.0 and hi > touch_tol * h):
         return hi
     return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_rate(t, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, vertex, px,
+              py, fnx, fny):
+    """The rate of :func:`_gap` to a feature at time ``t`` of slot 0's piece."""
+    y, yd = _normal_prop(t, y0, yd0, psi, om)
+    w, wd = _tang_prop(t, w0, wd0, at, psi_t)
+    vx, vy = -yd * nx + wd * tx, -yd * ny + wd * ty
+    if not vertex:
+        return vx * fnx + vy * fny
+    rx = x0x + (-(y - y0) * nx + (w - w0) * tx) - px
+    ry = x0y + (-(y - y0) * ny + (w - w0) * ty) - py
+    d = math.hypot(rx, ry)
+    return (vx * rx + vy * ry) / d if d > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -1579,6 +1624,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                                      psi_t, fb[f, FEAT_VERTEX] == 1.0, fb[f, FEAT_PX],
                                      fb[f, FEAT_PY], fb[f, FEAT_NX], fb[f, FEAT_NY], r, hp,
                                      bisections, touch_tol)
+                    if tf == np.inf:  # touching it, moving away all the piece: no touch
+                        continue
                     if bf < 0 or tf < tau or (tf == tau and _before(fb, f, bf)):
                         bf = f
                         tau = tf
