@@ -194,6 +194,25 @@ e_t)`` on [0, 1] (``contact.tangential``'s damping parameter): Halley's start at
 MAX_FEATURES = 32
 """Contact features kept per query (a particle overlaps a handful at most)."""
 
+CORNER_COLLISION_TIMES = 50.0
+"""A particle pressed on two walls at once (two contact slots) for more than this many
+collision times of pieces (``steps_per_contact`` each, the pieces of both slots) is wedged in
+a corner: :func:`advance` flags it (``JAMMED``). A two-wall contact that lets the particle go
+takes up to about 15 (V-notches of 1 to 45 degrees half-angle); a wedged one comes to rest
+and never ends (the tangential springs hold it)."""
+
+NO_PROGRESS_PIECES = 64
+"""Consecutive pieces of one particle that each advance its time by less than
+``RULE_TOUCH_TOLERANCE`` of the time it had at the step's start: :func:`advance` flags it
+(``JAMMED``) at the next (a few pieces of no length are normal: a touch at once, a contact
+that ends where it opens)."""
+
+JAMMED = -np.inf
+"""``remaining[i]`` of a particle :func:`advance` flagged (``status[i] = ERROR``) as jammed
+(:data:`CORNER_COLLISION_TIMES`, :data:`NO_PROGRESS_PIECES`), its contacts ended there with
+their events (works so far, the velocity then); its callers flag it ``ERR_CORNER`` (an
+over-damped contact keeps its time)."""
+
 
 class CellGrid:
     """Uniform grid of cells, each listing the segments whose bounding box, grown by
@@ -1421,11 +1440,21 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
         curved = ux != 0.0 or uy != 0.0 or gvx != 0.0 or gvy != 0.0
         lead_i = 0.0 if curved else lead  # a forced contact stops at the step's end
         pieces = 0
+        still = 0  # consecutive pieces of no length (NO_PROGRESS_PIECES)
+        jam = False
+        t_last = remaining[i]
+        tiny = touch_tol * (remaining[i] + lead_i)
         while status[i] == ACTIVE and (remaining[i] > 0.0
                                   or (in_contact[i] and remaining[i] > -lead_i)):
             pieces += 1
             if pieces > max_pieces:
                 return -1 - i
+            if pieces > 1:
+                still = still + 1 if abs(t_last - remaining[i]) <= tiny else 0
+                t_last = remaining[i]
+                if still > NO_PROGRESS_PIECES:
+                    jam = True
+                    break
             h = remaining[i] + lead_i if in_contact[i] else remaining[i]
             if not in_contact[i]:
                 # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
@@ -1699,6 +1728,9 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                                       c_n_in, c_x_in, c_steps, cf, ev, n_ev)
                 continue
             # -- two contacts: the exact flow of the linear pair --------------------------
+            if min(c_steps[i, 0], c_steps[i, 1]) > CORNER_COLLISION_TIMES * steps_per_contact:
+                jam = True
+                break
             for s in range(2):
                 nrm[s, 0], nrm[s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
                 y0p[s] = cf[i, s, CF_OVERLAP]
@@ -1790,6 +1822,13 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
                               c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
                               c_steps, cf, ev, n_ev)
+        if jam:  # its contacts end here, with their works so far; then it is flagged
+            for s in range(2):
+                ended[s] = 1 if s < c_slots[i] else 0
+            n_ev = _end_slots(i, ended, t_end_step - remaining[i], v, in_contact, c_slots,
+                              c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
+                              c_steps, cf, ev, n_ev)
+            status[i], in_contact[i], c_slots[i], remaining[i] = ERROR, False, 0, JAMMED
     return n_ev - ev0
 
 
@@ -2245,7 +2284,7 @@ EVENTS_PER_PARTICLE = 4
 called (the buffer grows if it has less; ``advance`` counts every event, and a step that
 still overflows raises)."""
 
-ERR_OVERDAMPED, ERR_PIECES, ERR_NONFINITE, ERR_INSIDE, ERR_GAS = 1, 2, 3, 4, 5
+ERR_OVERDAMPED, ERR_PIECES, ERR_NONFINITE, ERR_INSIDE, ERR_GAS, ERR_CORNER = 1, 2, 3, 4, 5, 6
 """Error codes of :func:`run_steps` (reasons in ``simulation``)."""
 
 SIDE_INLET, SIDE_OUTLET, SIDE_SYMMETRY, SIDE_PERIODIC, SIDE_WALL = 0, 1, 2, 3, 4
@@ -2546,9 +2585,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             for r_ in range(n_slow):  # the scalar path's particles back into their slots
                 i, q = slow[r_], slow_q[r_]
                 if status[i] != ACTIVE:
-                    if ok and status[i] == ERROR:  # advance's over-damped contact
-                        n_err = _flag(i, ERR_OVERDAMPED, status, in_contact, c_slots, remaining,
-                                      err, n_err)
+                    if ok and status[i] == ERROR:  # advance's over-damped contact, or a jam
+                        n_err = _flag(i, ERR_CORNER if remaining[i] == JAMMED else ERR_OVERDAMPED,
+                                      status, in_contact, c_slots, remaining, err, n_err)
                     hot[CON, q] = DEAD
                     dead[n_dead] = q
                     n_dead += 1

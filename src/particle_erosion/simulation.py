@@ -124,6 +124,14 @@ and masses come again from the injection plan)."""
 LEDGER_FIELDS = ("time", "injected", "active", "exited", "deposited", "error")
 
 
+def corner_reason(kn) -> str:
+    """The reason a particle the compiled engine ``kn`` (``kernels_numba``) found jammed is
+    flagged with."""
+    return (f"jammed in a corner: on two walls for more than {kn.CORNER_COLLISION_TIMES:g} "
+            f"collision times of pieces, or {kn.NO_PROGRESS_PIECES} pieces of no length in a "
+            "row")
+
+
 @contextlib.contextmanager
 def deferred_interrupt():
     """Hold back Ctrl-C (SIGINT) until the block is done, then raise KeyboardInterrupt: a
@@ -1387,8 +1395,12 @@ class Simulation:
             return
         if n_ev:
             self._record_event_rows(n_ev)
-        # (``advance`` sets ERROR only there; the lead may leave no time in the step)
-        self._flag(idx[p.status[idx] == ERROR], "drag over-damps the contact")
+        # (``advance`` sets ERROR only there, and on a jam; the lead may leave no time in the
+        # step)
+        err = idx[p.status[idx] == ERROR]
+        jammed = self.remaining[err] == self._kn.JAMMED
+        self._flag(err[jammed], corner_reason(self._kn))
+        self._flag(err[~jammed], "drag over-damps the contact")
 
     # -- the step --------------------------------------------------------------------------------
     def step(self) -> None:
@@ -1565,7 +1577,8 @@ class Simulation:
                        kn.ERR_PIECES: f"more than {MAX_PIECES_PER_STEP} pieces in one step",
                        kn.ERR_NONFINITE: "non-finite position or velocity",
                        kn.ERR_INSIDE: "centre inside a solid wall",
-                       kn.ERR_GAS: "outside the gas field"}
+                       kn.ERR_GAS: "outside the gas field",
+                       kn.ERR_CORNER: corner_reason(kn)}
             err = self._err[:n_err]
             self.state.errors.extend(
                 (int(i), reasons[int(code)]) for i, code in zip(
