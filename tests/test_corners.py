@@ -37,7 +37,7 @@ STEPS_PER_CONTACT = 30
 HALF_ANGLES = (1.0, 5.0, 10.0, 20.0, 45.0)
 """Half-angles (degrees) of the notches."""
 
-PARCELS = 6
+PARCELS = 8
 
 MAX_PARTICLE_STEPS = 4000
 """Particle-steps of a whole notch run (six parcels, a few hundred steps each at most)."""
@@ -52,29 +52,31 @@ ENERGY_ROUND_OFF = 1e-9
 
 
 def notch(half_deg: float) -> tuple[float, float]:
-    """Depth ``L`` (m, apex at the origin, mouth at ``x = -L``) and the mouth's half-width: deep
-    enough that a particle wedges (at ``r / sin(alpha)`` from the apex) well inside."""
+    """Depth ``L`` (m, apex at the origin, mouth at ``x = -L``) and the mouth's half-width: 1 mm,
+    or deeper where a particle would wedge (at ``r / sin(alpha)`` from the apex) near the
+    mouth."""
     al = math.radians(half_deg)
-    depth = max(0.4e-3, 2.0 * R / math.sin(al))
+    depth = max(1e-3, 2.0 * R / math.sin(al))
     return depth, depth * math.tan(al)
 
 
-def notch_case(half_deg: float, parcels: int = PARCELS, width_frac: float = 0.6,
+def notch_case(half_deg: float, parcels: int = PARCELS, width_frac: float = 0.8,
                trajectories: int = PARCELS, stall_speed: float = 0.01) -> CaseConfig:
     """Particles fired along +x into a V-notch of ``half_deg`` degrees half-angle, vacuum,
-    spread over ``width_frac`` of the mouth's opening less a diameter (one on the bisector for
-    a single parcel); the run ends when none moves faster than ``stall_speed`` (m/s)."""
+    from ``0.2 mm`` before its mouth, spread over ``width_frac`` of the mouth's half-width
+    (one on the bisector for ``width_frac = 0``); the run ends when none moves faster than
+    ``stall_speed`` (m/s). At 10 degrees, the set-up where 3 of 8 particles looped."""
     depth, half = notch(half_deg)
-    x0 = -depth - 3 * D
-    y_span = half + 3 * D
-    width = max(width_frac * 2.0 * (half - R), 1e-30)
+    x0 = -depth - 0.2e-3
+    y_span = 1.5 * max(half, 1e-4)
+    width = max(width_frac * half, 1e-30)
     return CaseConfig.model_validate({
         "name": "notch",
-        "domain": {"x": [x0, 3 * D], "y": [-y_span, y_span], "left": "inlet",
+        "domain": {"x": [x0, 0.2e-3], "y": [-y_span, y_span], "left": "inlet",
                    "right": "outlet", "bottom": "outlet", "top": "outlet"},
         "gas": {"model": "vacuum"},
         "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
-        "injection": {"position": [x0, 0.0], "width": width, "velocity": [SPEED, 0.0],
+        "injection": {"position": [x0 + 1e-6, 0.0], "width": width, "velocity": [SPEED, 0.0],
                       "parcels": parcels, "mass_flow_rate": 1e-9, "parcel_rate": 2e6},
         "contact": {"restitution": f"{TARGETS[0]},{TARGETS[1]}",
                     "steps_per_contact": STEPS_PER_CONTACT},
