@@ -154,13 +154,17 @@ def test_notch_no_centre_across_a_face(notch_run):
     assert np.all(dist > 0.0), float(dist.min())
 
 
-@pytest.mark.parametrize("half_deg", [1.0, 5.0])
-def test_wedged_particle_is_flagged_within_the_bound(half_deg):
+@pytest.mark.parametrize(("half_deg", "integrator"),
+                         [(1.0, "exact"), (5.0, "exact"), (5.0, "verlet"), (5.0, "paper")])
+def test_wedged_particle_is_flagged_within_the_bound(half_deg, integrator):
     """A particle on the bisector of a narrow notch wedges between the faces and comes to
     rest there; with no stall speed to end the run it is flagged as jammed in a corner, its
     two contacts ended with their works (events of at most :data:`MAX_PIECES_PER_CONTACT`
     pieces), in a bounded number of steps (it wedged for 100 000 pieces a step)."""
-    sim = Simulation(notch_case(half_deg, parcels=1, trajectories=0, stall_speed=0.0))
+    cfg = notch_case(half_deg, parcels=1, trajectories=0, stall_speed=0.0)
+    cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+        update={"integrator": integrator})})
+    sim = Simulation(cfg)
     sim.run()
     assert sim.finished
     assert sim.state.errors == [(0, corner_reason(kn))]

@@ -1569,6 +1569,10 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
             mi = mass[i]
             if integ != 0:
                 # -- paper / verlet: one sub-step with the forces of every slot summed -------
+                if c_slots[i] == 2 and min(c_steps[i, 0], c_steps[i, 1]) > (
+                        CORNER_COLLISION_TIMES * steps_per_contact):
+                    jam = True
+                    break
                 hs = _substep(i, paper, h, t_end_step - remaining[i], steps_per_contact, r, ux,
                               uy, gvx, gvy, x, v, mass, diam, c_slots, c_steps, c_normal,
                               c_stretch, c_v_in, c_n_in, c_x_in, cf, nrm, act, forced, y0p, w0p,
