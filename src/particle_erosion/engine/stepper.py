@@ -70,13 +70,22 @@ INTEGRATOR_CODES = {"exact": 0, "paper": 1, "verlet": 2}
 """Contact integrators as the kernels number them."""
 
 
+def corner_reason(kn) -> str:
+    """The reason a particle the compiled engine ``kn`` (``kernels_numba``) found jammed is
+    flagged with."""
+    return (f"jammed in a corner: on two walls for more than {kn.CORNER_COLLISION_TIMES:g} "
+            f"collision times of pieces, or {kn.NO_PROGRESS_PIECES} pieces of no length in a "
+            "row")
+
+
 def error_reasons(kn) -> dict[int, str]:
     """The kernels' error codes (``kernels_numba.ERR_*``) and the reasons the run records."""
     return {kn.ERR_OVERDAMPED: "drag over-damps the contact",
             kn.ERR_PIECES: f"more than {MAX_PIECES_PER_STEP} pieces in one step",
             kn.ERR_NONFINITE: "non-finite position or velocity",
             kn.ERR_INSIDE: "centre inside a solid wall",
-            kn.ERR_GAS: "outside the gas field"}
+            kn.ERR_GAS: "outside the gas field",
+            kn.ERR_CORNER: corner_reason(kn)}
 
 
 class Stepper:
@@ -383,8 +392,12 @@ class Stepper:
             return
         if n_ev:
             self.record_events(n_ev)
-        # (``advance`` sets ERROR only there; the lead may leave no time in the step)
-        self.flag(idx[p.status[idx] == ERROR], "drag over-damps the contact")
+        # (``advance`` sets ERROR only there, and on a jam; the lead may leave no time in the
+        # step)
+        err = idx[p.status[idx] == ERROR]
+        jammed = self.remaining[err] == self.kn.JAMMED
+        self.flag(err[jammed], corner_reason(self.kn))
+        self.flag(err[~jammed], "drag over-damps the contact")
 
     def step(self) -> None:
         """Advance every particle by one time step (re-chosen from the current speeds)."""
