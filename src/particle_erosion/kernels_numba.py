@@ -32,6 +32,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from particle_erosion import kernel_cache as _kernel_cache
+from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
 from particle_erosion.contact.tangential import NEWTON_TOLERANCE
@@ -950,6 +951,42 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, re
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _concave_floor(i, k, nx, ny, v, mass, diam, cf, overlap_frac, tang, length, end_vertex,
+                   v_in):
+    """Raise slot 0's rates where its onset face ``k`` bends towards the particle (normal
+    ``(nx, ny)``): ``contact.collision_time.curvature_stiffness_factor`` with the curvature of
+    the centre's path at the face's more concave end (its turn over the mean length of the
+    two segments, ``concave_path_curvature``); rates times ``lambda``, stiffnesses times
+    ``lambda^2``, so the targets are kept (``docs/concave_contacts.md``)."""
+    r = 0.5 * diam[i]
+    side = 1.0 if -tang[k, 1] * nx + tang[k, 0] * ny >= 0.0 else -1.0
+    kappa = 0.0
+    for end in range(2):
+        q = v_in[k] if end == 0 else end_vertex[k]
+        if q < 0 or q >= tang.shape[0]:
+            continue
+        cross = tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0]
+        rise = side * cross if end == 1 else -side * cross
+        if rise <= 0.0:
+            continue
+        turn = math.atan2(abs(cross), tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1])
+        bend = 0.5 * (length[k] + length[q]) / turn
+        kappa = max(kappa, 1.0 / max(bend - r, CONCAVE_RADIUS_FLOOR * r))
+    if kappa == 0.0:
+        return
+    vn = v[i, 0] * nx + v[i, 1] * ny
+    vtx, vty = v[i, 0] - vn * nx, v[i, 1] - vn * ny
+    b = ((1.0 + cf[i, 0, CF_E_N]) * (vtx * vtx + vty * vty) * kappa
+         / (cf[i, 0, CF_K_N] / mass[i] * overlap_frac * diam[i]))
+    lam = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * b))
+    cf[i, 0, CF_T_COL] /= lam
+    for c in (CF_K_N, CF_K_T):
+        cf[i, 0, c] *= lam * lam
+    for c in (CF_ETA_N, CF_ETA_T, CF_PSI_N, CF_OMEGA_N, CF_PSI_T):
+        cf[i, 0, c] *= lam
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_contact,
                c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps,
                cf, element_of, wall_of, closure, rest_kind, rest_tab, overlap_frac,
@@ -1465,6 +1502,9 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                            c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
                            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
                 cf[i, 0, CF_FACE] = face
+                if face >= 0 and t_col_fixed <= 0.0:  # a concave wall's stiffness floor
+                    _concave_floor(i, face, nx, ny, v, mass, diam, cf, overlap_frac, tang,
+                                   length, end_vertex, v_in)
                 if integ != 0:  # a second feature touched at the same moment: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]

@@ -72,3 +72,63 @@ def max_overlap(v0n: ArrayLike, psi_n: ArrayLike, omega_n: ArrayLike) -> np.ndar
     psi = np.asarray(psi_n, dtype=float)
     omega = np.asarray(omega_n, dtype=float)
     return np.asarray(v0n, dtype=float) / omega * np.exp(-psi * t) * np.sin(omega * t)
+
+
+def curvature_stiffness_factor(
+    max_overlap: ArrayLike, k_n_per_mass: ArrayLike, e_n: ArrayLike, v0t: ArrayLike,
+    curvature: ArrayLike,
+) -> np.ndarray:
+    """Factor ``lambda >= 1`` by which a contact's rates are raised on a concave wall (1).
+
+    On a wall curving towards the particle, the centre of a particle sliding along it at
+    tangential speed ``v_t`` must follow a path of curvature ``kappa``: the wall has to supply
+    the centripetal force ``m v_t^2 kappa``, a load that appears at the contact's onset and
+    lasts while it slides. The spring of the impact closure (``k_n``, from the normal speed
+    alone) may be far too soft for it (``docs/concave_contacts.md``). The largest overlap is
+    bounded by the sum of two peaks of the linear spring-dashpot: the impact's, at most
+    ``max_overlap`` (the overlap rule's limit), and the overshoot of a step load,
+    ``(1 + e_N) m v_t^2 kappa / k_n`` (a damped oscillator overshoots its static deflection by
+    ``e_N``). Raising the stiffness ``k_n -> lambda^2 k_n`` and the dampings
+    ``eta -> lambda eta`` (so the damping ratios, and with them ``e_N`` and ``e_T``, are kept)
+    divides the first by ``lambda`` and the second by ``lambda^2``; the least ``lambda`` that
+    keeps the sum at ``max_overlap`` is
+
+        lambda = (1 + sqrt(1 + 4 b)) / 2,   b = (1 + e_N) v_t^2 kappa / (k_n / m max_overlap).
+
+    Parameters
+    ----------
+    max_overlap : array_like
+        The overlap limit ``delta_max`` (m).
+    k_n_per_mass : array_like
+        The impact closure's ``k_n / m`` (1/s^2).
+    e_n : array_like
+        Target normal restitution of the impact.
+    v0t : array_like
+        Tangential speed at onset (m/s).
+    curvature : array_like
+        Curvature of the centre's path along the wall (1/m; 0 on a flat or convex wall).
+
+    Returns
+    -------
+    ndarray
+        ``lambda``: the collision time is divided by it, the stiffnesses multiplied by its
+        square and the dashpots by it (1 on a flat wall).
+    """
+    b = ((1.0 + np.asarray(e_n, dtype=float)) * np.asarray(v0t, dtype=float)**2
+         * np.asarray(curvature, dtype=float)
+         / (np.asarray(k_n_per_mass, dtype=float) * np.asarray(max_overlap, dtype=float)))
+    return 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * b))
+
+
+CONCAVE_RADIUS_FLOOR = 0.5
+"""Least radius of a concave centre path, in particle radii (1): on a bend of radius ``R``
+the centre of a particle of radius ``r`` follows ``R - r``; below ``R = 1.5 r`` the particle
+spans the bend like a corner (two contacts) and the curvature is taken as ``1 / (0.5 r)``."""
+
+
+def concave_path_curvature(wall_radius: ArrayLike, radius: ArrayLike) -> np.ndarray:
+    """Curvature (1/m) of the centre's path inside a concave bend of radius ``wall_radius``
+    (m) for a particle of ``radius`` (m): ``1 / max(R - r, CONCAVE_RADIUS_FLOOR r)``."""
+    wall = np.asarray(wall_radius, dtype=float)
+    r = np.asarray(radius, dtype=float)
+    return 1.0 / np.maximum(wall - r, CONCAVE_RADIUS_FLOOR * r)
