@@ -15,7 +15,10 @@ impact's onset constants (``ContactModel.constants_arrays`` from the onset speed
 true normal, raised by ``curvature_stiffness_factor`` with the centre's curvature ``1 / (R -
 r)``), the tangential spring's stretch ``w`` carried with the turning tangent (``w' = v . t``)
 as the engine carries it from face to face. ``solve_ivp`` (DOP853, tight tolerances) runs to the
-overlap's return to zero.
+overlap's return to zero. With ``mu`` (``contact.friction_coefficient``) the tangential force
+is capped at ``mu max(F_n, 0)`` by the engine's rules, integrated mode by mode with events at
+the switches: sticking until ``|F_t|`` reaches the cap; sliding (``F_t = -mu F_n sgn(v_t)``,
+the stretch at the cap) until the slip stops or the cap outgrows the spring's trial force.
 
 **The bound from the piece lengths.** Two first-order errors, one per kind of piece:
 
@@ -33,8 +36,9 @@ overlap's return to zero.
   ``tests/test_reference_curved_walls.py``.
 
 The measured ratio of the error to the sum of the two is 0.65-1.13 over the cases here at
-``steps_per_contact`` 10, 30 and 90 (the error falls as ``1 / steps_per_contact`` where the
-pieces dominate: first order); ``C`` (:data:`C_BOUND`) is about twice the largest ratio. The
+``steps_per_contact`` 10, 30 and 90, and 0.73-0.87 with the Coulomb cap (the error falls
+as ``1 / steps_per_contact`` where the pieces dominate: first order); ``C``
+(:data:`C_BOUND`) is about twice the largest ratio. The
 polyline's sagitta ``R theta^2 / 8`` (kept a sixteenth of the start's gap to the wall) is of
 second order.
 """
@@ -116,11 +120,16 @@ def arc_case(radius: float, beta_deg: float, n_seg: int, steps: float = 30.0) ->
 
 
 @functools.cache
-def engine(radius_d: float, beta_deg: float, steps: float = 30.0) -> dict:
-    """The engine's contacts in the arc of radius ``radius_d`` diameters."""
+def engine(radius_d: float, beta_deg: float, steps: float = 30.0,
+           mu: float | None = None) -> dict:
+    """The engine's contacts in the arc of radius ``radius_d`` diameters (``mu``:
+    ``contact.friction_coefficient``)."""
     radius = radius_d * D
     n_seg = segments(radius, beta_deg)
-    sim = Simulation(arc_case(radius, beta_deg, n_seg, steps))
+    cfg = arc_case(radius, beta_deg, n_seg, steps)
+    cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+        update={"friction_coefficient": mu})})
+    sim = Simulation(cfg)
     sim.run(max_steps=200_000)
     ev = sim.events.columns()
     assert len(ev["t_onset"]) >= 1, "the particle hit nothing"
@@ -131,9 +140,9 @@ def engine(radius_d: float, beta_deg: float, steps: float = 30.0) -> dict:
 
 
 @functools.cache
-def reference(radius_d: float, beta_deg: float) -> dict:
+def reference(radius_d: float, beta_deg: float, mu: float | None = None) -> dict:
     """The first contact on the true circle (module docstring): rebound velocity, largest
-    overlap and impulse per unit mass."""
+    overlap, impulse per unit mass and the raised collision time. ``mu``: the Coulomb cap."""
     radius = radius_d * D
     r = 0.5 * D
     rc = radius - r
@@ -154,33 +163,98 @@ def reference(radius_d: float, beta_deg: float) -> dict:
     kt, et = float(c["k_t"]) * lam**2, float(c["eta_t"]) * lam
     t_c = float(c["duration"]) / lam
 
-    def rhs(_t, s):
-        x, v, w = s[0:2], s[2:4], s[4]
+    def frame(s):
+        x, v = s[0:2], s[2:4]
         dist = math.hypot(x[0], x[1])
         nrm = -x / dist
         tng = np.array([-nrm[1], nrm[0]])
-        delta = dist - rc
-        fn = kn * delta + en * (-(v @ nrm))
-        ft = -kt * w - et * (v @ tng)
-        acc = (fn * nrm + ft * tng) / m
-        return [v[0], v[1], acc[0], acc[1], v @ tng, math.hypot(fn, ft) / m]
+        fn = kn * (dist - rc) + en * (-(v @ nrm))
+        return nrm, tng, fn, float(v @ tng)
+
+    def forces(s, slide):
+        """Normal and tangential force; sliding (``slide`` = the slip's sign), Coulomb's."""
+        nrm, tng, fn, vt = frame(s)
+        ft = -slide * mu * max(fn, 0.0) if slide else -kt * s[4] - et * vt
+        return nrm, tng, fn, ft, vt
+
+    def rhs_of(slide):
+        def rhs(_t, s):
+            nrm, tng, fn, ft, vt = forces(s, slide)
+            acc = (fn * nrm + ft * tng) / m
+            return [s[2], s[3], acc[0], acc[1], vt, math.hypot(fn, ft) / m]
+        return rhs
 
     def out(_t, s):
         return math.hypot(s[0], s[1]) - rc
 
     out.terminal, out.direction = True, -1
-    s0 = [xa[0], xa[1], v0[0], v0[1], 0.0, 0.0]
-    sol = solve_ivp(rhs, (0.0, 50.0 * t_c), s0, method="DOP853", rtol=REFERENCE_RTOL,
-                    atol=[1e-12 * D] * 2 + [1e-12 * SPEED] * 2 + [1e-12 * D, 1e-12 * SPEED],
-                    events=out, dense_output=True, max_step=t_c / 50.0)
-    assert sol.status == 1, "the reference contact did not end"
-    t_end = float(sol.t_events[0][0])
-    ts = np.linspace(0.0, t_end, 4001)
-    xs = sol.sol(ts)
-    overlap = np.hypot(xs[0], xs[1]) - rc
-    s1 = sol.y_events[0][0]
-    return {"v_out": np.array([s1[2], s1[3]]), "max_overlap": float(overlap.max()),
-            "impulse": float(s1[5]), "t_col": float(c["t_col"]) / lam}
+
+    def cap_exceeded(_t, s):  # sticking: |F_t| reaches mu max(F_n, 0)
+        _, _, fn, ft, _ = forces(s, 0)
+        return abs(ft) - mu * max(fn, 0.0)
+
+    cap_exceeded.terminal, cap_exceeded.direction = True, 1
+
+    def slip_rate(s):
+        """``kt |w'| - eta_t mu F_n / m - mu dF_n/dt``: the slide goes on while >= 0."""
+        x, v = s[0:2], s[2:4]
+        nrm, tng, fn, vt = frame(s)
+        if fn <= 0.0:
+            return kt * abs(vt)
+        dist = math.hypot(x[0], x[1])
+        _, _, _, ft, _ = forces(s, int(np.sign(vt)))
+        acc = (fn * nrm + ft * tng) / m
+        # overlap rate -(v . n) and its derivative with n = -x / |x| turning
+        yd = -float(v @ nrm)
+        ydd = -float(acc @ nrm) + (float(v @ v) - yd * yd) / dist
+        return kt * abs(vt) - et * mu * fn / m - mu * (kn * yd + en * ydd)
+
+    def slip_stops(_t, s):
+        return frame(s)[3]
+
+    slip_stops.terminal = True
+
+    def slide_ends(_t, s):
+        return slip_rate(s)
+
+    slide_ends.terminal, slide_ends.direction = True, -1
+    tol = dict(method="DOP853", rtol=REFERENCE_RTOL, dense_output=True, max_step=t_c / 50.0,
+               atol=[1e-12 * D] * 2 + [1e-12 * SPEED] * 2 + [1e-12 * D, 1e-12 * SPEED])
+    s0 = np.array([xa[0], xa[1], v0[0], v0[1], 0.0, 0.0])
+    t0 = 0.0
+    slide = 0
+    if mu is not None:  # the engine's rule at onset: slipping with the force at the cap
+        _, _, fn, ft, vt = forces(s0, 0)
+        if abs(ft) >= mu * max(fn, 0.0):  # the dashpot alone beyond the cap
+            if slip_rate(s0) >= 0.0:
+                slide = int(np.sign(vt))
+            else:  # a slide of no duration: the stretch reset to the cap
+                s0[4] = (np.sign(vt) * mu * max(fn, 0.0) - et * vt) / kt
+    peaks = []
+    while True:
+        events = ([out] if mu is None else [out, slip_stops, slide_ends] if slide
+                  else [out, cap_exceeded])
+        sol = solve_ivp(rhs_of(slide), (t0, t0 + 50.0 * t_c), s0, events=events, **tol)
+        assert sol.status == 1, "the reference contact did not end"
+        hit = [k for k, te in enumerate(sol.t_events) if len(te)]
+        t1 = float(min(sol.t_events[k][0] for k in hit))
+        ts = np.linspace(t0, t1, 2001)
+        xs = sol.sol(ts)
+        peaks.append(float((np.hypot(xs[0], xs[1]) - rc).max()))
+        s0 = sol.sol(t1)
+        t0 = t1
+        if math.hypot(s0[0], s0[1]) - rc <= 0.0 or 0 in [k for k in hit
+                                                         if sol.t_events[k][0] == t1]:
+            break
+        nrm, tng, fn, ft, vt = forces(s0, slide)
+        if slide:  # the slide ends: the spring takes the force at the cap
+            s0[4] = (slide * mu * max(fn, 0.0) - et * vt) / kt
+            slide = 0
+        else:
+            slide = int(np.sign(vt))
+            s0[4] = (slide * mu * max(fn, 0.0) - et * vt) / kt
+    return {"v_out": np.array([s0[2], s0[3]]), "max_overlap": max(peaks),
+            "impulse": float(s0[5]), "t_col": float(c["t_col"]) / lam}
 
 
 CASES = [(25.0, 1.0), (25.0, 0.1), (100.0, 0.1), (1.0, 0.1), (3.0, 10.0), (25.0, 30.0)]
@@ -198,12 +272,12 @@ def test_no_crossing_inside_concave_arcs(radius_d, beta_deg):
     assert got["x_end"][1] > 0.0, got["x_end"]
 
 
-def spread(radius_d: float, beta_deg: float, theta: float) -> float:
+def spread(radius_d: float, beta_deg: float, theta: float, mu: float | None = None) -> float:
     """The reference's largest change of rebound velocity (m/s) for onset angles ``beta -+
     theta / 2`` (module docstring)."""
-    ref = reference(radius_d, beta_deg)["v_out"]
+    ref = reference(radius_d, beta_deg, mu)["v_out"]
     half = math.degrees(0.5 * theta)
-    return max(float(np.hypot(*(reference(radius_d, beta_deg + s * half)["v_out"] - ref)))
+    return max(float(np.hypot(*(reference(radius_d, beta_deg + s * half, mu)["v_out"] - ref)))
                for s in (-1.0, 1.0))
 
 
@@ -213,11 +287,42 @@ def test_first_rebound_matches_the_true_circle(radius_d, beta_deg, steps):
     """The first contact's rebound is the reference's within ``C`` times the two first-order
     terms, and its largest overlap is under the limit in the reference too (the floor holds
     the law, not only its integration)."""
-    got = engine(radius_d, beta_deg, steps)
-    ref = reference(radius_d, beta_deg)
+    check_rebound(radius_d, beta_deg, steps, None)
+
+
+def check_rebound(radius_d: float, beta_deg: float, steps: float, mu: float | None) -> float:
+    """The first rebound within the module docstring's bound of the reference's; returns the
+    bound (m/s)."""
+    got = engine(radius_d, beta_deg, steps, mu)
+    ref = reference(radius_d, beta_deg, mu)
     assert ref["max_overlap"] < OVERLAP_FRACTION * D
     err = float(np.hypot(*(got["v_out"] - ref["v_out"])))
     omega = SPEED / ((radius_d - 0.5) * D)
     pieces = 0.5 * ref["t_col"] / steps * omega * ref["impulse"]
-    bound = C_BOUND * (pieces + spread(radius_d, beta_deg, got["theta"]))
+    bound = C_BOUND * (pieces + spread(radius_d, beta_deg, got["theta"], mu))
     assert err <= bound, (err / SPEED, bound / SPEED, got["v_out"], ref["v_out"])
+    return bound
+
+
+FRICTION = 0.4
+"""A sliding coefficient of quartz on steel (``docs/concave_contacts.md``)."""
+
+CAPPED_CASES = [(100.0, 1.0), (3.0, 10.0), (25.0, 30.0)]
+"""Cases of the Coulomb cap whose first contact, and the reference's at ``beta -+ theta / 2``,
+end inside the arc (at 0.1 degree in 25 diameters, and at 0.875 degree, the capped particle
+slides on to the arc's end, which the reference does not model)."""
+
+
+@pytest.mark.parametrize("radius_d, beta_deg", CAPPED_CASES)
+def test_coulomb_cap_inside_concave_arcs(radius_d, beta_deg):
+    """With ``contact.friction_coefficient`` the contacts stay under the overlap limit, the
+    particle leaves through the top, and the first rebound is the capped reference's within the
+    same bound, far from the uncapped law's (whose tangential spring takes 5-25 % of the speed
+    more)."""
+    got = engine(radius_d, beta_deg, STEPS_PER_CONTACT, FRICTION)
+    assert got["status"] == EXITED
+    assert np.all(got["max_overlap"] < OVERLAP_FRACTION * D), got["max_overlap"] / D
+    assert got["x_end"][1] > 0.0, got["x_end"]
+    bound = check_rebound(radius_d, beta_deg, STEPS_PER_CONTACT, FRICTION)
+    uncapped = reference(radius_d, beta_deg)["v_out"]
+    assert float(np.hypot(*(got["v_out"] - uncapped))) > bound  # the uncapped law fails it

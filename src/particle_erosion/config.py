@@ -527,6 +527,14 @@ class ContactConfig(Strict):
     """Largest overlap of a normal impact, as a fraction of the particle diameter, in
     ``(0, MAX_OVERLAP_FRACTION)``: it sets the collision time ``t_col = pi f d / v_0n`` of each
     impact (Eq. 54)."""
+    friction_coefficient: Annotated[float, Field(ge=0)] | None = Field(
+        None, json_schema_extra={"unit": "1"})
+    """Coulomb friction coefficient ``mu_f`` of Eq. 14 as a cap on the tangential
+    spring-dashpot: where its force would exceed ``mu_f max(F_n, 0)`` the particle slides under
+    ``-mu_f F_n`` against its slip (``docs/concave_contacts.md``). Unset: no cap, the seed's
+    model (whose Grant & Tabakoff targets ``e_T`` imply more tangential loss than ``mu_f`` of
+    quartz on steel, about 0.3-0.5, allows at most angles). Of the ``exact`` integrator's
+    one-contact pieces; ``paper``, ``verlet`` and two-contact pieces keep the spring uncapped."""
     integrator: Literal["exact", "paper", "verlet"] = "exact"
     """``exact`` (closed-form pieces, any step) or, for comparison, ``paper`` (the first-order
     scheme of Section VIII) and ``verlet`` (velocity Verlet), both sub-stepped at

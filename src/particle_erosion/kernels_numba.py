@@ -137,6 +137,7 @@ from particle_erosion.engine.layout import (
     RULE_EXPM_DEGREE,
     RULE_EXPM_NORM,
     RULE_EXPM_SQUARINGS,
+    RULE_FRICTION,
     RULE_ONSET_FLOOR,
     RULE_TOUCH_TOLERANCE,
     RUN_BLOCK,
@@ -753,6 +754,110 @@ def _tang_prop(t, w0, wd0, a, psi_t):
                                                                      + a * wd0) * sh)
 
 
+FRICTION_SLIP_TOLERANCE = 1e-9
+"""Relative round-off within which a slipping particle's spring force counts as at the cap:
+the slide goes on (the stretch left at the cap by the last slide, ``_capped_stretch``)."""
+
+FRICTION_SAMPLES = 16
+"""Points per contact piece at which the Coulomb cap's switch (stick to slip, slip to stick,
+the normal force's change of sign) is looked for before its bisection."""
+
+
+@njit(cache=True, error_model="numpy")
+def _tang_state(t, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd):
+    """Tangential displacement and speed after ``t``: the spring-dashpot's (``ms`` NaN) or,
+    sliding, ``w'' + rr w' = ms (y'' + rr y')`` (Coulomb's force ``-mu_f F_n sgn(w')`` with
+    ``F_n = -m (y'' + rr y')``, ``ms = mu_f sgn(w')``), in closed form from the overlap's
+    ``y``, ``yd`` at ``t``."""
+    if ms != ms:
+        return _tang_prop(t, w0, wd0, at, psi_t)
+    amp = wd0 - ms * yd0
+    if rr > 0.0:
+        dec = math.exp(-rr * t)
+        return w0 + amp * (-math.expm1(-rr * t) / rr) + ms * (y - y0), amp * dec + ms * yd
+    return w0 + amp * t + ms * (y - y0), amp + ms * yd
+
+
+@njit(cache=True, error_model="numpy")
+def _friction_cut(hp, mu, kn, en, kt, et, mi, y0, yd0, w0, wd0, psi, om, at, psi_t, ms, sg, rr,
+                  bisections):
+    """First time in ``(0, hp]`` at which the Coulomb cap switches, else ``hp``: sticking
+    (``ms`` NaN), when ``|F_t|`` exceeds ``mu max(F_n, 0)``; sliding (``ms = mu sg`` or 0
+    while the normal force pulls, ``sg`` the slip's sign), when the slip stops or the normal
+    force changes sign or the slip would no longer hold the spring at the cap (``_slip_rate``;
+    ``docs/concave_contacts.md``)."""
+    fn0 = kn * y0 + en * yd0
+    lo = 0.0
+    hi = -1.0
+    for j in range(1, FRICTION_SAMPLES + 1):
+        t = hp * j / FRICTION_SAMPLES
+        y, yd = _normal_prop(t, y0, yd0, psi, om)
+        w, wd = _tang_state(t, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        if _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+            hi = t
+            break
+        lo = t
+    if hi < 0.0:
+        return hp
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        w, wd = _tang_state(mid, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        if _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@njit(cache=True, error_model="numpy")
+def _slide_mode(mu, kn, en, kt, et, mi, psi, om, y0, yd0, w0, wd0):
+    """``(ms, sg, w0)`` of a piece starting at ``(y0, yd0, w0, wd0)``: sliding (``ms = mu
+    sg``, 0 while the normal force pulls; ``sg`` the slip's sign) where the particle slips,
+    the spring-dashpot's force is at the cap ``mu max(F_n, 0)`` or beyond and would outgrow
+    it (``_slip_rate``); else sticking (NaN), the stretch ``w0`` reset to the cap where the
+    force is beyond it (a slide of no duration: at onset, the dashpot's alone)."""
+    fn = kn * y0 + en * yd0
+    cap = mu * max(fn, 0.0)
+    force = abs(kt * w0 + et * wd0)
+    if wd0 == 0.0 or force < cap * (1.0 - FRICTION_SLIP_TOLERANCE):
+        return np.nan, 0.0, w0
+    sg = 1.0 if wd0 > 0.0 else -1.0
+    if _slip_rate(mu, kn, en, kt, et, mi, psi, om, y0, yd0, wd0) < 0.0:
+        # at or over the cap but the cap outgrows the trial force: a slide of no duration,
+        # the stretch reset to the cap, then the spring
+        return np.nan, 0.0, _capped_stretch(mu, sg, kn, en, kt, et, y0, yd0, wd0)
+    return (mu * sg if fn > 0.0 else 0.0), sg, w0
+
+
+@njit(cache=True, error_model="numpy")
+def _capped_stretch(mu, sg, kn, en, kt, et, y, yd, wd):
+    """The spring's stretch after a slide: its force with the dashpot's at the cap,
+    ``-k_t w - eta_t w' = -sg mu max(F_n, 0)``."""
+    return (sg * mu * max(kn * y + en * yd, 0.0) - et * wd) / kt
+
+
+@njit(cache=True, error_model="numpy")
+def _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+    fn = kn * y + en * yd
+    if ms != ms:
+        return abs(kt * w + et * wd) > mu * max(fn, 0.0)
+    return (sg * wd <= 0.0 or (fn > 0.0) != (fn0 > 0.0)
+            or _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd) < 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd):
+    """How fast the spring-dashpot's force would outgrow the cap were the slide to stop now
+    (N/s): ``k_t |w'| - eta_t mu F_n / m - mu dF_n/dt``; the particle slides while it is not
+    negative (Cundall and Strack's trial force, in continuous time)."""
+    fn = kn * y + en * yd
+    if fn <= 0.0:
+        return kt * abs(wd)
+    ydd = -2.0 * psi * yd - (om * om + psi * psi) * y
+    return kt * abs(wd) - et * mu * fn / mi - mu * (kn * yd + en * ydd)
+
+
 @njit(cache=True, error_model="numpy")
 def _single_eval(hmax, y0, yd0, w0, wd0, psi, om, at, psi_t):
     """Slot 0's exact piece of at most ``hmax``, shortened to the overlap's return to zero:
@@ -783,13 +888,14 @@ def _gap(x, y, vertex, px, py, fnx, fny, r):
 
 @njit(cache=True, error_model="numpy")
 def _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, vertex, px,
-                py, fnx, fny, r, h, bisections, touch_tol):
-    """When slot 0's piece brings the surface to a new feature (``_touch_times``)."""
+                py, fnx, fny, r, h, bisections, touch_tol, ms, rr):
+    """When slot 0's piece brings the surface to a new feature (``_touch_times``; sliding
+    where ``ms`` is not NaN, ``_tang_state``)."""
     lo, hi = 0.0, h
     for _ in range(bisections):
         mid = 0.5 * (lo + hi)
-        y, _ = _normal_prop(mid, y0, yd0, psi, om)
-        w, _ = _tang_prop(mid, w0, wd0, at, psi_t)
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        w, _ = _tang_state(mid, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
         xx = x0x + (-(y - y0) * nx + (w - w0) * tx)
         yy = x0y + (-(y - y0) * ny + (w - w0) * ty)
         if _gap(xx, yy, vertex, px, py, fnx, fny, r) > 0.0:
@@ -1361,6 +1467,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     degree = int(rules[RULE_EXPM_DEGREE])
     norm_max = rules[RULE_EXPM_NORM]
     max_sq = int(rules[RULE_EXPM_SQUARINGS])
+    mu_f = rules[RULE_FRICTION]
     n_ev = ev0
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here
@@ -1600,6 +1707,18 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                                              wd0, at, psi_t, a, tang, length, end_vertex, v_in)
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                     min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
+                ms, sg = np.nan, 0.0  # sticking; sliding under the Coulomb cap: mu_f sgn(w')
+                if mu_f < np.inf:
+                    ms, sg, w0 = _slide_mode(mu_f, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
+                                         cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], mi, psi, om, y0,
+                                         yd0, w0, wd0)
+                    t_f = _friction_cut(hp, mu_f, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
+                                        cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], mi, y0, yd0, w0,
+                                        wd0, psi, om, at, psi_t, ms, sg, rr, bisections)
+                    if t_f < hp:
+                        hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
+                            t_f, y0, yd0, w0, wd0, psi, om, at, psi_t)
+                    w1, wd1 = _tang_state(hp, w0, wd0, at, psi_t, ms, rr, y0, yd0, y1, yd1)
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                 ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
                 query += 1
@@ -1618,7 +1737,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     tf = _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at,
                                      psi_t, fb[f, FEAT_VERTEX] == 1.0, fb[f, FEAT_PX],
                                      fb[f, FEAT_PY], fb[f, FEAT_NX], fb[f, FEAT_NY], r, hp,
-                                     bisections, touch_tol)
+                                     bisections, touch_tol, ms, rr)
                     if bf < 0 or tf < tau or (tf == tau and _before(fb, f, bf)):
                         bf = f
                         tau = tf
@@ -1630,6 +1749,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     t_seg = int(fb[bf, FEAT_SEGMENT])
                     hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                         tau, y0, yd0, w0, wd0, psi, om, at, psi_t)
+                    if ms == ms:
+                        w1, wd1 = _tang_state(hp, w0, wd0, at, psi_t, ms, rr, y0, yd0, y1, yd1)
                     ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                     ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
                 cf[i, 0, CF_MAX_OVERLAP] = max(cf[i, 0, CF_MAX_OVERLAP], peak)
@@ -1638,7 +1759,13 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 dt_ = _dissipation(mi, cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], rr, w0, wd0, w1,
                                    wd1)
                 cf[i, 0, CF_WORK_N] += 0.5 * cf[i, 0, CF_K_N] * (y1 * y1 - y0 * y0) + dn
-                cf[i, 0, CF_WORK_T] += 0.5 * cf[i, 0, CF_K_T] * (w1 * w1 - w0 * w0) + dt_
+                if ms == ms:  # sliding: the particle's loss (drag's share by the trapezoid)
+                    cf[i, 0, CF_WORK_T] -= 0.5 * mi * ((wd1 * wd1 - wd0 * wd0)
+                                                       + rr * hp * (wd0 * wd0 + wd1 * wd1))
+                    w1 = _capped_stretch(mu_f, sg, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
+                                         cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], y1, yd1, wd1)
+                else:
+                    cf[i, 0, CF_WORK_T] += 0.5 * cf[i, 0, CF_K_T] * (w1 * w1 - w0 * w0) + dt_
                 x[i, 0], x[i, 1] = ex, ey
                 v[i, 0] = -yd1 * nx + wd1 * tx
                 v[i, 1] = -yd1 * ny + wd1 * ty

@@ -47,6 +47,7 @@ from particle_erosion.contact.propagator import (
 from particle_erosion.domain import SIDES, Domain
 from particle_erosion.engine import layout as lay
 from particle_erosion.erosion.work_model import work_erosion_columns
+from particle_erosion.errors import InputError
 from particle_erosion.events import EventTable
 from particle_erosion.gas.carrier import Gas
 from particle_erosion.gas.drag import drag_rate
@@ -364,6 +365,10 @@ class Simulation:
                  backend: str | None = None, carrier: Carrier | None = None) -> None:
         self.cfg = cfg
         self.backend = backend or cfg.run.backend
+        if self.backend == "numpy" and cfg.contact.friction_coefficient is not None:
+            raise InputError("contact.friction_coefficient", cfg.contact.friction_coefficient,
+                             "the Coulomb cap is the numba engine's; unset it or use "
+                             "run.backend = 'numba'")
         self.domain = Domain.from_config(cfg.domain)
         g = cfg.gas
         self.gas = Gas(0.0 if g.model == "vacuum" else g.density, g.viscosity, g.velocity,
@@ -1356,6 +1361,8 @@ class Simulation:
         rules[lay.RULE_EXPM_DEGREE] = EXPM_TAYLOR_DEGREE
         rules[lay.RULE_EXPM_NORM] = EXPM_SCALED_NORM
         rules[lay.RULE_EXPM_SQUARINGS] = EXPM_MAX_SQUARINGS
+        mu_f = self.cfg.contact.friction_coefficient
+        rules[lay.RULE_FRICTION] = math.inf if mu_f is None else mu_f
         self._rules = rules
 
     def _advance_numba(self, idx: np.ndarray) -> None:

@@ -127,12 +127,13 @@ ST_INTS = 7
 
 # -- the two-contact rules ------------------------------------------------------------------------
 (RULE_COS_SAME, RULE_TOUCH_TOLERANCE, RULE_BISECTIONS, RULE_ONSET_FLOOR, RULE_EXPM_DEGREE,
- RULE_EXPM_NORM, RULE_EXPM_SQUARINGS) = range(7)
+ RULE_EXPM_NORM, RULE_EXPM_SQUARINGS, RULE_FRICTION) = range(8)
 """Entries of ``advance``'s ``rules`` (the NumPy path's constants of the same meaning,
 ``simulation``): cosine of the continuity angle (1), touch tolerance (fraction of the radius),
 bisections of a touch time, onset normal floor (fraction of the speed), Taylor degree, scaled
-inf-norm and most squarings of the matrix exponential."""
-RULES = 7
+inf-norm and most squarings of the matrix exponential, and the Coulomb friction
+coefficient ``mu_f`` capping the tangential spring (``inf``: no cap)."""
+RULES = 8
 """Length of ``rules``."""
 
 # -- the gas grid's parameters ------------------------------------------------------------------
