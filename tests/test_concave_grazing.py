@@ -326,3 +326,14 @@ def test_coulomb_cap_inside_concave_arcs(radius_d, beta_deg):
     bound = check_rebound(radius_d, beta_deg, STEPS_PER_CONTACT, FRICTION)
     uncapped = reference(radius_d, beta_deg)["v_out"]
     assert float(np.hypot(*(got["v_out"] - uncapped))) > bound  # the uncapped law fails it
+
+
+@pytest.mark.parametrize("radius_d, beta_deg", [(3.0, 30.0), (10.0, 10.0), (10.0, 30.0),
+                                                (25.0, 10.0), (25.0, 0.1), (1.0, 0.1)])
+def test_coulomb_cap_neither_crosses_nor_loops(radius_d, beta_deg):
+    """With the cap, no contact beyond the limit and no particle flagged (stick and slide
+    handing a state to each other at once cut pieces of no length until the piece limit)."""
+    got = engine(radius_d, beta_deg, STEPS_PER_CONTACT, FRICTION)
+    assert got["status"] == EXITED
+    assert np.all(got["max_overlap"] < OVERLAP_FRACTION * D), got["max_overlap"] / D
+    assert got["x_end"][1] > 0.0, got["x_end"]

@@ -758,6 +758,11 @@ FRICTION_SLIP_TOLERANCE = 1e-9
 """Relative round-off within which a slipping particle's spring force counts as at the cap:
 the slide goes on (the stretch left at the cap by the last slide, ``_capped_stretch``)."""
 
+FRICTION_MIN_PIECE = 1e-2
+"""Least fraction of a piece a mode of the Coulomb cap lasts once begun (1): where the
+stick and slide rules each hand the state to the other at once (a switching point both
+modes leave), the switch waits this long instead of cutting pieces of no length."""
+
 FRICTION_SAMPLES = 16
 """Points per contact piece at which the Coulomb cap's switch (stick to slip, slip to stick,
 the normal force's change of sign) is looked for before its bisection."""
@@ -807,7 +812,7 @@ def _friction_cut(hp, mu, kn, en, kt, et, mi, y0, yd0, w0, wd0, psi, om, at, psi
             hi = mid
         else:
             lo = mid
-    return hi
+    return max(hi, FRICTION_MIN_PIECE * hp)
 
 
 @njit(cache=True, error_model="numpy")
