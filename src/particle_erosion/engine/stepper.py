@@ -207,6 +207,8 @@ class Stepper:
         rules[lay.RULE_EXPM_DEGREE] = EXPM_TAYLOR_DEGREE
         rules[lay.RULE_EXPM_NORM] = EXPM_SCALED_NORM
         rules[lay.RULE_EXPM_SQUARINGS] = EXPM_MAX_SQUARINGS
+        mu_f = self.cfg.contact.friction_coefficient
+        rules[lay.RULE_FRICTION] = math.inf if mu_f is None else mu_f  # (no cap: inf)
         self.rules = rules
 
     # -- the time step ---------------------------------------------------------------------------
