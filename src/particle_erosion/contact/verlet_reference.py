@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from particle_erosion.contact.collision_time import curvature_stiffness_factor
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.geometry.query import contact_features, swept_contact_time
 from particle_erosion.geometry.walls import WallSet
@@ -60,8 +61,8 @@ def _deepest(x: np.ndarray, radius: float, walls: WallSet):
 
 
 def verlet_contact(walls: WallSet, x0, v0, diameter: float, density: float,
-                   model: ContactModel, n_sub: int = 2000, max_flight: float = 1.0
-                   ) -> ReferenceContact:
+                   model: ContactModel, n_sub: int = 2000, max_flight: float = 1.0,
+                   curvature: float = 0.0) -> ReferenceContact:
     """Fly from ``x0`` with ``v0`` (vacuum) to the first contact and integrate it.
 
     Parameters
@@ -76,6 +77,11 @@ def verlet_contact(walls: WallSet, x0, v0, diameter: float, density: float,
         Sub-steps per collision-time parameter ``t_col``.
     max_flight : float
         Longest flight (s) searched for the first contact.
+    curvature : float
+        Curvature (1/m) of the centre's path where the wall bends towards the particle (0 on
+        flat and convex walls): the contact's rates are raised by the concave floor's
+        ``lambda`` (``collision_time.curvature_stiffness_factor``, docs/concave_contacts.md),
+        set once at onset as the engine sets it.
     """
     r = 0.5 * diameter
     m = density * np.pi / 6.0 * diameter**3
@@ -90,9 +96,14 @@ def verlet_contact(walls: WallSet, x0, v0, diameter: float, density: float,
     vn = float(np.dot(v, n))
     vt = v - vn * n
     k = model.constants_arrays(m, diameter, -vn, float(np.hypot(*vt)))
-    k_n, eta_n = float(k["k_n"]), float(k["eta_n"])
-    k_t, eta_t = float(k["k_t"]), float(k["eta_t"])
-    h = float(k["t_col"]) / n_sub
+    lam = 1.0
+    if curvature > 0.0:
+        lam = float(curvature_stiffness_factor(model.max_overlap_fraction * diameter,
+                                               float(k["k_n"]) / m, float(k["e_n"]),
+                                               float(np.hypot(*vt)), curvature))
+    k_n, eta_n = float(k["k_n"]) * lam**2, float(k["eta_n"]) * lam
+    k_t, eta_t = float(k["k_t"]) * lam**2, float(k["eta_t"]) * lam
+    h = float(k["t_col"]) / lam / n_sub
     v_in, n_in = v.copy(), n.copy()
     stretch = np.zeros(2)
     overlap = 0.0
