@@ -166,6 +166,12 @@ NO_FACE_PIECES_GRAVITY = 1e-9
 """A gravity (m/s^2) that makes every contact forced, so that its pieces are ``t_col /
 steps_per_contact`` (no face pieces), with an impulse over a contact (~1e-7 s) of ~1e-16 m/s."""
 
+NO_LEAD = "contact.lead_steps=0"
+"""The setting that cuts every contact at each step's end, as a forced contact is cut
+(``docs/contact_lead.md``): on a vertex such a cut splits a piece in two, which changes the
+rebound at first order in the piece, so the long pieces are compared with the short ones under
+it too, leaving the face pieces the only difference."""
+
 
 def test_cascade_long_face_pieces_as_accurate_as_short_ones():
     """On the cascade, each particle's first impact with long face pieces (the face's exact
@@ -176,21 +182,34 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
     the normal work within 15 % of the short pieces' (their worst within 2 %); the impacts
     that only meet one face the same to round-off; and several times fewer pieces.
 
-    And in absolute terms, the long pieces' errors against the reference: the rebound velocity
-    within 6e-4 of the impact speed on average and 5e-3 at worst (measured 3.96e-4 and
-    4.32e-3), the normal work within 8e-4 of the impact's kinetic energy on average and 1e-2
-    at worst (measured 5.28e-4 and 7.45e-3): margins of 1.16-1.5. With the face's time 4x
-    longer the errors were 4.0e-3 / 2.7e-2 and 3.2e-3 / 4.7e-2, with 4x its extension
-    (``t_col / steps_per_contact``) 1.2e-3 / 1.0e-2 and 1.9e-3 / 1.8e-2 (the same rules in the
-    retired NumPy path): each of the four bounds fails under either. (The normal work's
-    largest *relative* error, 0.2, is a grazing impact's, whose normal work is 0.6 % of its
-    energy, the same with both rules.)"""
+    The forcing also cuts the short pieces at every step's end (a forced contact has no
+    lead), so in these comparisons the long pieces are cut so too (:data:`NO_LEAD`). With the
+    default lead the worst rebound error is 9 % above the short pieces' worst (3.90e-3
+    against 3.57e-3) on an impact with no face piece: a contact on the corner of a rotor's
+    blunt trailing edge, all on its vertex, whose second piece the step's end cuts short in
+    the forced run (with ``NO_LEAD`` both are the same to round-off). Against an independent
+    reference (``contact/verlet_reference``, with the onset drag rate, 2 000 sub-steps per
+    ``t_col``) it is also the worst, 5.7e-3 / 5.4e-3 of the speed: a first-order vertex error
+    (1.8e-3 at ``steps_per_contact = 90``), not a face piece's.
 
-    def first_impacts(steps_per_contact, short):
+    And in absolute terms, the default run's (with its lead) errors against the reference:
+    the rebound velocity within 4e-4 of the impact speed on average and 5e-3 at worst
+    (measured 2.97e-4 and 3.90e-3), the normal work within 2.5e-4 of the impact's kinetic
+    energy on average and 3e-3 at worst (measured 1.78e-4 and 1.99e-3): margins of 1.3-1.5.
+    With the face's time 4x longer the errors are 2.7e-3 / 2.1e-2 and 1.1e-3 / 1.5e-2, with 4x
+    its extension (``t_col / steps_per_contact``) 5.9e-4 / 5.9e-3 and 6.3e-4 / 6.9e-3: each of
+    the four bounds fails under either, and so do the comparisons of the means and of the
+    worst rebound (ratios 6.4 / 5.2 and 2.3 / 1.6). (The normal work's largest *relative*
+    error, 0.073, is an impact on a vertex only, whose normal work is 0.5 % of its energy, the
+    same with both rules.)"""
+
+    def first_impacts(steps_per_contact, short, lead=True):
         sets = ["injection.parcels=60", "run.trajectories=0",
                 f"contact.steps_per_contact={steps_per_contact}"]
         if short:
             sets.append(f"gas.gravity=[0.0, {-NO_FACE_PIECES_GRAVITY}]")
+        if not lead:
+            sets.append(NO_LEAD)
         cfg, _ = load_run_config("cascade", sets)
         sim = Simulation(cfg)
         sim.run()
@@ -201,7 +220,8 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
                                                       "speed", "steps", "work_normal", "mass")}
 
     ref = first_impacts(90, short=True)
-    fast = first_impacts(30, short=False)
+    run = first_impacts(30, short=False)
+    fast = first_impacts(30, short=False, lead=False)
     slow = first_impacts(30, short=True)
 
     def errors(got):
@@ -210,17 +230,17 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
         dv = np.hypot(got["vx_out"] - ref["vx_out"], got["vy_out"] - ref["vy_out"])
         return dv / ref["speed"], np.abs(got["work_normal"] / ref["work_normal"] - 1.0)
 
-    (dv_fast, dw_fast), (dv_slow, dw_slow) = errors(fast), errors(slow)
+    (dv_run, _), (dv_fast, dw_fast), (dv_slow, dw_slow) = errors(run), errors(fast), errors(slow)
     energy = 0.5 * ref["mass"] * ref["speed"] ** 2
-    de_fast = np.abs(fast["work_normal"] - ref["work_normal"]) / energy
-    assert np.mean(dv_fast) <= 6e-4 and np.max(dv_fast) <= 5e-3, (np.mean(dv_fast),
-                                                                   np.max(dv_fast))
-    assert np.mean(de_fast) <= 8e-4 and np.max(de_fast) <= 1e-2, (np.mean(de_fast),
-                                                                   np.max(de_fast))
+    de_run = np.abs(run["work_normal"] - ref["work_normal"]) / energy
+    assert np.mean(dv_run) <= 4e-4 and np.max(dv_run) <= 5e-3, (np.mean(dv_run),
+                                                                np.max(dv_run))
+    assert np.mean(de_run) <= 2.5e-4 and np.max(de_run) <= 3e-3, (np.mean(de_run),
+                                                                 np.max(de_run))
     assert 0.0 < np.mean(dv_fast) <= 1.15 * np.mean(dv_slow)
     assert np.max(dv_fast) <= 1.02 * np.max(dv_slow)
     assert 0.0 < np.mean(dw_fast) <= 1.15 * np.mean(dw_slow)
     assert np.max(dw_fast) <= 1.02 * np.max(dw_slow)
     dv = np.hypot(fast["vx_out"] - slow["vx_out"], fast["vy_out"] - slow["vy_out"])
     assert np.mean(dv / slow["speed"] < 1e-9) > 0.1  # those that only meet one face
-    assert np.sum(slow["steps"]) > 3 * np.sum(fast["steps"])
+    assert np.sum(slow["steps"]) > 3 * np.sum(run["steps"])
