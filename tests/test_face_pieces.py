@@ -196,6 +196,8 @@ def test_cascade_long_face_pieces_as_accurate_as_short_ones():
     the rebound velocity within 4e-4 of the impact speed on average and 5e-3 at worst
     (measured 2.97e-4 and 3.90e-3), the normal work within 2.5e-4 of the impact's kinetic
     energy on average and 3e-3 at worst (measured 1.78e-4 and 1.99e-3): margins of 1.3-1.5.
+    (Against the independent reference the long pieces' rebound errors are 4.5e-4 and 5.7e-3,
+    the reference's own 1.7e-4 and 1.8e-3: about a third, first order in the piece.)
     With the face's time 4x longer the errors are 2.7e-3 / 2.1e-2 and 1.1e-3 / 1.5e-2, with 4x
     its extension (``t_col / steps_per_contact``) 5.9e-4 / 5.9e-3 and 6.3e-4 / 6.9e-3: each of
     the four bounds fails under either, and so do the comparisons of the means and of the
