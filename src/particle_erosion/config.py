@@ -28,6 +28,7 @@ from pydantic import (
 
 from particle_erosion.cases import case_path
 from particle_erosion.errors import InputError
+from particle_erosion.gas.drag_laws import DRAG_LAW_REGISTRY
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -329,6 +330,10 @@ class GasFlowConfig(Strict):
     for sand in air, and the particles then step one step per compiled call (slower)."""
 
 
+DragLawName = Literal[tuple(DRAG_LAW_REGISTRY)]
+"""A registered drag law's name (:data:`~particle_erosion.gas.drag_laws.DRAG_LAW_REGISTRY`)."""
+
+
 class GasConfig(Strict):
     """The carrier gas: its properties, drag law and velocity (uniform or computed), and
     gravity."""
@@ -347,7 +352,7 @@ class GasConfig(Strict):
     """Dynamic viscosity of the gas (air at 15 C: 1.81e-5)."""
     velocity: Vec2 = Field((0.0, 0.0), json_schema_extra={"unit": "m/s"})
     """Velocity ``[ux, uy]`` of the uniform gas (``inlet_velocity = 0``)."""
-    drag_law: Literal["stokes", "schiller-naumann", "wen-yu", "tenneti"] = "schiller-naumann"
+    drag_law: DragLawName = "schiller-naumann"
     """Drag law (:mod:`particle_erosion.gas.drag`); ``wen-yu`` and ``tenneti`` use the gas
     volume fraction at the particle (1 outside two-way runs, where they equal
     Schiller-Naumann)."""

@@ -164,16 +164,14 @@ from particle_erosion.engine.layout import (
     VY,
     H,
 )
-from particle_erosion.gas.drag import (
+from particle_erosion.gas import drag_laws as _drag_laws
+from particle_erosion.gas.drag_laws import (
     NEWTON_DRAG_COEFF,
     NEWTON_REGIME_RE,
     SCHILLER_NAUMANN_COEFF,
     SCHILLER_NAUMANN_EXPONENT,
-    TENNETI_A,
-    TENNETI_B,
-    TENNETI_C,
-    TENNETI_D,
-    WEN_YU_EXPONENT,
+    STOKES_CD_RE,
+    drag_factor,
 )
 from particle_erosion.geometry.walls import WallSet
 from particle_erosion.particles import ACTIVE, ERROR, EXITED
@@ -250,14 +248,20 @@ workspace comes from its caller (:func:`advance_workspace`), and so does that of
 two-contact helpers (``_pair_system``, ``_expm``). Only :func:`run_steps` and the workspace
 makers allocate. Numba compiles a callee with its caller's option."""
 
-DRAG_LAW_CODES = {"stokes": 0, "schiller-naumann": 1, "wen-yu": 2, "tenneti": 3}
-"""Integer codes of the drag laws of :mod:`particle_erosion.gas.drag` in the kernels."""
+DRAG_LAW_CODES = _drag_laws.drag_law_codes()
+"""Integer codes of the registered drag laws (:mod:`particle_erosion.gas.drag_laws`) in the
+kernels: :func:`~particle_erosion.gas.drag_laws.drag_factor` takes the code."""
+
+DRAG_LAWS_STAMP = _drag_laws.registry_stamp()
+"""Fingerprint of the drag-law registry the kernels were compiled with (a constant of this
+module, so that a changed or added law drops the cached kernels)."""
+
+FAST_DRAG_LAWS = 1
+"""Codes ``0..FAST_DRAG_LAWS`` (Stokes, Schiller-Naumann) also have the vectorised form of
+the hot-slot flight (:func:`_flight`); the other laws take the scalar path."""
 
 STOKES_RATE_FACTOR = 18.0
 """``18`` of the Stokes relaxation rate ``18 mu / (rho_p d^2)`` (1/s; ``gas.drag``)."""
-
-STOKES_CD_RE = 24.0
-"""``C_D Re = 24`` of Stokes drag: the Newton regime's ``f = 0.44 Re / 24`` (``gas.drag``)."""
 
 NEWTON_FACTOR = NEWTON_DRAG_COEFF / STOKES_CD_RE
 """``f / Re = 0.44 / 24`` in the Newton regime, one factor (the vectorised flight's)."""
@@ -636,36 +640,11 @@ def _phi2(z):
 
 
 @njit(cache=True, error_model="numpy")
-def _sn(re):
-    """Schiller-Naumann ``f(Re)`` (``gas.drag``)."""
-    if re < NEWTON_REGIME_RE:
-        return 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
-    return NEWTON_DRAG_COEFF * re / STOKES_CD_RE
-
-
-@njit(cache=True, error_model="numpy")
-def _drag_factor(re, eps, law):
-    """``f(Re, eps_f)`` of :data:`DRAG_LAW_CODES` (``gas.drag``: Stokes, Schiller-Naumann,
-    Wen-Yu, Tenneti-Garg-Subramaniam)."""
-    if law == 0:
-        return 1.0
-    if law == 1:
-        return _sn(re)
-    re_eps = eps * re
-    if law == 2:
-        return eps**WEN_YU_EXPONENT * _sn(re_eps)
-    phi = 1.0 - eps
-    f_phi = TENNETI_A * phi / eps**3 + TENNETI_B * np.cbrt(phi) / eps**4
-    f_phi_re = phi**3 * re_eps * (TENNETI_C + TENNETI_D * phi**3 / eps**2)
-    return eps * (_sn(re_eps) / eps**3 + f_phi + f_phi_re)
-
-
-@njit(cache=True, error_model="numpy")
 def _drag_rate(speed, d, rho_p, rho_f, mu, law, eps):
     if rho_f == 0.0:
         return 0.0
     re = rho_f * speed * d / mu
-    return _drag_factor(re, eps, law) * STOKES_RATE_FACTOR * mu / (rho_p * d * d)
+    return drag_factor(re, eps, law) * STOKES_RATE_FACTOR * mu / (rho_p * d * d)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -1487,15 +1466,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                 if rho_f > 0.0:
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
                     re = math.sqrt(sx * sx + sy * sy) * drag_k[i, DRAG_K_RE]
-                    if drag_law == 0:
-                        rate = drag_k[i, DRAG_K_STOKES]
-                    elif drag_law > 1:
-                        rate = _drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
-                    elif re < NEWTON_REGIME_RE:
-                        rate = (1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
-                                ) * drag_k[i, DRAG_K_STOKES]
-                    else:
-                        rate = (NEWTON_DRAG_COEFF * re / STOKES_CD_RE) * drag_k[i, DRAG_K_STOKES]
+                    rate = drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
                 else:
                     rate = 0.0
                 rh = rate * h
@@ -2377,19 +2348,14 @@ def sample_grid(px, py, gp, gu, gv, ge):
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _choose_dt(speed, dtp):
     """``Simulation._choose_dt``; ``dtp``: diameter fraction, smallest diameter, vacuum flag,
-    largest gas speed, gas density, viscosity, drag law (0 Stokes), particle density, drag
+    largest gas speed, gas density, viscosity, drag law (its code), particle density, drag
     time fraction, end time (0: none)."""
     d_min = dtp[DT_D_MIN]
     dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, SPEED_FLOOR)
     if dtp[DT_VACUUM] == 0.0:
         slip = max(speed, dtp[DT_GAS_MAX_SPEED])
         re = dtp[DT_RHO_F] * slip * d_min / dtp[DT_MU]
-        if dtp[DT_DRAG] == 0.0:
-            f = 1.0
-        elif re < NEWTON_REGIME_RE:
-            f = 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
-        else:
-            f = NEWTON_DRAG_COEFF * re / STOKES_CD_RE
+        f = drag_factor(re, 1.0, int(dtp[DT_DRAG]))  # the law at eps_f = 1
         rate = f * STOKES_RATE_FACTOR * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
         dt = min(dt, dtp[DT_DRAG_TIME_FRACTION] / rate)
     if dtp[DT_END_TIME] > 0.0:
@@ -2471,7 +2437,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     n_err = st_i[ST_ERRORS]
     stop = STOP_STEPS
     done = 0
-    fast_flight = rho_f == 0.0 or drag_law <= 1
+    fast_flight = rho_f == 0.0 or drag_law <= FAST_DRAG_LAWS
     # straight flights (no gravity; a gas at rest, or none): ln Re carried (flight_hot)
     straight = (grav[0] == 0.0 and grav[1] == 0.0 and not gas_grid
                 and (rho_f == 0.0 or (gas_uniform != 0 and gas_u[0, 0] == 0.0

@@ -98,8 +98,8 @@ SLOT_ROW_FLOATS = len(CONTACT_FIELDS) + 2 * SLOT_VECTORS
  DT_RHO_P, DT_DRAG_TIME_FRACTION, DT_END_TIME) = range(10)
 """Entries of ``dtp``: largest travel per step as a fraction of the diameter (1), smallest
 diameter (m), vacuum flag (1.0: no gas), largest gas speed (m/s), gas density (kg/m^3), gas
-viscosity (Pa s), drag flag (0.0 Stokes, 1.0 Schiller-Naumann), particle density (kg/m^3),
-largest step as a fraction of the drag time (1), end time (s; 0.0: none)."""
+viscosity (Pa s), drag law (its code in ``kernels_numba.DRAG_LAW_CODES``), particle density
+(kg/m^3), largest step as a fraction of the drag time (1), end time (s; 0.0: none)."""
 DT_PARAMS = 10
 """Length of ``dtp``."""
 

@@ -124,6 +124,8 @@ class Stepper:
         """This step's lead cap of each particle (s): ``lead_steps dt``, 0 where the gas moves
         or gravity acts (a forced contact stops at each step's end, where its forcing is
         sampled again)."""
+        self.dt_params = self._time_step_params()
+        """The time-step choice's inputs (``DT_*``), kept up to date with the carrier."""
         self.dt = self.choose_dt()
         self.remaining = np.zeros(p.n)
         """Time (s) each particle has left in the current step; after the step 0, or minus
@@ -186,19 +188,6 @@ class Stepper:
                  "symmetry": kn.SIDE_SYMMETRY, "periodic": kn.SIDE_PERIODIC,
                  "wall": kn.SIDE_WALL}
         self.sides = np.array([codes[getattr(dm, s)] for s in SIDES], dtype=np.int64)
-        r = self.cfg.run
-        dtp = np.zeros(lay.DT_PARAMS)  # the compiled time-step choice's inputs
-        dtp[lay.DT_DIAMETER_FRACTION] = r.diameter_fraction_per_step
-        dtp[lay.DT_D_MIN] = float(self.plan.diameter.min())
-        dtp[lay.DT_VACUUM] = 1.0 if self.gas.is_vacuum else 0.0
-        dtp[lay.DT_GAS_MAX_SPEED] = self.carrier.max_speed()
-        dtp[lay.DT_RHO_F] = float(self.gas.density)
-        dtp[lay.DT_MU] = float(self.gas.viscosity)
-        dtp[lay.DT_DRAG] = 0.0 if self.gas.drag_law == "stokes" else 1.0
-        dtp[lay.DT_RHO_P] = float(self.plan.density)
-        dtp[lay.DT_DRAG_TIME_FRACTION] = r.drag_time_fraction
-        dtp[lay.DT_END_TIME] = r.end_time if r.end_time is not None else 0.0
-        self.dt_params = dtp
         rules = np.zeros(lay.RULES)  # the two-contact constants
         rules[lay.RULE_COS_SAME] = COS_SAME_CONTACT
         rules[lay.RULE_TOUCH_TOLERANCE] = TOUCH_TOLERANCE
@@ -210,29 +199,31 @@ class Stepper:
         self.rules = rules
 
     # -- the time step ---------------------------------------------------------------------------
+    def _time_step_params(self) -> np.ndarray:
+        """The inputs ``dtp`` (``DT_*``) of the time-step choice (``kernels_numba._choose_dt``)."""
+        r = self.cfg.run
+        dtp = np.zeros(lay.DT_PARAMS)
+        dtp[lay.DT_DIAMETER_FRACTION] = r.diameter_fraction_per_step
+        dtp[lay.DT_D_MIN] = float(self.plan.diameter.min())
+        dtp[lay.DT_VACUUM] = 1.0 if self.gas.is_vacuum else 0.0
+        dtp[lay.DT_GAS_MAX_SPEED] = self.carrier.max_speed()
+        dtp[lay.DT_RHO_F] = float(self.gas.density)
+        dtp[lay.DT_MU] = float(self.gas.viscosity)
+        dtp[lay.DT_DRAG] = float(self.kn.DRAG_LAW_CODES[self.gas.drag_law])
+        dtp[lay.DT_RHO_P] = float(self.plan.density)
+        dtp[lay.DT_DRAG_TIME_FRACTION] = r.drag_time_fraction
+        dtp[lay.DT_END_TIME] = r.end_time if r.end_time is not None else 0.0
+        return dtp
+
     def choose_dt(self, speed: float | None = None) -> float:
         """``dt = min(f_d d_min / v_max, f_tau / r_max)``: a fraction of the smallest diameter
-        per step at the largest speed, and a fraction of the shortest drag time."""
-        r = self.cfg.run
+        per step at the largest speed, and a fraction of the shortest drag time (the drag law
+        at ``eps_f = 1`` and the smallest diameter, at the larger of ``speed`` and the gas's
+        largest speed). The compiled choice that the fused steps take, ``speed`` by default
+        the injection speed."""
         if speed is None:
             speed = self.injection_speed
-        d_min = float(self.plan.diameter.min())
-        dt = r.diameter_fraction_per_step * d_min / max(speed, 1e-30)
-        if not self.gas.is_vacuum:
-            slip = max(speed, self.carrier.max_speed())
-            # the drag rate f(Re)/tau falls with the diameter: the smallest sets the limit
-            rate = self._max_rate(slip, d_min)
-            dt = min(dt, r.drag_time_fraction / rate)
-        if r.end_time is not None:
-            dt = min(dt, r.end_time)
-        return dt
-
-    def _max_rate(self, slip: float, d: float) -> float:
-        g = self.gas
-        re = g.density * slip * d / g.viscosity
-        f = 1.0 if g.drag_law == "stokes" else (
-            1.0 + 0.15 * re**0.687 if re < 1000.0 else 0.44 * re / 24.0)
-        return f * 18.0 * g.viscosity / (self.plan.density * d * d)
+        return float(self.kn._choose_dt(float(speed), self.dt_params))
 
     def adapt_dt(self) -> None:
         """Re-choose ``dt`` from the fastest particle in the domain (and the injection speed
@@ -252,8 +243,8 @@ class Stepper:
         speed bounds the compiled steps' ``dt`` from then on)."""
         self.carrier = carrier
         self.uniform_sampled = False
-        self.dt = self.choose_dt(max(self.injection_speed, carrier.max_speed()))
         self.dt_params[lay.DT_GAS_MAX_SPEED] = carrier.max_speed()
+        self.dt = self.choose_dt(max(self.injection_speed, carrier.max_speed()))
 
     @property
     def fused(self) -> bool:

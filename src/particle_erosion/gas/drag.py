@@ -40,45 +40,41 @@ At ``eps_f = 1`` the ``wen-yu`` and ``tenneti`` laws equal ``schiller-naumann`` 
 as ``Re -> 0`` all four tend to Stokes drag ``f = 1`` at ``eps_f = 1``. The uniform-gas particle
 simulation (``eps_f = 1`` everywhere) therefore treats every law other than ``stokes`` as
 Schiller-Naumann, as its Numba kernel does.
+
+Each law is computed by its one compiled scalar function in
+:mod:`particle_erosion.gas.drag_laws` (the registry of laws, which the engine's kernels call
+too); this module is their NumPy API and the relaxation-rate arithmetic around them.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from particle_erosion.errors import InputError, require_choice
+from particle_erosion.gas.drag_laws import (
+    DRAG_LAW_REGISTRY,
+    NEWTON_DRAG_COEFF,
+    NEWTON_REGIME_RE,
+    SCHILLER_NAUMANN_COEFF,
+    SCHILLER_NAUMANN_EXPONENT,
+    TENNETI_A,
+    TENNETI_B,
+    TENNETI_C,
+    TENNETI_D,
+    WEN_YU_EXPONENT,
+    factor_array,
+)
 
-SCHILLER_NAUMANN_COEFF = 0.15
-"""Schiller & Naumann (1933): ``f = 1 + 0.15 Re^0.687`` for ``Re < 1000``."""
-
-SCHILLER_NAUMANN_EXPONENT = 0.687
-"""Exponent of the Schiller & Naumann correction."""
-
-NEWTON_REGIME_RE = 1000.0
-"""Above this Reynolds number the drag coefficient is taken constant."""
-
-NEWTON_DRAG_COEFF = 0.44
-"""``C_D = 0.44`` in the Newton regime, so ``f = 0.44 Re / 24``."""
-
-WEN_YU_EXPONENT = -2.65
-"""Wen & Yu (1966) voidage exponent on ``beta`` (Gidaspow 1994): ``eps_f^-2.65``; the
-per-particle force carries ``eps_f^-1.65``, the relaxation rate ``eps_f^-2.65``."""
-
-TENNETI_A = 5.81
-"""Tenneti et al. (2011): coefficient of ``phi / eps_f^3`` in ``F_phi``."""
-
-TENNETI_B = 0.48
-"""Tenneti et al. (2011): coefficient of ``phi^(1/3) / eps_f^4`` in ``F_phi``."""
-
-TENNETI_C = 0.95
-"""Tenneti et al. (2011): first coefficient of ``F_phi,Re = phi^3 Re (C + D phi^3/eps_f^2)``."""
-
-TENNETI_D = 0.61
-"""Tenneti et al. (2011): second coefficient of ``F_phi,Re``."""
+__all__ = [
+    "DRAG_LAWS", "NEWTON_DRAG_COEFF", "NEWTON_REGIME_RE", "SCHILLER_NAUMANN_COEFF",
+    "SCHILLER_NAUMANN_EXPONENT", "TENNETI_A", "TENNETI_B", "TENNETI_C", "TENNETI_D",
+    "WEN_YU_EXPONENT", "drag_rate", "particle_reynolds", "schiller_naumann_correction",
+    "stokes_correction", "stokes_relaxation_time", "tenneti_correction", "wen_yu_correction",
+]
 
 
 def stokes_relaxation_time(diameter: ArrayLike, density: ArrayLike, viscosity: float):
@@ -100,57 +96,35 @@ def _volume_fraction(eps_f: ArrayLike) -> np.ndarray:
     return eps
 
 
-def stokes_correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> np.ndarray:
-    """Stokes drag: ``f = 1`` (whatever ``eps_f``)."""
-    re = np.asarray(reynolds, dtype=float)
-    return np.ones(np.broadcast_shapes(re.shape, np.shape(eps_f)))
+class _ArrayLaws(Mapping):
+    """The registered laws (:data:`~particle_erosion.gas.drag_laws.DRAG_LAW_REGISTRY`) by
+    name, each as ``f(Re_p, eps_f=1)`` over arrays: the law's compiled scalar function applied
+    element by element (:func:`~particle_erosion.gas.drag_laws.factor_array`)."""
+
+    def __getitem__(self, name: str) -> Callable[..., np.ndarray]:
+        law = DRAG_LAW_REGISTRY[name]
+
+        def correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> np.ndarray:
+            eps = _volume_fraction(eps_f) if law.reads_eps else eps_f
+            return factor_array(name, reynolds, eps)
+
+        correction.__name__ = f"{name}_correction"
+        return correction
+
+    def __iter__(self):
+        return iter(DRAG_LAW_REGISTRY)
+
+    def __len__(self) -> int:
+        return len(DRAG_LAW_REGISTRY)
 
 
-def schiller_naumann_correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> np.ndarray:
-    """Schiller-Naumann: ``f = 1 + 0.15 Re^0.687`` (``Re < 1000``), ``0.44 Re / 24`` above.
-
-    ``eps_f`` is accepted for a uniform signature and ignored.
-    """
-    re = np.asarray(reynolds, dtype=float)
-    f = np.where(
-        re < NEWTON_REGIME_RE,
-        1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT,
-        NEWTON_DRAG_COEFF * re / 24.0,
-    )
-    if np.ndim(eps_f) == 0:
-        return f
-    return np.broadcast_to(f, np.broadcast_shapes(re.shape, np.shape(eps_f))).copy()
-
-
-def wen_yu_correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> np.ndarray:
-    """Wen & Yu (1966) as in Gidaspow (1994): ``f = eps_f^-2.65 f_SN(eps_f Re)``.
-
-    ``f_SN`` is the Schiller-Naumann correction (with ``C_D = 0.44`` above 1000), evaluated at
-    the Reynolds number of the superficial slip, ``eps_f Re``.
-    """
-    eps = _volume_fraction(eps_f)
-    re_eps = eps * np.asarray(reynolds, dtype=float)
-    return eps**WEN_YU_EXPONENT * schiller_naumann_correction(re_eps)
-
-
-def tenneti_correction(reynolds: ArrayLike, eps_f: ArrayLike = 1.0) -> np.ndarray:
-    """Tenneti, Garg & Subramaniam (2011): ``f = eps_f F(phi, eps_f Re)``, module docstring."""
-    eps = _volume_fraction(eps_f)
-    phi = 1.0 - eps
-    re_eps = eps * np.asarray(reynolds, dtype=float)
-    f_isol = schiller_naumann_correction(re_eps)
-    f_phi = TENNETI_A * phi / eps**3 + TENNETI_B * np.cbrt(phi) / eps**4
-    f_phi_re = phi**3 * re_eps * (TENNETI_C + TENNETI_D * phi**3 / eps**2)
-    return eps * (f_isol / eps**3 + f_phi + f_phi_re)
-
-
-DRAG_LAWS: dict[str, Callable[..., np.ndarray]] = {
-    "stokes": stokes_correction,
-    "schiller-naumann": schiller_naumann_correction,
-    "wen-yu": wen_yu_correction,
-    "tenneti": tenneti_correction,
-}
+DRAG_LAWS: Mapping[str, Callable[..., np.ndarray]] = _ArrayLaws()
 """Drag corrections ``f(Re_p, eps_f=1)`` by name: ``rate = f / tau_p`` (module docstring)."""
+
+stokes_correction = DRAG_LAWS["stokes"]
+schiller_naumann_correction = DRAG_LAWS["schiller-naumann"]
+wen_yu_correction = DRAG_LAWS["wen-yu"]
+tenneti_correction = DRAG_LAWS["tenneti"]
 
 
 def drag_rate(law: str, slip_speed, diameter, density, gas_density: float, viscosity: float,
@@ -190,17 +164,6 @@ _SCALAR_TYPES = frozenset((float, int, np.float64))
 """Argument types for which :func:`drag_rate` takes the scalar path (no arrays built)."""
 
 
-def _sn_scalar(re: float) -> float:
-    """:func:`schiller_naumann_correction` of one float, with the same operations.
-
-    The power goes through ``np.power`` as in the array path, so that a SIMD ``pow`` in NumPy
-    (which can differ from ``math.pow`` in the last bit) gives the same result on both paths.
-    """
-    if re < NEWTON_REGIME_RE:
-        return 1.0 + SCHILLER_NAUMANN_COEFF * float(np.power(re, SCHILLER_NAUMANN_EXPONENT))
-    return NEWTON_DRAG_COEFF * re / 24.0
-
-
 def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
                       gas_density: float, viscosity: float, eps: float) -> float:
     """:func:`drag_rate` of floats: the same arithmetic in the same order, without arrays.
@@ -208,23 +171,9 @@ def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
     One particle at a time (the single-impact integrators call this ~10^5 times per table),
     where building 0-d arrays and broadcasting them cost 100 times the arithmetic.
     """
-    if not (math.isfinite(eps) and 0.0 < eps <= 1.0) and law in ("wen-yu", "tenneti"):
+    entry = DRAG_LAW_REGISTRY[law]
+    if entry.reads_eps and not (math.isfinite(eps) and 0.0 < eps <= 1.0):
         _volume_fraction(eps)  # raises the InputError naming eps_f
     re = gas_density * slip * diameter / viscosity
     tau = density * (diameter * diameter) / (18.0 * viscosity)
-    if law == "stokes":
-        f = 1.0
-    elif law == "schiller-naumann":
-        f = _sn_scalar(re)
-    elif law == "wen-yu":
-        f = float(np.power(eps, WEN_YU_EXPONENT)) * _sn_scalar(eps * re)
-    else:  # tenneti
-        phi = 1.0 - eps
-        re_eps = eps * re
-        eps3 = float(np.power(eps, 3))
-        f_phi = TENNETI_A * phi / eps3 + TENNETI_B * float(np.cbrt(phi)) / float(np.power(eps, 4))
-        f_phi_re = float(np.power(phi, 3)) * re_eps * (TENNETI_C + TENNETI_D
-                                                        * float(np.power(phi, 3))
-                                                        / (eps * eps))
-        f = eps * (_sn_scalar(re_eps) / eps3 + f_phi + f_phi_re)
-    return f / tau
+    return entry.factor(re, eps) / tau
