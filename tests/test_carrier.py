@@ -254,12 +254,48 @@ def test_outside_the_gas_grid_is_an_error():
     assert sim.ledger().balanced
 
 
-def test_numba_grid_sampler_equals_numpy():
-    """The compiled sampler of the fused Numba steps is GridCarrier.sample to round-off,
-    periodic and not, inside, on the edges and outside."""
-    pytest.importorskip("numba")
-    from particle_erosion.kernels_numba import sample_grid
+def _numpy_axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
+    """Reference: lower node, upper node and upper weight along one axis, in NumPy."""
+    f = (coord - origin) / step - offset
+    i0 = np.floor(f)
+    w = f - i0
+    i0 = i0.astype(np.int64)
+    if periodic:
+        return i0 % n_cells, (i0 + 1) % n_cells, w
+    w = np.where((i0 < 0) | (i0 >= n_nodes - 1), 0.0, w)
+    i0 = np.clip(i0, 0, n_nodes - 1)
+    return i0, np.minimum(i0 + 1, n_nodes - 1), w
 
+
+def _numpy_bilinear(arr, ax, ay):
+    (i0, i1, wx), (j0, j1, wy) = ax, ay
+    return ((1.0 - wx) * ((1.0 - wy) * arr[i0, j0] + wy * arr[i0, j1])
+            + wx * ((1.0 - wy) * arr[i1, j0] + wy * arr[i1, j1]))
+
+
+def _numpy_sample(car, x):
+    """Reference: the staggered grid's bilinear sample in NumPy, NaN outside."""
+    g, (px, py) = car.grid, car.periodic
+    outside = ~np.isfinite(x).all(axis=1)
+    if not px:
+        outside |= (x[:, 0] < g.x0) | (x[:, 0] > g.x0 + g.lx)
+    if not py:
+        outside |= (x[:, 1] < g.y0) | (x[:, 1] > g.y0 + g.ly)
+    xs = np.where(outside[:, None], np.array([g.x0, g.y0]), x)
+    fx = _numpy_axis(xs[:, 0], g.x0, g.dx, 0.0, g.nx + 1, px, g.nx)
+    cx = _numpy_axis(xs[:, 0], g.x0, g.dx, 0.5, g.nx, px, g.nx)
+    fy = _numpy_axis(xs[:, 1], g.y0, g.dy, 0.0, g.ny + 1, py, g.ny)
+    cy = _numpy_axis(xs[:, 1], g.y0, g.dy, 0.5, g.ny, py, g.ny)
+    out = np.column_stack([_numpy_bilinear(car.u, fx, cy), _numpy_bilinear(car.v, cx, fy),
+                           _numpy_bilinear(car.eps_f, cx, cy)])
+    out[outside] = np.nan
+    return out
+
+
+def test_grid_sampler_equals_a_numpy_bilinear_reference():
+    """GridCarrier.sample (the kernels' compiled sampler, ``sample_grid``, which the fused
+    steps call too) against bilinear interpolation written in NumPy, periodic and not,
+    inside, on the edges and outside."""
     rng = np.random.default_rng(7)
     for per in ((False, False), (True, False), (False, True), (True, True)):
         uu = rng.normal(size=GRID.u_shape)
@@ -272,14 +308,11 @@ def test_numba_grid_sampler_equals_numpy():
         x = np.column_stack([rng.uniform(-1.5, 3.5, 400), rng.uniform(0.0, 4.0, 400)])
         x[:4] = [[-1.0, 0.5], [3.0, 3.5], [-1.0, 3.5], [3.0, 0.5]]
         u, eps = car.sample(x)
-        g = GRID
-        gp = np.array([g.x0, g.y0, g.dx, g.dy, g.nx, g.ny, float(per[0]), float(per[1]),
-                       g.x0 + g.lx, g.y0 + g.ly])
-        got = np.array([sample_grid(a, b, gp, car.u, car.v, car.eps_f) for a, b in x])
-        np.testing.assert_array_equal(np.isnan(got[:, 0]), np.isnan(u[:, 0]))
+        ref = _numpy_sample(car, x)
+        np.testing.assert_array_equal(np.isnan(ref[:, 0]), np.isnan(u[:, 0]))
         assert np.isnan(u[:, 0]).any() == (not all(per))
-        np.testing.assert_allclose(got[:, :2], u, rtol=0, atol=1e-14)
-        np.testing.assert_allclose(got[:, 2], eps, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(u, ref[:, :2], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(eps, ref[:, 2], rtol=0, atol=1e-14)
 
 
 def test_fused_numba_steps_in_a_grid_field_equal_python_steps(shear_run):

@@ -92,36 +92,25 @@ class UniformCarrier:
         return None
 
 
-def _axis(coord: np.ndarray, origin: float, step: float, offset: float, n_nodes: int,
-          periodic: bool, n_cells: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Lower node index, upper node index and weight of the upper node along one axis.
-
-    The nodes sit at ``origin + (k + offset) step``, ``k = 0 .. n_nodes - 1`` (offset 0 for
-    faces, 0.5 for centres). Periodic: the index wraps modulo ``n_cells`` (a face array's last
-    node duplicates its first). Not periodic: between the rectangle's edge and the first or
-    last node (half a cell, for centre-located values) the value is held constant.
-    """
-    f = (coord - origin) / step - offset
-    i0 = np.floor(f)
-    w = f - i0
-    i0 = i0.astype(np.int64)
-    if periodic:
-        i1 = (i0 + 1) % n_cells
-        i0 = i0 % n_cells
-        return i0, i1, w
-    low = i0 < 0
-    high = i0 >= n_nodes - 1
-    i0 = np.clip(i0, 0, n_nodes - 1)
-    i1 = np.minimum(i0 + 1, n_nodes - 1)
-    w = np.where(low, 0.0, np.where(high, 0.0, w))
-    return i0, i1, w
+_SAMPLE_POINTS: list = []
+"""The compiled loop of :meth:`GridCarrier.sample` (made on its first call)."""
 
 
-def _bilinear(arr: np.ndarray, ax: tuple, ay: tuple) -> np.ndarray:
-    i0, i1, wx = ax
-    j0, j1, wy = ay
-    return ((1.0 - wx) * ((1.0 - wy) * arr[i0, j0] + wy * arr[i0, j1])
-            + wx * ((1.0 - wy) * arr[i1, j0] + wy * arr[i1, j1]))
+def _sample_points():
+    """``out[k] = kernels_numba.sample_grid(x[k], ...)`` over points, compiled on first use: the
+    engine's one bilinear sampler of a staggered grid, the one its fused steps call."""
+    if not _SAMPLE_POINTS:
+        from numba import njit
+
+        from particle_erosion.kernels_numba import sample_grid
+
+        def sample_points(x, gp, u, v, eps_f, out):
+            for k in range(x.shape[0]):
+                out[k, 0], out[k, 1], out[k, 2] = sample_grid(x[k, 0], x[k, 1], gp, u, v,
+                                                              eps_f)
+
+        _SAMPLE_POINTS.append(njit(error_model="numpy")(sample_points))
+    return _SAMPLE_POINTS[0]
 
 
 @dataclass
@@ -168,33 +157,26 @@ class GridCarrier:
         self.periodic = (bool(self.periodic[0]), bool(self.periodic[1]))
 
     def sample(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bilinear ``u``, ``v`` and ``eps_f`` at points ``x`` (m, 2); NaN outside."""
-        g = self.grid
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        px, py = self.periodic
-        outside = np.zeros(x.shape[0], dtype=bool)
-        if not px:
-            outside |= (x[:, 0] < g.x0) | (x[:, 0] > g.x0 + g.lx)
-        if not py:
-            outside |= (x[:, 1] < g.y0) | (x[:, 1] > g.y0 + g.ly)
-        outside |= ~np.isfinite(x).all(axis=1)
-        xs = np.where(outside[:, None], np.array([g.x0, g.y0]), x)
-        fx = _axis(xs[:, 0], g.x0, g.dx, 0.0, g.nx + 1, px, g.nx)
-        cx = _axis(xs[:, 0], g.x0, g.dx, 0.5, g.nx, px, g.nx)
-        fy = _axis(xs[:, 1], g.y0, g.dy, 0.0, g.ny + 1, py, g.ny)
-        cy = _axis(xs[:, 1], g.y0, g.dy, 0.5, g.ny, py, g.ny)
-        vel = np.column_stack([_bilinear(self.u, fx, cy), _bilinear(self.v, cx, fy)])
-        eps = _bilinear(self.eps_f, cx, cy)
-        vel[outside] = np.nan
-        eps[outside] = np.nan
-        return vel, eps
+        """Bilinear ``u``, ``v`` and ``eps_f`` at points ``x`` (m, 2); NaN outside. The
+        kernels' sampler (``kernels_numba.sample_grid``) point by point: the engine's two ways
+        of stepping sample the gas with the same function.
+
+        The nodes of each array sit at ``origin + (k + offset) step`` (offset 0 for faces,
+        0.5 for centres). Periodic: the index wraps modulo the cells (a face array's last node
+        duplicates its first). Not periodic: between the rectangle's edge and the first or
+        last node (half a cell, for centre-located values) the value is held constant."""
+        x = np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+        kf = self.kernel_fields()
+        out = np.empty((x.shape[0], 3))
+        _sample_points()(x, kf.params, kf.u, kf.v, kf.eps_f, out)
+        return out[:, :2].copy(), out[:, 2].copy()
 
     def max_speed(self) -> float:
         """``sqrt(max u^2 + max v^2)``: bilinear values never exceed the nodes' extremes."""
         return float(np.hypot(np.abs(self.u).max(), np.abs(self.v).max()))
 
     def kernel_fields(self) -> KernelFields:
-        """The grid and its arrays (the compiled sampler is :meth:`sample`, to round-off)."""
+        """The grid and its arrays, as the compiled sampler reads them (:meth:`sample`)."""
         g = self.grid
         gp = np.zeros(lay.GRID_PARAMS)
         gp[lay.GRID_X0], gp[lay.GRID_Y0], gp[lay.GRID_DX], gp[lay.GRID_DY] = g.x0, g.y0, g.dx, g.dy
