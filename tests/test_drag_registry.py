@@ -108,7 +108,7 @@ TWICE_STOKES_RUN = textwrap.dedent('''
             assert sim.stepper.fused
             sim.run()
         else:
-            while not sim.finished():
+            while not sim.finished:
                 sim.step()
         p = sim.p
         out[path] = {{"x": p.x[0].tolist(), "v": p.v[0].tolist(), "steps": sim.state.step,

@@ -125,7 +125,7 @@ class Stepper:
         or gravity acts (a forced contact stops at each step's end, where its forcing is
         sampled again)."""
         self.dt_params = self._time_step_params()
-        """The time-step choice's inputs (``DT_*``), kept up to date with the carrier."""
+        """The time-step choice's inputs (``DT_*``), made anew by each :meth:`choose_dt`."""
         self.dt = self.choose_dt()
         self.remaining = np.zeros(p.n)
         """Time (s) each particle has left in the current step; after the step 0, or minus
@@ -223,6 +223,7 @@ class Stepper:
         the injection speed."""
         if speed is None:
             speed = self.injection_speed
+        self.dt_params[:] = self._time_step_params()  # (the case's run table may change)
         return float(self.kn._choose_dt(float(speed), self.dt_params))
 
     def adapt_dt(self) -> None:
@@ -243,7 +244,6 @@ class Stepper:
         speed bounds the compiled steps' ``dt`` from then on)."""
         self.carrier = carrier
         self.uniform_sampled = False
-        self.dt_params[lay.DT_GAS_MAX_SPEED] = carrier.max_speed()
         self.dt = self.choose_dt(max(self.injection_speed, carrier.max_speed()))
 
     @property

@@ -130,7 +130,7 @@ def register_drag_law(name: str, factor, *, reads_eps: bool = False) -> DragLaw:
     """
     if name in DRAG_LAW_REGISTRY:
         raise ValueError(f"drag law {name!r} is already registered")
-    if ENGINE_MODULE in sys.modules:
+    if hasattr(sys.modules.get(ENGINE_MODULE), "DRAG_LAW_CODES"):  # (not while it imports)
         raise ValueError(f"drag law {name!r}: register it before {ENGINE_MODULE} is imported")
     law = DragLaw(name, len(DRAG_LAW_REGISTRY), factor, reads_eps)
     DRAG_LAW_REGISTRY[name] = law
