@@ -105,21 +105,30 @@ def test_grid_carrier_checks_shapes_and_bounds_speed():
     assert UniformCarrier((3.0, 4.0)).max_speed() == 5.0
 
 
-def test_phi2_series_and_closed_form_meet():
-    """The engine's ``phi2`` (``kernels_numba._phi2``): its Taylor series below
-    ``PHI2_SERIES_BELOW`` and its closed form above meet, and both are the closed form."""
+def test_phi2_is_the_hot_flights_series_then_the_closed_form():
+    """The engine's scalar-path ``phi2`` (``kernels_numba._phi2``) is the hot flight's
+    ``phi2_series`` up to ``MAX_DRAG_EXPONENT`` and the closed form above, both within a few
+    units in the last place of ``(z - 1 + e^{-z}) / z^2`` (its series summed in long double),
+    and the two meet at the switch."""
     pytest.importorskip("numba")
-    from particle_erosion.kernels_numba import _phi2
+    from particle_erosion.kernels_numba import MAX_DRAG_EXPONENT, _phi2, phi2_series
 
-    z = np.array([0.0, 1e-8, 0.00999999, 0.01, 0.5, 40.0])
-    exact = np.array([0.5, 0.5 - 1e-8 / 6.0, np.nan, np.nan, (0.5 - 1 + math.exp(-0.5)) / 0.25,
-                      (40.0 - 1.0 + math.exp(-40.0)) / 1600.0])
+    z = np.concatenate([[0.0, 1e-12, 1e-8], np.linspace(1e-3, 2.0, 2001), [40.0]])
+    zl = z.astype(np.longdouble)
+    ref = np.zeros_like(zl)
+    term = np.full_like(zl, 0.5)
+    for k in range(80):
+        ref += term
+        term *= -zl / (k + 3)
+    ref[-1] = (np.longdouble(40.0) - 1 + np.exp(np.longdouble(-40.0))) / 1600
     got = np.array([_phi2(v) for v in z])
-    np.testing.assert_allclose(got[[0, 1, 4, 5]], exact[[0, 1, 4, 5]], rtol=1e-14)
-    assert got[2] == pytest.approx(got[3], rel=1e-6)
+    low = z <= MAX_DRAG_EXPONENT
+    np.testing.assert_array_equal(got[low], [phi2_series(v) for v in z[low]])
+    assert float(np.max(np.abs(got - ref) / ref)) < 8 * np.finfo(float).eps
+    above = np.nextafter(MAX_DRAG_EXPONENT, 1.0)
+    assert _phi2(above) == pytest.approx(_phi2(MAX_DRAG_EXPONENT), rel=1e-14)
 
 
-# -- flight against closed forms ----------------------------------------------------------------
 def final_state(sim):
     p = sim.p
     return p.x[0].copy(), p.v[0].copy(), sim.state.time - p.t_inject[0]

@@ -35,7 +35,6 @@ from particle_erosion import kernel_cache as _kernel_cache
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
 from particle_erosion.contact.tangential import NEWTON_TOLERANCE
-from particle_erosion.engine.laws import PHI2_SERIES_BELOW
 from particle_erosion.engine.layout import (
     BUD,
     CF_DRAG_RATE,
@@ -632,10 +631,11 @@ def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, st
 
 @njit(cache=True, error_model="numpy")
 def _phi2(z):
-    """``simulation.phi2``: ``(z - 1 + e^{-z}) / z^2``."""
-    if z < PHI2_SERIES_BELOW:
-        return 0.5 + z * (-1.0 / 6.0 + z * (1.0 / 24.0 + z * (-1.0 / 120.0 + z * (
-            1.0 / 720.0 - z / 5040.0))))
+    """``(z - 1 + e^{-z}) / z^2``: the hot flight's :func:`phi2_series` up to
+    :data:`MAX_DRAG_EXPONENT`, the closed form above (where its cancellation costs at most a
+    few units in the last place)."""
+    if z <= MAX_DRAG_EXPONENT:
+        return phi2_series(z)
     return (z + math.expm1(-z)) / (z * z)
 
 

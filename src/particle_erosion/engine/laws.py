@@ -6,7 +6,3 @@ the cached kernels are dropped on the next import of :mod:`particle_erosion.kern
 """
 
 from __future__ import annotations
-
-PHI2_SERIES_BELOW = 1e-2
-"""Below this ``r h`` (drag rate times piece, dimensionless) the flight's gravity term
-``phi2(z) = (z - 1 + e^{-z}) / z^2`` is summed as its Taylor series (no cancellation)."""
