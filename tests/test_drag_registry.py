@@ -35,6 +35,10 @@ def test_the_kernels_codes_and_the_numpy_laws_come_from_the_registry():
     assert list(DRAG_LAWS) == list(drag_laws.DRAG_LAW_REGISTRY)
     assert sorted(kn.DRAG_LAW_CODES.values()) == list(range(len(kn.DRAG_LAW_CODES)))
     assert GasConfig(drag_law="tenneti").drag_law == "tenneti"
+    # the hot-slot flight's vectorised form (kernels_numba._flight) is Stokes for code 0 and
+    # Schiller-Naumann for the codes up to FAST_DRAG_LAWS
+    assert kn.FAST_DRAG_LAWS == 1
+    assert (kn.DRAG_LAW_CODES["stokes"], kn.DRAG_LAW_CODES["schiller-naumann"]) == (0, 1)
 
 
 @pytest.mark.parametrize("name", list(drag_laws.DRAG_LAW_REGISTRY))
