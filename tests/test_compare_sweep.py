@@ -21,6 +21,7 @@ from particle_erosion.compare import (
     TOTALS_FIGURE,
     TOTALS_FILE,
     compare_run,
+    summary_text,
 )
 from particle_erosion.erosion import dnv, finnie
 from particle_erosion.erosion.evaluate import MODELS
@@ -101,7 +102,7 @@ def test_compare_cli_writes_tables_and_figures(cascade_run, capsys, tmp_path):
     for name in (TOTALS_FILE, ELEMENTS_FILE, SURFACE_FIGURE, TOTALS_FIGURE):
         assert (out / name).stat().st_size > 0, name
     rows = _rows(out / TOTALS_FILE)
-    assert set(rows[0]) == {"model", "wall", "side", "impacts", "erosion_mg",
+    assert set(rows[0]) == {"model", "wall", "side", "impacts", "impacts_left_out", "erosion_mg",
                             "erosion_mg_per_kg", "max_depth_um", "max_rate_mm_per_year",
                             "max_erosion_rate_kg_per_m2_s"}
     assert {r["model"] for r in rows} == set(MODELS)
@@ -164,6 +165,42 @@ def test_compare_run_without_impacts(tmp_path, capsys):
     rows = _rows(run / "compare" / TOTALS_FILE)
     assert rows and all(float(r["erosion_mg"]) == 0.0 for r in rows)
     assert (run / "compare" / TOTALS_FIGURE).stat().st_size > 0
+
+
+def test_compare_counts_impacts_a_model_cannot_evaluate(tmp_path, capsys):
+    """An impact a model gives no finite erosion for (here its angle made NaN in the run
+    file) is left out of that model's totals and counted, in the table, the JSON and the
+    summary: never summed as 0 in silence."""
+    import h5py
+
+    run = tmp_path / "plate"
+    assert main(["run", "tests/cases/plate.toml", "--quiet", "--no-figures",
+                 "--out", str(run)]) == 0
+    before = compare_run(run)
+    n = before.n_events
+    assert n >= 2 and all(int(c.sum()) == 0 for c in before.left_out.values())
+    with h5py.File(run / "run.h5", "r+") as f:
+        angle = f["events/angle"][...]
+        angle[0] = np.nan
+        f["events/angle"][...] = angle
+    after = compare_run(run)
+    summary = summary_text(after)
+    for name in after.models:
+        left = int(after.left_out[name].sum())
+        if name == "work":  # the run's own erosion column is still finite
+            assert left == 0
+            continue
+        assert left == 1, name
+        first = float(before.element_kg[name].sum()) - float(after.element_kg[name].sum())
+        assert first > 0.0 and math.isfinite(float(after.element_kg[name].sum())), name
+        assert f"{name:<25}1 of {n} impacts left out" in summary
+    capsys.readouterr()
+    assert main(["compare", str(run), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["totals"]["finnie"]["impacts_left_out"] == 1
+    assert data["totals"]["work"]["impacts_left_out"] == 0
+    rows = _rows(run / "compare" / TOTALS_FILE)
+    assert {r["impacts_left_out"] for r in rows if r["wall"] == "all"} == {"0", "1"}
 
 
 def test_compare_bad_input_is_one_line(cascade_run, capsys, tmp_path):

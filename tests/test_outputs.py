@@ -258,7 +258,7 @@ def test_every_hdf5_dataset_has_units(alu_run):
 UNIT_TOKENS = ("_mg", "_um", "_mm", "_kg", "_m_s", "_deg", "_pct", "_per_year", "_s")
 """Endings or parts of a column name that name its unit."""
 
-DIMENSIONLESS_COLUMNS = {"impacts", "element", "normalised"}
+DIMENSIONLESS_COLUMNS = {"impacts", "impacts_left_out", "element", "normalised"}
 
 
 def check_csv(path, text_columns: set[str]) -> dict[str, np.ndarray]:

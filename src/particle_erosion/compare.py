@@ -7,10 +7,12 @@ on the command line). Written into the output folder:
 
 ``compare_totals.csv``
     one row per model and per wall family and side (and ``all``): parcel impacts,
-    ``erosion_mg``, ``erosion_mg_per_kg`` (per kg of particles injected), ``max_depth_um`` and,
-    when the run's mass flow rate is known, ``max_rate_mm_per_year`` (the deepest element's
-    recession rate at that flow rate) and ``max_erosion_rate_kg_per_m2_s`` (the largest
-    element's erosion rate, per unit area of the wall of depth ``erosion.span``);
+    ``impacts_left_out`` (those the model gives no finite erosion for: outside its range, not
+    in its totals), ``erosion_mg``, ``erosion_mg_per_kg`` (per kg of particles injected),
+    ``max_depth_um`` and, when the run's mass flow rate is known, ``max_rate_mm_per_year``
+    (the deepest element's recession rate at that flow rate) and
+    ``max_erosion_rate_kg_per_m2_s`` (the largest element's erosion rate, per unit area of
+    the wall of depth ``erosion.span``);
 ``compare_elements.csv``
     per wall element: wall, side, surface distance, and ``erosion_mg_<model>``,
     ``depth_um_<model>``, ``erosion_rate_kg_per_m2_s_<model>`` and
@@ -43,6 +45,7 @@ import numpy as np
 
 from particle_erosion.erosion.catalogue import headline_model, particle_data, target_data
 from particle_erosion.erosion.evaluate import applicability, check_models, evaluate_models
+from particle_erosion.erosion.maps import finite_sums
 from particle_erosion.erosion.materials import (
     ParticleMaterial,
     TargetMaterial,
@@ -88,6 +91,9 @@ class Comparison:
         Models evaluated, in table order.
     not_applicable : dict
         Model -> why it does not apply to this pair.
+    left_out : dict
+        Model -> per element, the impacts that began there for which the model gives no
+        finite erosion (outside its range): left out of its totals, and counted.
     element_kg : dict
         Model -> eroded mass per wall element (kg), each impact's spread over its contact
         footprint (:mod:`particle_erosion.erosion.spread`).
@@ -114,6 +120,7 @@ class Comparison:
     not_applicable: dict[str, str]
     element_kg: dict[str, np.ndarray]
     depth_m: dict[str, np.ndarray]
+    left_out: dict[str, np.ndarray]
     impacts: np.ndarray
     family: np.ndarray
     side: np.ndarray
@@ -213,10 +220,10 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
     per_event = evaluate_models(ev, t, p, wanted)
     span = float(erosion_cfg.get("span", 1.0))
     length = np.asarray(w["length"], dtype=float)
-    element_kg, depth = {}, {}
+    element_kg, depth, left_out = {}, {}, {}
     shares = run_file_shares(run)
     for name, eps in per_event.items():
-        element_kg[name] = shares.per_element(np.nan_to_num(eps))
+        element_kg[name], left_out[name] = finite_sums(el, eps, n_el, shares)
         depth[name] = element_kg[name] / (t.density * length * span)
     names = [_text(n) for n in np.atleast_1d(w["names"])]
     wall_index = np.asarray(w["wall_index"], dtype=np.int64)
@@ -228,7 +235,7 @@ def compare_run(run_dir: PathLike, target: str | TargetMaterial | None = None,
         models=tuple(per_event),
         not_applicable={n: why for n, why in ok_for.items()
                         if why is not None and (wanted is None or n in wanted)},
-        element_kg=element_kg, depth_m=depth,
+        element_kg=element_kg, depth_m=depth, left_out=left_out,
         impacts=np.bincount(el, minlength=n_el), family=family,
         side=np.array([_text(s) for s in np.atleast_1d(w["side"])], dtype=object),
         surface_distance=np.asarray(w["surface_distance"], dtype=float), length=length,
@@ -260,6 +267,7 @@ def totals_rows(c: Comparison) -> list[dict]:
             deepest = float(c.depth_m[name][m].max()) if np.any(m) else 0.0
             row = {"model": name, "wall": fam, "side": side,
                    "impacts": int(c.impacts[m].sum()),
+                   "impacts_left_out": int(c.left_out[name][m].sum()),
                    "erosion_mg": kg * MG_PER_KG,
                    "erosion_mg_per_kg": kg / per_kg * MG_PER_KG,
                    "max_depth_um": deepest * UM_PER_M}
@@ -318,7 +326,8 @@ def comparison_data(c: Comparison) -> dict:
     rows = []
     for r in c.totals:
         rows.append({"model": r["model"], "wall": r["wall"], "side": r["side"],
-                     "impacts": r["impacts"], "erosion_kg": r["erosion_mg"] / MG_PER_KG,
+                     "impacts": r["impacts"], "impacts_left_out": r["impacts_left_out"],
+                     "erosion_kg": r["erosion_mg"] / MG_PER_KG,
                      "erosion_kg_per_kg_particles": r["erosion_mg_per_kg"] / MG_PER_KG,
                      "max_depth_m": r["max_depth_um"] / UM_PER_M,
                      "max_erosion_rate_kg_per_m2_s": r["max_erosion_rate_kg_per_m2_s"],
@@ -494,4 +503,8 @@ def summary_text(c: Comparison) -> str:
                      + (f"{r['max_rate_mm_per_year']:>22.4e}" if c.exposure_s else ""))
     for name, why in c.not_applicable.items():
         lines.append(f"{name:<25}not applicable: {why}")
+    for name, per_element in c.left_out.items():
+        if per_element.sum():
+            lines.append(f"{name:<25}{int(per_element.sum())} of {c.n_events} impacts left out "
+                         "of its totals: no finite erosion (outside the model's range)")
     return "\n".join(lines)
