@@ -1,8 +1,8 @@
-"""Numba fast path of the ensemble step (:mod:`particle_erosion.simulation`).
+"""The compiled ensemble engine (driven by :mod:`particle_erosion.engine.stepper`).
 
-One compiled loop over the particles does, for each, what the NumPy reference does with masks over
-all of them: flight pieces with the swept surface test, contact pieces with the exact propagator and
-the re-evaluated closest feature, until the step's time is spent. The rules are those of
+One compiled loop over the particles does, for each: flight pieces with the swept surface
+test, contact pieces with the exact propagator and the re-evaluated closest feature, until the
+step's time is spent. The rules are those of
 :mod:`particle_erosion.geometry.query` (one-sided closed walls, vertices as local minima, corners of
 an already touched segment give no new hit) and of :mod:`particle_erosion.contact.model` (constants
 at onset; the tangential Eq. 27 by Halley's iteration from a fitted start, which agrees with Lambert
@@ -275,8 +275,8 @@ LOG_RE_FLOOR = 1e-300
 ``ln Re`` (``Re`` itself is then 0 to round-off)."""
 
 SPEED_FLOOR = 1e-30
-"""Least speed (m/s) in the time-step choice: a run at rest gets a finite step (as
-``Simulation._choose_dt``)."""
+"""Least speed (m/s) in the time-step choice: a run at rest gets a finite step
+(:func:`_choose_dt`)."""
 
 REST_CONSTANT, REST_POLYNOMIAL, REST_TABLE = 0, 1, 2
 """Kinds of restitution model the kernels evaluate at contact onset (``rest_kind``)."""
@@ -537,7 +537,7 @@ def _before(fb, f, g):
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, fcont):
     """Each feature's slot of closest normal among those with ``roles > 0`` (``fbest``) and
-    whether it continues that slot (``fcont``): ``_classify`` of the NumPy path."""
+    whether it continues that slot (``fcont``)."""
     for f in range(nf):
         best = -1
         bd = -np.inf
@@ -979,7 +979,8 @@ def _gap_rate(t, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _expm(m, out, b, t, degree, norm_max, max_sq):
-    """``out = exp(m)``: ``simulation.expm_batch`` for one matrix (``b``, ``t`` scratch)."""
+    """``out = exp(m)`` of one matrix, by scaling and squaring of a Taylor polynomial (``b``,
+    ``t`` scratch)."""
     k = m.shape[0]
     norm = 0.0
     for i in range(k):
@@ -1022,8 +1023,8 @@ def _matmul(p, q, out):
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _pair_system(mi, h, nrm, y0, w0, kn, en, kt, et, rate, ux, uy, gvx, gvy, v0x, v0y, am, z0):
-    """``simulation.pair_system`` for one particle: fills ``am`` (5, 5) and ``z0``; returns
-    the speed scale."""
+    """The linear system of one particle's two-contact piece (both normals frozen): fills
+    ``am`` (5, 5) and ``z0``; returns the speed scale."""
     # the 2 x 2 stiffness and damping, summed over the two contacts (entries as scalars:
     # this helper allocates nothing)
     s00 = s01 = s10 = s11 = 0.0
@@ -1082,7 +1083,7 @@ def _pair_state(am, z0, frac, z, w5, e5, b5, t5, degree, norm_max, max_sq):
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_sq):
-    """``z(frac)`` and ``int_0^frac z z^T dtau`` (``simulation.pair_gram``)."""
+    """``z(frac)`` and ``int_0^frac z z^T dtau`` of the two-contact piece's linear flow."""
     w10[:, :] = 0.0
     for p in range(5):
         for q in range(5):
@@ -1105,8 +1106,8 @@ def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, rest_kind,
                    rest_tab, overlap_frac, t_col_fixed, rule, hold):
-    """``Simulation._set_constants`` (from the speed where ``floor_frac > 0``; the normal
-    speed raised to ``hold`` at the impact angle, see ``Simulation._hold_speed``)."""
+    """Close slot ``s``'s contact constants from the onset velocity (from the speed where
+    ``floor_frac > 0``; the normal speed raised to ``hold`` at the impact angle)."""
     vn = vx * nx + vy * ny
     tx, ty = vx - vn * nx, vy - vn * ny
     v0n = max(-vn, 0.0)
@@ -1167,7 +1168,7 @@ def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_
                c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps,
                cf, element_of, wall_of, closure, rest_kind, rest_tab, overlap_frac,
                t_col_fixed, rule, hold):
-    """Open contact slot ``s`` of particle ``i`` (``Simulation._start_contact``; from flight
+    """Open contact slot ``s`` of particle ``i`` (from flight
     with ``floor_frac = 0``, from the speed otherwise)."""
     _set_constants(i, s, v[i, 0], v[i, 1], nx, ny, floor_frac, mass, diam, cf, closure,
                    rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
@@ -1332,10 +1333,9 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
              act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
              endg, closure, rest_kind, rest_tab, overlap_frac, t_col_fixed, rule,
              floor_frac):
-    """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i``
-    (``Simulation._substep_piece``): moves it, updates its slots' works, overlaps and
-    stretches, sets ``endg[s]`` for slots whose overlap returned to zero, returns the
-    sub-step's length. The features are found again by the caller."""
+    """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i``: moves it,
+    updates its slots' works, overlaps and stretches, sets ``endg[s]`` for slots whose overlap
+    returned to zero, returns the sub-step's length. The features are found again by the caller."""
     mi = mass[i]
     ns = c_slots[i]
     for s in range(2):
@@ -1517,8 +1517,9 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``); ``cf[i, s]``
     holds slot ``s``'s floats in the columns ``CF_E_N`` .. ``CF_FACE`` of
     :mod:`particle_erosion.engine.layout` (``CONTACT_FIELDS``: the onset constants, drag rate, onset
-    time, works, largest and current overlap, face). ``rules`` are the two-contact constants of the
-    NumPy path (``RULE_COS_SAME`` .. ``RULE_EXPM_SQUARINGS``). ``integ``: the contact integrator, 0
+    time, works, largest and current overlap, face). ``rules`` are the two-contact constants
+    and the friction cap (``RULE_*`` of :mod:`particle_erosion.engine.layout`). ``integ``: the
+    contact integrator, 0
     ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev`` from
     event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or -1 - i if
     particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``, ``18
@@ -1529,7 +1530,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
     instead of testing the same chord again. ``lead`` (s): how far past the step's end a contact may
     run (``contact.lead_steps`` times ``dt``; 0 for ``paper`` and ``verlet``; not where the gas
     moves or gravity acts): a contact piece has ``remaining + lead``, and a particle ends the step
-    with ``remaining`` down to ``-lead`` (``Simulation._spend``). ``wsf``, ``wsi``: the workspace,
+    with ``remaining`` down to ``-lead``. ``wsf``, ``wsi``: the workspace,
     from :func:`advance_workspace` (its values on entry do not matter).
     """
     cos_same, touch_tol = rules[RULE_COS_SAME], rules[RULE_TOUCH_TOLERANCE]
@@ -1608,8 +1609,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
                     break
             h = remaining[i] + lead_i if in_contact[i] else remaining[i]
             if not in_contact[i]:
-                # hot path: sqrt for hypot and one expm1 for both exponentials (round-off
-                # level differences from the NumPy reference)
+                # hot path: sqrt for hypot and one expm1 for both exponentials
                 hit_known = (pieces == 1 and ii < known.shape[0]
                              and known[ii, KNOWN_FRAC] >= 0.0)
                 if rho_f > 0.0:
@@ -2008,7 +2008,7 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
 
 # -- hot slots: the vectorised flight of particles far from every wall ---------------------
 # Most particle-steps of a dilute run are a free flight under drag, far from any wall: the
-# closed-form flight of ``Simulation._flight`` (exponential relaxation to the gas velocity at a
+# closed-form flight of :func:`advance` (exponential relaxation to the gas velocity at a
 # drag rate frozen over the step, plus gravity) with a clearance showing that no wall is within
 # reach. :func:`run_steps` keeps the state of the particles in the domain in *hot
 # slots*: contiguous rows (:data:`HOT_ROWS`) of positions, velocities, drag factors, gas
@@ -2026,8 +2026,8 @@ def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_cont
 #   of a wall, in contact, or with a drag exponent beyond :data:`MAX_DRAG_EXPONENT` goes to the
 #   scalar path (``kernels_numba.advance``, with libm) through the particle arrays.
 #
-# The results agree with the scalar path to round-off, and so with the NumPy reference
-# (``tests/test_backends.py``).
+# The results agree with the scalar path to round-off (``tests/test_backends.py``: the fused
+# steps against the per-step calls).
 
 MAX_DRAG_EXPONENT = 0.5
 """Largest ``rate h`` the polynomial ``expm1`` and ``phi2`` cover here (a step is at most a
@@ -2146,7 +2146,7 @@ def log_poly(x):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def phi2_series(x):
-    """``(x - 1 + e^-x) / x^2`` (``simulation.phi2``) for ``0 <= x <= MAX_DRAG_EXPONENT``:
+    """``(x - 1 + e^-x) / x^2`` for ``0 <= x <= MAX_DRAG_EXPONENT``:
     ``sum (-x)^k / (k + 2)!`` to degree 15 (remainder below 1e-20 relative), by Estrin's
     scheme as :func:`exp_poly`."""
     x2 = x * x
@@ -2519,7 +2519,8 @@ def sample_grid(px, py, gp, gu, gv, ge):
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _choose_dt(speed, dtp):
-    """``Simulation._choose_dt``; ``dtp``: diameter fraction, smallest diameter, vacuum flag,
+    """The time step (``Stepper.choose_dt`` calls it); ``dtp``: diameter fraction, smallest
+    diameter, vacuum flag,
     largest gas speed, gas density, viscosity, drag law (its code), particle density, drag
     time fraction, end time (0: none)."""
     d_min = dtp[DT_D_MIN]
@@ -2563,8 +2564,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
               normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
               dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
               max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re, ws):
-    """Up to ``k_max`` whole steps of ``Simulation.step`` (Numba backend, a uniform gas or a
-    ``GridCarrier``'s): the
+    """Up to ``k_max`` whole steps of ``Stepper.step`` (a uniform gas or a carrier's
+    ``kernel_fields``): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
 
@@ -2579,7 +2580,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop reason,
     the event buffer: ``ev``, or a larger copy holding its rows if the call's events needed more
     room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at each
-    particle at the start of each step (``Simulation._sample_gas``); a particle outside it is
+    particle at the start of each step; a particle outside it is
     flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with) carries
     :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's calls end does
     not change its results. ``ws``: the call's workspace, from :func:`run_workspace` (kept by the
@@ -2655,7 +2656,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         if nxt >= n and moving == 0:
             stop = STOP_FINISHED
             break
-        # the time step (Simulation._adapt_dt): the fastest particle by its squared speed,
+        # the time step (Stepper.adapt_dt): the fastest particle by its squared speed,
         # then its speed as NumPy computes it
         speed = np.hypot(fvx, fvy) if s2 >= 0.0 else 0.0
         if nxt < n:
@@ -2845,7 +2846,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 traj[k, q, 0], traj[k, q, 1] = hot[PX, sl], hot[PY, sl]
             else:
                 traj[k, q, 0], traj[k, q, 1] = np.nan, np.nan
-        if step % check_every == 0:  # centres inside a solid (Simulation._check)
+        if step % check_every == 0:  # centres inside a solid (Stepper.check)
             for q in range(n_hot):
                 # a slot carrying a clearance >= 0 (a lower bound of its gap) has its centre
                 # at least a radius from every wall, where the grid's bound would send none
