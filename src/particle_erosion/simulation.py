@@ -175,7 +175,7 @@ class Simulation:
     @cfg.setter
     def cfg(self, value: CaseConfig) -> None:
         self._cfg = value
-        self.stepper.cfg = value
+        self.stepper.set_cfg(value)
 
     @property
     def state(self) -> RunState:

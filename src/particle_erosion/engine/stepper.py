@@ -125,7 +125,8 @@ class Stepper:
         or gravity acts (a forced contact stops at each step's end, where its forcing is
         sampled again)."""
         self.dt_params = self._time_step_params()
-        """The time-step choice's inputs (``DT_*``), made anew by each :meth:`choose_dt`."""
+        """The time-step choice's inputs (``DT_*``), made anew where they change: a new case
+        (:meth:`set_cfg`) or gas field (:meth:`set_carrier`)."""
         self.dt = self.choose_dt()
         self.remaining = np.zeros(p.n)
         """Time (s) each particle has left in the current step; after the step 0, or minus
@@ -225,8 +226,12 @@ class Stepper:
         the injection speed."""
         if speed is None:
             speed = self.injection_speed
-        self.dt_params[:] = self._time_step_params()  # (the case's run table may change)
         return float(self.kn._choose_dt(float(speed), self.dt_params))
+
+    def set_cfg(self, cfg: CaseConfig) -> None:
+        """Replace the case (a changed ``run`` table reaches the next steps' time step)."""
+        self.cfg = cfg
+        self.dt_params[:] = self._time_step_params()
 
     def adapt_dt(self) -> None:
         """Re-choose ``dt`` from the fastest particle in the domain (and the injection speed
@@ -246,6 +251,7 @@ class Stepper:
         speed bounds the compiled steps' ``dt`` from then on)."""
         self.carrier = carrier
         self.uniform_sampled = False
+        self.dt_params[:] = self._time_step_params()
         self.dt = self.choose_dt(max(self.injection_speed, carrier.max_speed()))
 
     @property
