@@ -42,7 +42,8 @@ NOTICE = "compiling the engine's kernels"
 
 
 CACHED_AFTER = """
-from particle_erosion import kernel_cache as kc, kernels_numba as kn
+from particle_erosion import kernel_cache as kc
+from particle_erosion.engine import kernels as kn
 print({n: kc.is_cached(getattr(kn, n)) for n in kc.ENGINE_ENTRY_POINTS})
 """
 """Which of the engine's entry kernels Numba would load from the cache (run in a subprocess)."""

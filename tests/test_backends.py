@@ -81,7 +81,7 @@ def test_blocks_of_slots_change_no_result(monkeypatch):
     """A compiled step takes its slots through the phases in blocks (``HOT_BLOCK``): blocks of
     7 slots (dozens per step) and one block for all record the same events, bit for bit, and
     leave the same particles where they were."""
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
 
     cfg, _ = load_run_config("cascade", ["injection.parcels=200", "run.trajectories=0",
                                          "injection.parcel_rate=1e11"])
@@ -144,7 +144,7 @@ def test_ctrl_c_waits_for_the_end_of_a_compiled_call():
 
 
 def test_a_restitution_table_gives_numpys_interpolated_targets():
-    """A user's restitution table (inline): the compiled onset (``kernels_numba._interp``)
+    """A user's restitution table (inline): the compiled onset (``engine.numerics._interp``)
     takes the targets NumPy's ``np.interp`` gives at each recorded impact angle."""
     table = {"angle_deg": [0.0, 20.0, 45.0, 90.0], "e_n": [0.95, 0.8, 0.6, 0.5],
              "e_t": [0.99, 0.9, 0.8, 0.7]}

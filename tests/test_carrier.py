@@ -106,12 +106,12 @@ def test_grid_carrier_checks_shapes_and_bounds_speed():
 
 
 def test_phi2_is_the_hot_flights_series_then_the_closed_form():
-    """The engine's scalar-path ``phi2`` (``kernels_numba._phi2``) is the hot flight's
+    """The engine's scalar-path ``phi2`` (``engine.flight._phi2``) is the hot flight's
     ``phi2_series`` up to ``MAX_DRAG_EXPONENT`` and the closed form above, both within a few
     units in the last place of ``(z - 1 + e^{-z}) / z^2`` (its series summed in long double),
     and the two meet at the switch."""
     pytest.importorskip("numba")
-    from particle_erosion.kernels_numba import MAX_DRAG_EXPONENT, _phi2, phi2_series
+    from particle_erosion.engine.kernels import MAX_DRAG_EXPONENT, _phi2, phi2_series
 
     z = np.concatenate([[0.0, 1e-12, 1e-8], np.linspace(1e-3, 2.0, 2001), [40.0]])
     zl = z.astype(np.longdouble)

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from particle_erosion import kernels_numba as kn
 from particle_erosion.config import CaseConfig
+from particle_erosion.engine import kernels as kn
 from particle_erosion.engine.stepper import ONSET_NORMAL_FLOOR, corner_reason
 from particle_erosion.simulation import Simulation
 
@@ -45,7 +45,7 @@ MAX_PARTICLE_STEPS = 4000
 
 MAX_PIECES_PER_CONTACT = int(kn.CORNER_COLLISION_TIMES * STEPS_PER_CONTACT) + 200
 """Pieces of one contact: a rebound takes about ``steps_per_contact``; a wedged particle is
-flagged after :data:`~particle_erosion.kernels_numba.CORNER_COLLISION_TIMES` collision times
+flagged after :data:`~particle_erosion.engine.kernels.CORNER_COLLISION_TIMES` collision times
 of pieces on both walls (plus those on one wall before the second touch)."""
 
 ENERGY_ROUND_OFF = 1e-9

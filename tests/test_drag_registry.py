@@ -29,13 +29,13 @@ D = 50e-6
 
 
 def test_the_kernels_codes_and_the_numpy_laws_come_from_the_registry():
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
 
     assert kn.DRAG_LAW_CODES == drag_laws.drag_law_codes()
     assert list(DRAG_LAWS) == list(drag_laws.DRAG_LAW_REGISTRY)
     assert sorted(kn.DRAG_LAW_CODES.values()) == list(range(len(kn.DRAG_LAW_CODES)))
     assert GasConfig(drag_law="tenneti").drag_law == "tenneti"
-    # the hot-slot flight's vectorised form (kernels_numba._flight) is Stokes for code 0 and
+    # the hot-slot flight's vectorised form (engine.flight._flight) is Stokes for code 0 and
     # Schiller-Naumann for the codes up to FAST_DRAG_LAWS
     assert kn.FAST_DRAG_LAWS == 1
     assert (kn.DRAG_LAW_CODES["stokes"], kn.DRAG_LAW_CODES["schiller-naumann"]) == (0, 1)
@@ -59,11 +59,11 @@ def test_every_path_of_a_law_is_its_one_function(name):
 
 
 def test_a_law_cannot_be_registered_twice_or_after_the_kernels_are_compiled():
-    import particle_erosion.kernels_numba  # noqa: F401
+    import particle_erosion.engine.kernels  # noqa: F401
 
     with pytest.raises(ValueError, match="already registered"):
         drag_laws.register_drag_law("stokes", drag_laws.stokes)
-    with pytest.raises(ValueError, match="before particle_erosion.kernels_numba"):
+    with pytest.raises(ValueError, match="before particle_erosion.engine.kernels"):
         drag_laws.register_drag_law("twice-stokes", drag_laws.stokes)
 
 
@@ -80,7 +80,7 @@ TWICE_STOKES_RUN = textwrap.dedent('''
 
     drag_laws.register_drag_law("twice-stokes", twice_stokes)   # the one registry entry
 
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
     from particle_erosion.config import CaseConfig
     from particle_erosion.gas.drag import DRAG_LAWS, drag_rate
     from particle_erosion.simulation import Simulation

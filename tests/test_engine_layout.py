@@ -95,8 +95,8 @@ def test_restitution_table_rows_are_the_named_rows():
     """``restitution_table`` puts a constant, a polynomial's coefficients and a table's angles
     and targets in the rows ``REST_ANGLE``, ``REST_E_N``, ``REST_E_T``."""
     pytest.importorskip("numba")
-    from particle_erosion import kernels_numba as kn
     from particle_erosion import restitution as rs
+    from particle_erosion.engine import kernels as kn
 
     kind, tab = kn.restitution_table(rs.ConstantRestitution(e_n=0.6, e_t=0.8))
     assert kind == kn.REST_CONSTANT and tab.shape == (lay.REST_ROWS, 1)

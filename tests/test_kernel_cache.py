@@ -77,7 +77,7 @@ def test_a_cold_cache_dir_needs_compiling(tmp_path):
 
 
 def test_an_engine_kernel_is_cached_once_compiled():
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
 
     kn.run_workspace(4, 3)  # compiles it, or loads it from the cache
     assert kernel_cache.is_cached(kn.run_workspace)
@@ -191,9 +191,54 @@ def test_drop_stale_kernels_keeps_kernels_of_the_same_constants(tmp_path, monkey
 
 
 def test_the_engine_kernels_stamp_their_constants():
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
 
     stamp = (Path(kn.run_steps._cache._cache_path)
-             / ("kernels_numba" + kernel_cache.CONSTANTS_STAMP_SUFFIX))
-    assert stamp.read_text() == kernel_cache.constants_fingerprint(kn)
-    assert not kernel_cache.drop_stale_kernels(kn)
+             / ("numerics" + kernel_cache.CONSTANTS_STAMP_SUFFIX))
+    assert stamp.read_text() == kernel_cache.kernels_fingerprint(kn.KERNEL_MODULES)
+    assert not kernel_cache.drop_stale_kernels(kn.KERNEL_MODULES)
+
+
+CALLEE = "from numba import njit\n\n\n@njit(cache=True)\ndef part(x):\n    return {factor} * x\n"
+CALLER = """
+import sys
+
+from numba import njit
+from tiny_callee import part
+
+from particle_erosion import kernel_cache
+
+
+@njit(cache=True)
+def whole(x):
+    return part(x) + 1.0
+
+
+if {drop}:
+    kernel_cache.drop_stale_kernels((sys.modules["tiny_callee"], sys.modules[__name__]))
+"""
+
+
+def _whole_after_editing_the_callee(tmp_path, monkeypatch, drop: bool) -> tuple:
+    """``whole(3)`` compiled with a callee of another module returning ``2 x``, then with that
+    callee's source edited to ``3 x`` (the caller's file untouched), each in a fresh import."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    caller = tmp_path / "tiny_whole.py"
+    caller.write_text(CALLER.format(drop=drop))
+    out = []
+    for factor in ("2.0", "3.00"):  # (another size: Numba's own stamp of the callee changes)
+        (tmp_path / "tiny_callee.py").write_text(CALLEE.format(factor=factor))
+        monkeypatch.delitem(sys.modules, "tiny_callee", raising=False)
+        out.append(_load_registered(caller, monkeypatch).whole(3.0))
+    return tuple(out)
+
+
+def test_numba_alone_keeps_a_caller_compiled_with_an_old_callee(tmp_path, monkeypatch):
+    """Why the engine's phases are stamped together: Numba's cache of a kernel checks its own
+    file only, not the file of a kernel it calls."""
+    assert _whole_after_editing_the_callee(tmp_path, monkeypatch, drop=False) == (7.0, 7.0)
+
+
+def test_drop_stale_kernels_recompiles_a_caller_after_its_callee_changed(tmp_path,
+                                                                       monkeypatch):
+    assert _whole_after_editing_the_callee(tmp_path, monkeypatch, drop=True) == (7.0, 10.0)

@@ -1,4 +1,4 @@
-"""The vectorised flight of the Numba path (``kernels_numba``, hot slots): its polynomials
+"""The vectorised flight of the Numba path (``engine.kernels``, hot slots): its polynomials
 against NumPy, and its flights against the closed form of the flight under drag."""
 
 from __future__ import annotations
@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("numba")
 
-from particle_erosion import kernels_numba as kf  # noqa: E402
+from particle_erosion.engine import kernels as kf  # noqa: E402
+from particle_erosion.engine import layout as lay  # noqa: E402
 from particle_erosion.gas.drag import SCHILLER_NAUMANN_EXPONENT  # noqa: E402
 
 ULP = np.finfo(float).eps
@@ -78,16 +79,16 @@ def _flight_reference(x0, v0, u, k0, k1, h, g, law):
 
 
 def _hot_slots(n, rng, law_rh_large=0):
-    """Hot slots of random particles (SI), in the layout of ``kernels_numba.run_steps``."""
+    """Hot slots of random particles (SI), in the layout of ``engine.driver.run_steps``."""
     c = np.zeros((kf.HOT_ROWS, n))
-    c[kf.PX], c[kf.PY] = rng.uniform(-1e-3, 1e-3, (2, n))
-    c[kf.VX], c[kf.VY] = rng.uniform(-80, 80, (2, n))
+    c[lay.PX], c[lay.PY] = rng.uniform(-1e-3, 1e-3, (2, n))
+    c[lay.VX], c[lay.VY] = rng.uniform(-80, 80, (2, n))
     d = rng.uniform(10e-6, 60e-6, n)
-    c[kf.K0], c[kf.K1] = 1.225 * d / 1.81e-5, 18 * 1.81e-5 / (2650 * d * d)
-    c[kf.UX], c[kf.UY] = rng.uniform(-5, 5, (2, n))
-    c[kf.H] = rng.uniform(0.0, 2e-7, n)
-    c[kf.BUD] = rng.choice([-np.inf, 1e-6, 1.0], n)
-    c[kf.CON] = (rng.random(n) < 0.1).astype(float)
+    c[lay.K0], c[lay.K1] = 1.225 * d / 1.81e-5, 18 * 1.81e-5 / (2650 * d * d)
+    c[lay.UX], c[lay.UY] = rng.uniform(-5, 5, (2, n))
+    c[lay.H] = rng.uniform(0.0, 2e-7, n)
+    c[lay.BUD] = rng.choice([-np.inf, 1e-6, 1.0], n)
+    c[lay.CON] = (rng.random(n) < 0.1).astype(float)
     return c, d
 
 
@@ -98,42 +99,42 @@ def test_flight_hot_against_the_closed_form(law, straight):
     rng = np.random.default_rng(3)
     n = 701
     c, _ = _hot_slots(n, rng)
-    c[kf.H, :20] = 1.0  # drag exponents beyond the polynomials' range
+    c[lay.H, :20] = 1.0  # drag exponents beyond the polynomials' range
     grav = (0.0, -9.81)
     if straight:
         grav = (0.0, 0.0)
-        c[kf.UX], c[kf.UY] = 0.0, 0.0
+        c[lay.UX], c[lay.UY] = 0.0, 0.0
         for q in range(n):
             kf.set_log_re(c, q)
     before = c.copy()
     kf.flight_hot(c, 0, n, grav[0], grav[1], law, 1.225, straight)
-    x0 = before[[kf.PX, kf.PY]].T
-    v0 = before[[kf.VX, kf.VY]].T
-    u = before[[kf.UX, kf.UY]].T
-    x1, v1 = _flight_reference(x0, v0, u, before[kf.K0], before[kf.K1], before[kf.H],
+    x0 = before[[lay.PX, lay.PY]].T
+    v0 = before[[lay.VX, lay.VY]].T
+    u = before[[lay.UX, lay.UY]].T
+    x1, v1 = _flight_reference(x0, v0, u, before[lay.K0], before[lay.K1], before[lay.H],
                                np.array(grav), law)
     travel = np.hypot(*(x1 - x0).T)
-    verdict = c[kf.FAR]
+    verdict = c[lay.FAR]
     flown = verdict == kf.FLOWN
     slow = verdict == kf.SLOW
     refresh = verdict == kf.REFRESH
     assert flown.sum() > 100 and slow.sum() > 40 and refresh.sum() > 100
     # the verdicts: in contact or a large exponent -> scalar path; else the clearance decides
-    assert np.all(slow[:20]) and np.all(slow[before[kf.CON] == 1.0])
+    assert np.all(slow[:20]) and np.all(slow[before[lay.CON] == 1.0])
     able = ~slow
-    np.testing.assert_array_equal(flown[able], (travel < before[kf.BUD])[able])
+    np.testing.assert_array_equal(flown[able], (travel < before[lay.BUD])[able])
     # flown slots take the closed form, the others keep their state and get it in OX..TRAVEL
-    np.testing.assert_allclose(c[[kf.PX, kf.PY]].T[flown], x1[flown], rtol=0, atol=1e-16)
-    np.testing.assert_allclose(c[[kf.VX, kf.VY]].T[flown], v1[flown], rtol=1e-13, atol=1e-12)
-    np.testing.assert_allclose(c[kf.BUD, flown], before[kf.BUD, flown] - travel[flown],
+    np.testing.assert_allclose(c[[lay.PX, lay.PY]].T[flown], x1[flown], rtol=0, atol=1e-16)
+    np.testing.assert_allclose(c[[lay.VX, lay.VY]].T[flown], v1[flown], rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(c[lay.BUD, flown], before[lay.BUD, flown] - travel[flown],
                                rtol=1e-12, atol=1e-18)
-    for row in (kf.PX, kf.PY, kf.VX, kf.VY, kf.BUD):
+    for row in (lay.PX, lay.PY, lay.VX, lay.VY, lay.BUD):
         np.testing.assert_array_equal(c[row, ~flown], before[row, ~flown])
-    np.testing.assert_allclose(c[[kf.OX, kf.OY]].T[refresh], x1[refresh], rtol=0, atol=1e-16)
-    np.testing.assert_allclose(c[kf.TRAVEL, refresh], travel[refresh], rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(c[[lay.OX, lay.OY]].T[refresh], x1[refresh], rtol=0, atol=1e-16)
+    np.testing.assert_allclose(c[lay.TRAVEL, refresh], travel[refresh], rtol=1e-12, atol=1e-18)
     if straight:  # the carried ln Re is that of the new velocity (the slip decays as e^-rh)
-        re1 = np.hypot(*v1.T) * before[kf.K0]
-        np.testing.assert_allclose(c[kf.LRE, flown], np.log(re1[flown]), rtol=0, atol=1e-13)
+        re1 = np.hypot(*v1.T) * before[lay.K0]
+        np.testing.assert_allclose(c[lay.LRE, flown], np.log(re1[flown]), rtol=0, atol=1e-13)
 
 
 def test_clearance_is_the_distance_grid_bound_less_the_radius():
@@ -190,22 +191,22 @@ def test_sides_scan_flags_the_slots_outside_or_not_finite():
     rng = np.random.default_rng(8)
     n = 300
     c, _ = _hot_slots(n, rng)
-    c[kf.CON, :15] = 0.0
-    c[kf.PX, :10] = 2e-3  # outside the box
-    c[kf.VY, 10:15] = np.nan
-    c[kf.CON, 15:20] = kf.DEAD
-    c[kf.CON, 20:25] = 1.0
-    c[kf.PX, 20:25] = -2e-3  # outside but in contact: sides do not apply
+    c[lay.CON, :15] = 0.0
+    c[lay.PX, :10] = 2e-3  # outside the box
+    c[lay.VY, 10:15] = np.nan
+    c[lay.CON, 15:20] = kf.DEAD
+    c[lay.CON, 20:25] = 1.0
+    c[lay.PX, 20:25] = -2e-3  # outside but in contact: sides do not apply
     stall2 = 10.0**2
     s2, moving = kf.sides_scan(c, 0, n, -1.5e-3, 1.5e-3, -1.5e-3, 1.5e-3, stall2)
-    flag = c[kf.TRAVEL] == 1.0
+    flag = c[lay.TRAVEL] == 1.0
     assert np.all(flag[:15]) and not np.any(flag[15:])
-    w2 = c[kf.VX] ** 2 + c[kf.VY] ** 2
+    w2 = c[lay.VX] ** 2 + c[lay.VY] ** 2
     counted = np.ones(n, bool)
     counted[:20] = False
-    np.testing.assert_allclose(c[kf.OX, counted], w2[counted], rtol=1e-15)  # FMA
-    assert np.all(c[kf.OX, ~counted] == -1.0)
-    assert s2 == np.max(c[kf.OX, counted])
+    np.testing.assert_allclose(c[lay.OX, counted], w2[counted], rtol=1e-15)  # FMA
+    assert np.all(c[lay.OX, ~counted] == -1.0)
+    assert s2 == np.max(c[lay.OX, counted])
     assert moving == np.count_nonzero(w2[counted] >= stall2)
 
 
@@ -226,14 +227,14 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     r = 20e-6
     n = 3
     c = np.zeros((kf.HOT_ROWS, n))
-    c[kf.PX] = [0.0, 0.0, 0.0]
-    c[kf.PY] = [0.5e-3, r + 5e-6, r + 15e-6]  # far; 5 um gap; 15 um gap
-    c[kf.VX] = [50.0, 50.0, 0.0]
-    c[kf.VY] = [0.0, 0.0, -50.0]
-    c[kf.H] = 4e-7  # 20 um of travel
-    c[kf.BUD] = 15e-6  # carried from before: less than the travel
+    c[lay.PX] = [0.0, 0.0, 0.0]
+    c[lay.PY] = [0.5e-3, r + 5e-6, r + 15e-6]  # far; 5 um gap; 15 um gap
+    c[lay.VX] = [50.0, 50.0, 0.0]
+    c[lay.VY] = [0.0, 0.0, -50.0]
+    c[lay.H] = 4e-7  # 20 um of travel
+    c[lay.BUD] = 15e-6  # carried from before: less than the travel
     kf.flight_hot(c, 0, n, 0.0, 0.0, 0, 0.0, False)  # vacuum
-    assert np.all(c[kf.FAR] == kf.REFRESH)
+    assert np.all(c[lay.FAR] == kf.REFRESH)
     before = c.copy()
     hid = np.arange(n, dtype=np.int64)
     x = np.zeros((n, 2))
@@ -259,15 +260,15 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     frac, seg, nx, ny, face = known[0]
     assert frac == pytest.approx(0.75, rel=1e-12) and seg == 0 and face == 0
     assert (nx, ny) == pytest.approx((0.0, 1.0), abs=1e-15)
-    np.testing.assert_array_equal(x[2], before[[kf.PX, kf.PY], 2])
+    np.testing.assert_array_equal(x[2], before[[lay.PX, lay.PY], 2])
     assert remaining[2] == 4e-7
     # far: flown, carrying the grid's clearance less the travel (a true lower bound)
-    assert c[kf.FAR, 0] == kf.FLOWN
-    assert c[kf.PX, 0] == pytest.approx(20e-6, abs=1e-18)
-    assert 0.0 < c[kf.BUD, 0] <= (0.5e-3 - r) - 20e-6
+    assert c[lay.FAR, 0] == kf.FLOWN
+    assert c[lay.PX, 0] == pytest.approx(20e-6, abs=1e-18)
+    assert 0.0 < c[lay.BUD, 0] <= (0.5e-3 - r) - 20e-6
     # within reach, no hit: flown, and nothing carried
-    assert c[kf.FAR, 1] == kf.FLOWN and c[kf.PX, 1] == pytest.approx(20e-6, abs=1e-18)
-    assert c[kf.BUD, 1] == -np.inf
+    assert c[lay.FAR, 1] == kf.FLOWN and c[lay.PX, 1] == pytest.approx(20e-6, abs=1e-18)
+    assert c[lay.BUD, 1] == -np.inf
 
 
 def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
@@ -284,13 +285,13 @@ def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
     cells = kf.CellGrid(walls, grid.lower, grid.upper, 2e-5, 2e-5 * 1.001)
     r = 20e-6
     c = np.zeros((kf.HOT_ROWS, 1))
-    c[kf.PX], c[kf.PY] = 0.0, 3e-5
-    c[kf.VX], c[kf.VY] = 30.0, 40.0
-    c[kf.H] = 4e-7  # 20 um of travel
-    c[kf.BUD] = -np.inf
+    c[lay.PX], c[lay.PY] = 0.0, 3e-5
+    c[lay.VX], c[lay.VY] = 30.0, 40.0
+    c[lay.H] = 4e-7  # 20 um of travel
+    c[lay.BUD] = -np.inf
     kf.flight_hot(c, 0, 1, 0.0, 0.0, 0, 0.0, False)  # vacuum
-    assert c[kf.FAR, 0] == kf.REFRESH
-    ox, oy = c[kf.OX, 0], c[kf.OY, 0]
+    assert c[lay.FAR, 0] == kf.REFRESH
+    ox, oy = c[lay.OX, 0], c[lay.OY, 0]
     p = ParticleArrays(1, np.full(1, 2 * r), 2650.0)
     gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
     n_slow, query = kf.settle_slots(
@@ -303,10 +304,10 @@ def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
         np.zeros((1, 2)), p.in_contact, p.c_slots, p.cf, p.c_element,
         np.zeros((1, kf.KNOWN_FIELDS)), np.empty(1, dtype=np.int64))
     assert n_slow == 0 and query == 0  # no swept test
-    assert c[kf.FAR, 0] == kf.FLOWN
-    assert (c[kf.PX, 0], c[kf.PY, 0]) == (ox, oy)
-    assert c[kf.BUD, 0] == kf.clearance(ox, oy, r, grid.distance, grid.lower, grid.spacing)
-    assert 10e-6 < c[kf.BUD, 0] <= oy - r
+    assert c[lay.FAR, 0] == kf.FLOWN
+    assert (c[lay.PX, 0], c[lay.PY, 0]) == (ox, oy)
+    assert c[lay.BUD, 0] == kf.clearance(ox, oy, r, grid.distance, grid.lower, grid.spacing)
+    assert 10e-6 < c[lay.BUD, 0] <= oy - r
 
 
 def test_a_slowing_step_does_not_let_a_particle_through_a_wall():

@@ -13,8 +13,8 @@ pytest.importorskip("numba")
 from scipy.integrate import quad_vec  # noqa: E402
 from scipy.linalg import expm  # noqa: E402
 
-from particle_erosion import kernels_numba as kn  # noqa: E402
 from particle_erosion.config import load_run_config  # noqa: E402
+from particle_erosion.engine import kernels as kn  # noqa: E402
 from particle_erosion.engine import stepper as sm  # noqa: E402
 from particle_erosion.engine.layout import EVENT_FIELDS, EVENT_ROW  # noqa: E402
 from particle_erosion.events import DERIVED_COLUMNS  # noqa: E402

@@ -29,7 +29,7 @@ def test_each_particle_s_contact_state_is_one_row():
     assert p.cf.strides == (8 * fields, 8 * fields * p.n, 8)
     assert all(a.strides[:2] == p.cf.strides[:2] for a in floats)
     # the compiled path prefetches one slot's row of this block, a particle's row apart
-    from particle_erosion import kernels_numba as kn
+    from particle_erosion.engine import kernels as kn
 
     assert kn.SLOT_ROW_BYTES == p.cf.strides[0] == 8 * fields
 

@@ -6,7 +6,7 @@ of the linear springs along the normal it starts with, which keeps the energy; w
 piece measures the overlap again on the feature found at the piece's end (the next face of a
 polygon, a vertex, the same vertex seen from where the centre moved to), the normal spring's
 energy ``k y^2 / 2`` jumps. That jump is now given back to the kinetic energy
-(``kernels_numba._keep_energy``, ``docs/integrators.md``, "Energy across pieces"), so that:
+(``engine.pieces._keep_energy``, ``docs/integrators.md``, "Energy across pieces"), so that:
 
 * with ``e = 1`` every event keeps ``|v|^2`` to round-off, on the outside of a 400-sided circle
   (convex: faces and vertices), inside a 200-sided half-circle arc (concave: face to face) and

@@ -1,6 +1,6 @@
 """Whether the engine's compiled kernels are in Numba's on-disk cache.
 
-The kernels of :mod:`particle_erosion.kernels_numba` are compiled on their first call and kept
+The kernels of :mod:`particle_erosion.engine.kernels` are compiled on their first call and kept
 on disk (``cache=True``): in ``__pycache__`` beside the module, or under ``NUMBA_CACHE_DIR``
 where that is set. A cold cache (a fresh install, a new Numba or Python, an edited module, a
 new processor) means a compile of about a minute before the first step; :func:`compile_notice`
@@ -51,9 +51,9 @@ def is_cached(dispatcher) -> bool:
 
 def kernels_need_compiling(names: tuple[str, ...] = ENGINE_ENTRY_POINTS) -> bool:
     """True if any of the engine's entry kernels ``names`` is not in Numba's cache."""
-    from particle_erosion import kernels_numba
+    from particle_erosion.engine import kernels
 
-    return not all(is_cached(getattr(kernels_numba, n)) for n in names)
+    return not all(is_cached(getattr(kernels, n)) for n in names)
 
 
 def compile_notice() -> str | None:
@@ -94,31 +94,54 @@ def constants_fingerprint(module) -> str:
     return hashlib.sha256("\n".join(items).encode()).hexdigest()
 
 
-def drop_stale_kernels(module) -> bool:
-    """Empty the on-disk cache of ``module``'s kernels if they were compiled with other values
-    of its global constants; True if it did.
+def kernels_fingerprint(modules) -> str:
+    """SHA-256 of what the cached kernels of ``modules`` depend on beyond Numba's own key:
+    each module's source text and the values of its globals (:func:`constants_fingerprint`).
+    A kernel that calls a kernel of another module compiles that callee into itself, so an
+    edit of one module makes the others' cached kernels stale too."""
+    parts = []
+    for module in modules:
+        parts.append(Path(module.__file__).name)
+        parts.append(hashlib.sha256(Path(module.__file__).read_bytes()).hexdigest())
+        parts.append(constants_fingerprint(module))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
-    Numba keys a module's cache on that module's source stamp only, but freezes the globals a
-    kernel reads, imported ones included (``engine.layout``'s indices, ``gas.drag``'s
-    constants): an edit of those alone would leave the cached kernels stale. The fingerprint
-    (:func:`constants_fingerprint`) is kept beside the cache index; where it cannot be written
-    (a read-only cache), nothing is dropped, so that a run never compiles twice for it.
-    """
+
+def _own_kernels(module) -> list:
+    """The ``njit(cache=True)`` functions defined in ``module`` (not imported into it)."""
     from numba.core.caching import FunctionCache
 
-    kernels = [v for v in vars(module).values()
-               if isinstance(getattr(v, "_cache", None), FunctionCache)
-               and getattr(getattr(v, "py_func", None), "__module__", None) == module.__name__]
+    return [v for v in vars(module).values()
+            if isinstance(getattr(v, "_cache", None), FunctionCache)
+            and getattr(getattr(v, "py_func", None), "__module__", None) == module.__name__]
+
+
+def drop_stale_kernels(modules) -> bool:
+    """Empty the on-disk cache of the kernels of ``modules`` (a module, or a tuple of modules
+    whose kernels call each other) if they were compiled from other sources or other values of
+    their global constants; True if it did.
+
+    Numba keys a module's cache on that module's source stamp only, but compiles a callee of
+    another module into its caller and freezes the globals a kernel reads, imported ones
+    included (``engine.layout``'s indices, ``gas.drag_laws``' constants): an edit of those
+    alone would leave the cached kernels stale. The fingerprint (:func:`kernels_fingerprint`)
+    is kept beside the first module's cache index; where it cannot be written (a read-only
+    cache), nothing is dropped, so that a run never compiles twice for it.
+    """
+    if not isinstance(modules, tuple | list):
+        modules = (modules,)
+    kernels = [k for module in modules for k in _own_kernels(module)]
     if not kernels:
         return False
-    stamp = (Path(kernels[0]._cache._cache_path)
-             / (Path(module.__file__).stem + CONSTANTS_STAMP_SUFFIX))
-    fingerprint = constants_fingerprint(module)
+    first = modules[0]
+    stamp = (Path(_own_kernels(first)[0]._cache._cache_path)
+             / (Path(first.__file__).stem + CONSTANTS_STAMP_SUFFIX))
+    fingerprint = kernels_fingerprint(modules)
     try:
         if stamp.read_text() == fingerprint:
             return False
     except OSError:
-        pass  # no stamp yet: the cache may hold kernels of any constants
+        pass  # no stamp yet: the cache may hold kernels of any sources and constants
     try:
         stamp.write_text(fingerprint)
     except OSError:

@@ -3,7 +3,7 @@
 One time step ``dt`` is chosen from the flight (a fraction of the smallest diameter per step,
 a fraction of the shortest drag time), not from the contact: with the ``exact`` contact
 integrator a contact's result does not depend on the step. Within a step each particle's time
-budget is spent in pieces by the compiled engine (:mod:`particle_erosion.kernels_numba`):
+budget is spent in pieces by the compiled engine (:mod:`particle_erosion.engine.kernels`):
 
 * **flight** under drag, in closed form; the swept test finds the first moment the particle's
   *surface* touches a wall on the way, so nothing tunnels through a thin wall at any step
@@ -259,7 +259,7 @@ class Simulation:
     # -- events ----------------------------------------------------------------------------------
     def _record_event_rows(self, n_ev: int) -> None:
         """Record the first ``n_ev`` events of the compiled path's event buffer
-        (``ev[block, field, event]``, ``kernels_numba.EVENT_BLOCK`` events a block, a row for
+        (``ev[block, field, event]``, ``engine.tables.EVENT_BLOCK`` events a block, a row for
         each field of ``engine.layout.EVENT_ROW``), a block at a time. Where they fill at least
         1 / :data:`EVENT_HANDOVER` of it, the table keeps the buffer's rows as they are and
         the next call gets a new buffer (each event is written to memory once); else their
@@ -515,7 +515,7 @@ class Simulation:
         With a uniform gas or a carrier that gives its ``kernel_fields()`` (not coupled to the
         particles: no ``stress``; :attr:`Stepper.fused
         <particle_erosion.engine.stepper.Stepper.fused>`), whole steps run in one compiled
-        call (:func:`~particle_erosion.kernels_numba.run_steps`): up to the next inside-solid
+        call (:func:`~particle_erosion.engine.kernels.run_steps`): up to the next inside-solid
         check, output time, progress tick, recorded step of the tracks or full event buffer;
         the steps are those of :meth:`step`.
         """

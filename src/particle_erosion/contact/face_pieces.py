@@ -2,7 +2,7 @@
 
 The ``exact`` integrator freezes the contact normal over a piece. On a face (a segment's flat
 side) the normal cannot turn, so the piece is exact for as long as that face stays the contact
-feature: the deepest one of its wall, which ``kernels_numba._reevaluate`` would pick at the
+feature: the deepest one of its wall, which ``engine.wall_query._reevaluate`` would pick at the
 piece's end. It stays so while the centre's projection on the segment stays within the
 segment: up to a convex end (the neighbour bends away from the centre's side; past the end the
 vertex is the nearest feature), and up to ``h_c tan(alpha / 2)`` short of a concave end, where

@@ -1,6 +1,6 @@
 """Names of the columns and rows of the ensemble engine's packed arrays.
 
-The compiled kernels (:mod:`particle_erosion.kernels_numba`) take their state and parameters
+The compiled kernels (:mod:`particle_erosion.engine.kernels`) take their state and parameters
 as float64 and int64 arrays; this module says what each column or row holds and in which unit,
 for the kernels, :class:`~particle_erosion.simulation.Simulation`,
 :class:`~particle_erosion.particles.ParticleArrays`, the event table and the tests alike.
@@ -83,7 +83,7 @@ CF_FACE = 16
 
 CF_ONSET_CONSTANTS = 10
 """The first ten columns, ``CF_E_N`` .. ``CF_PSI_T``, are the constants set at onset (in the
-order ``kernels_numba._onset_constants`` returns them)."""
+order ``engine.onset._onset_constants`` returns them)."""
 
 SLOT_VECTORS = 5
 """2-vectors after the contact columns in a slot's row of ``ParticleArrays``' float block:
@@ -98,7 +98,7 @@ SLOT_ROW_FLOATS = len(CONTACT_FIELDS) + 2 * SLOT_VECTORS
  DT_RHO_P, DT_DRAG_TIME_FRACTION, DT_END_TIME) = range(10)
 """Entries of ``dtp``: largest travel per step as a fraction of the diameter (1), smallest
 diameter (m), vacuum flag (1.0: no gas), largest gas speed (m/s), gas density (kg/m^3), gas
-viscosity (Pa s), drag law (its code in ``kernels_numba.DRAG_LAW_CODES``), particle density
+viscosity (Pa s), drag law (its code in ``engine.flight.DRAG_LAW_CODES``), particle density
 (kg/m^3), largest step as a fraction of the drag time (1), end time (s; 0.0: none)."""
 DT_PARAMS = 10
 """Length of ``dtp``."""
@@ -166,7 +166,7 @@ KNOWN_FIELDS = 5
 # -- the contact features of a query ------------------------------------------------------------
 # ``fb[feature, column]``: ``advance``'s buffer of the wall features a centre overlaps
 (FEAT_OVERLAP, FEAT_NX, FEAT_NY, FEAT_PX, FEAT_PY, FEAT_VERTEX, FEAT_SEGMENT) = range(7)
-"""Columns of a contact feature (``kernels_numba._features``): overlap (m), contact normal
+"""Columns of a contact feature (``engine.wall_query._features``): overlap (m), contact normal
 (from the wall to the centre), closest point on the wall (m), kind (0.0 face, 1.0 vertex),
 segment (the face's, or the one a vertex is attributed to)."""
 FEATURE_FIELDS = 7
@@ -187,7 +187,7 @@ LOG_RE_FIELDS = 3
 
 # -- the restitution table and the error list ---------------------------------------------------
 REST_ANGLE, REST_E_N, REST_E_T = range(3)
-"""Rows of ``rest_tab`` (``kernels_numba.restitution_table``): a table's impact angles (deg;
+"""Rows of ``rest_tab`` (``engine.tables.restitution_table``): a table's impact angles (deg;
 unused for the constant and polynomial kinds), then the normal and the tangential target
 restitution: the constants (column 0), the polynomial coefficients in the impact angle (rad),
 or the table's values."""
@@ -196,6 +196,6 @@ REST_ROWS = 3
 
 ERROR_PARTICLE, ERROR_CODE = range(2)
 """Columns of ``run_steps``' error list ``err``: the particle flagged and the reason's code
-(``kernels_numba.ERR_*``)."""
+(``engine.kernels.ERR_*``)."""
 ERROR_FIELDS = 2
 """Columns of ``err``."""

@@ -3,7 +3,7 @@
 A :class:`Stepper` owns what the steps change (positions, velocities, contacts in
 :class:`~particle_erosion.particles.ParticleArrays`, the time left in a step, the particles in
 the domain, the next parcel to inject, the step ``dt``) and the buffers of the compiled
-kernels (:mod:`particle_erosion.kernels_numba`: wall tables, cell grid, workspaces, event
+kernels (:mod:`particle_erosion.engine.kernels`: wall tables, cell grid, workspaces, event
 buffer, packed parameters), all made once in its constructor. It moves the run in two ways
 that take the same steps:
 
@@ -71,7 +71,7 @@ INTEGRATOR_CODES = {"exact": 0, "paper": 1, "verlet": 2}
 
 
 def corner_reason(kn) -> str:
-    """The reason a particle the compiled engine ``kn`` (``kernels_numba``) found jammed is
+    """The reason a particle the compiled engine ``kn`` (``engine.kernels``) found jammed is
     flagged with."""
     return (f"jammed in a corner: on two walls for more than {kn.CORNER_COLLISION_TIMES:g} "
             f"collision times of pieces, or {kn.NO_PROGRESS_PIECES} pieces of no length in a "
@@ -79,7 +79,7 @@ def corner_reason(kn) -> str:
 
 
 def error_reasons(kn) -> dict[int, str]:
-    """The kernels' error codes (``kernels_numba.ERR_*``) and the reasons the run records."""
+    """The kernels' error codes (``engine.kernels.ERR_*``) and the reasons the run records."""
     return {kn.ERR_OVERDAMPED: "drag over-damps the contact",
             kn.ERR_PIECES: f"more than {MAX_PIECES_PER_STEP} pieces in one step",
             kn.ERR_NONFINITE: "non-finite position or velocity",
@@ -106,7 +106,7 @@ class Stepper:
 
     def __init__(self, cfg: CaseConfig, parts: RunParts, p: ParticleArrays, state,
                  record_events: Callable[[int], None]) -> None:
-        from particle_erosion import kernels_numba as kn
+        from particle_erosion.engine import kernels as kn
 
         self.cfg = cfg
         self.kn = kn
@@ -203,7 +203,7 @@ class Stepper:
 
     # -- the time step ---------------------------------------------------------------------------
     def _time_step_params(self) -> np.ndarray:
-        """The inputs ``dtp`` (``DT_*``) of the time-step choice (``kernels_numba._choose_dt``)."""
+        """The inputs ``dtp`` (``DT_*``) of the time-step choice (``engine.driver._choose_dt``)."""
         r = self.cfg.run
         dtp = np.zeros(lay.DT_PARAMS)
         dtp[lay.DT_DIAMETER_FRACTION] = r.diameter_fraction_per_step

@@ -5,7 +5,7 @@ describes the laws and their papers): the relaxation rate is ``f / tau_p``. Each
 one ``@njit`` function of two floats, ``(Re_p, eps_f) -> f``, and one entry of
 :data:`DRAG_LAW_REGISTRY` (name, kernel code, function). Every path calls these functions:
 
-* the engine's kernels (:mod:`particle_erosion.kernels_numba`) through :func:`drag_factor`,
+* the engine's kernels (:mod:`particle_erosion.engine.kernels`) through :func:`drag_factor`,
   the dispatcher generated from the registry (the law's integer code picks the function),
   in flight, at a contact's onset and in the time-step choice;
 * the time step of :class:`~particle_erosion.engine.stepper.Stepper` (the compiled choice);
@@ -13,10 +13,10 @@ one ``@njit`` function of two floats, ``(Re_p, eps_f) -> f``, and one entry of
   gas solver's coupling and the single-impact model use, through :func:`factor_array`.
 
 Adding a law is one function below and one :func:`register_drag_law` call (or, at run time,
-a call before :mod:`particle_erosion.kernels_numba` is first imported: the kernels freeze the
+a call before :mod:`particle_erosion.engine.kernels` is first imported: the kernels freeze the
 dispatcher). ``stokes`` (code 0) and ``schiller-naumann`` (code 1) also have the vectorised
-form of the hot-slot flight (``kernels_numba._flight``: ``Re^0.687`` by polynomials, no
-libm); every other law takes the engine's scalar path (``kernels_numba.advance``).
+form of the hot-slot flight (``engine.flight._flight``: ``Re^0.687`` by polynomials, no
+libm); every other law takes the engine's scalar path (``engine.particle_step.advance``).
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ class DragLaw:
 DRAG_LAW_REGISTRY: dict[str, DragLaw] = {}
 """The drag laws by name, in the order of their codes."""
 
-ENGINE_MODULE = "particle_erosion.kernels_numba"
+ENGINE_MODULE = "particle_erosion.engine.kernels"
 """The module whose kernels freeze :func:`drag_factor` when it is imported."""
 
 

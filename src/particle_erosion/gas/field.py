@@ -30,7 +30,7 @@ from particle_erosion.gas.grid import StaggeredGrid
 
 @dataclass(frozen=True)
 class KernelFields:
-    """A gas field as the compiled steps sample it (``kernels_numba.sample_grid``, bilinear
+    """A gas field as the compiled steps sample it (``engine.gas_sample.sample_grid``, bilinear
     on a staggered grid): the grid's parameters (``engine.layout.GRID_*``: origin, spacing,
     cells, periodic directions, far corner, in m) and its arrays ``u`` (nx + 1, ny), ``v``
     (nx, ny + 1) in m/s and ``eps_f`` (nx, ny)."""
@@ -97,12 +97,12 @@ _SAMPLE_POINTS: list = []
 
 
 def _sample_points():
-    """``out[k] = kernels_numba.sample_grid(x[k], ...)`` over points, compiled on first use: the
+    """``out[k] = engine.gas_sample.sample_grid(x[k], ...)`` over points, compiled on first use: the
     engine's one bilinear sampler of a staggered grid, the one its fused steps call."""
     if not _SAMPLE_POINTS:
         from numba import njit
 
-        from particle_erosion.kernels_numba import sample_grid
+        from particle_erosion.engine.kernels import sample_grid
 
         def sample_points(x, gp, u, v, eps_f, out):
             for k in range(x.shape[0]):
@@ -158,7 +158,7 @@ class GridCarrier:
 
     def sample(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bilinear ``u``, ``v`` and ``eps_f`` at points ``x`` (m, 2); NaN outside. The
-        kernels' sampler (``kernels_numba.sample_grid``) point by point: the engine's two ways
+        kernels' sampler (``engine.gas_sample.sample_grid``) point by point: the engine's two ways
         of stepping sample the gas with the same function.
 
         The nodes of each array sit at ``origin + (k + offset) step`` (offset 0 for faces,

@@ -1,0 +1,197 @@
+"""Contact onset: the spring-dashpot constants of a new contact (Eqs. 12-13 closed by
+:mod:`particle_erosion.contact.closures` from the restitution targets at the impact angle;
+the tangential Eq. 27 by Halley's iteration from a fitted start, which agrees with Lambert W to
+round-off), the concave stiffness floor (``docs/concave_contacts.md``) and the opening of a
+contact slot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR
+from particle_erosion.contact.tangential import NEWTON_TOLERANCE
+from particle_erosion.engine.layout import (
+    CF_DRAG_RATE,
+    CF_E_N,
+    CF_E_T,
+    CF_ETA_N,
+    CF_ETA_T,
+    CF_FACE,
+    CF_K_N,
+    CF_K_T,
+    CF_MAX_OVERLAP,
+    CF_OMEGA_N,
+    CF_OVERLAP,
+    CF_PSI_N,
+    CF_PSI_T,
+    CF_T_COL,
+    CF_T_ONSET,
+    CF_WORK_N,
+    CF_WORK_T,
+    REST_ANGLE,
+    REST_E_N,
+    REST_E_T,
+)
+from particle_erosion.engine.numerics import NO_REFCOUNT, _interp
+from particle_erosion.engine.tables import REST_POLYNOMIAL, REST_TABLE
+
+NEWTON_ITERATIONS = 60
+"""Cap on the iterations for the tangential damping parameter at a contact's onset."""
+
+TANGENTIAL_GUESS = np.array([0.99055292, -2.34187659, 3.10559574, -2.73733758, 0.98700386])
+"""Coefficients (ascending powers of ``e_t``) of a quartic within 0.01 of ``x = 1 - W0(e
+e_t)`` on [0, 1] (``contact.tangential``'s damping parameter): Halley's start at an onset."""
+
+DEG_PER_RAD = 180.0 / math.pi
+"""Degrees per radian (a restitution table's angles are in degrees)."""
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
+                     t_col_fixed, rule):
+    beta = math.atan2(v0n, v0t)
+    if rest_kind == REST_POLYNOMIAL:  # Horner, as numpy.polynomial.polynomial.polyval
+        e_n = 0.0
+        e_t = 0.0
+        for k in range(rest_tab.shape[1] - 1, -1, -1):
+            e_n = e_n * beta + rest_tab[REST_E_N, k]
+            e_t = e_t * beta + rest_tab[REST_E_T, k]
+    elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
+        deg = beta * DEG_PER_RAD
+        e_n = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_N])
+        e_t = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T])
+    else:
+        e_n, e_t = rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
+    lg = math.log(e_n)
+    pi2 = math.pi * math.pi
+    if t_col_fixed > 0.0:
+        t_col = t_col_fixed
+    elif rule == 1:
+        theta = math.atan2(math.pi, -lg)
+        shape = math.exp(lg * theta / math.pi) * math.sin(theta)
+        delta = overlap_frac * d
+        if closure == 1:
+            t_col = delta * math.pi**3 / (v0n * (pi2 + lg * lg)) / shape
+        else:
+            t_col = delta * math.pi / v0n / shape
+    else:
+        t_col = math.pi * overlap_frac * d / v0n
+    if closure == 1:
+        k_n = m * pi2 / t_col**2 * (pi2 / (pi2 + lg * lg))
+        duration = t_col * (1.0 + lg * lg / pi2)
+    else:
+        k_n = m / t_col**2 * (pi2 + lg * lg)
+        duration = t_col
+    eta_n = -2.0 * lg * math.sqrt(m * k_n) / math.sqrt(pi2 + lg * lg)
+    psi_n = eta_n / (2.0 * m)
+    omega_n = math.sqrt(k_n / m - psi_n * psi_n)
+    # x = 1 - W0(e e_t) solves e^-x (1 - x) = e_t (contact.tangential): Halley's iteration
+    # from a quartic fit of x(e_t) (within 0.01 on [0, 1]): three iterations instead of about
+    # six of Newton's from 0
+    x = TANGENTIAL_GUESS[4]
+    for k in range(3, -1, -1):
+        x = x * e_t + TANGENTIAL_GUESS[k]
+    for _ in range(NEWTON_ITERATIONS):
+        ex = math.exp(-x)
+        f = ex * (1.0 - x) - e_t
+        fp = ex * (x - 2.0)
+        step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
+        x -= step
+        if abs(step) <= NEWTON_TOLERANCE:
+            break
+    psi_t = x / duration
+    return e_n, e_t, t_col, k_n, eta_n, m * psi_t * psi_t, 2.0 * m * psi_t, psi_n, omega_n, \
+        psi_t
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, rest_kind,
+                   rest_tab, overlap_frac, t_col_fixed, rule, hold):
+    """Close slot ``s``'s contact constants from the onset velocity (from the speed where
+    ``floor_frac > 0``; the normal speed raised to ``hold`` at the impact angle)."""
+    vn = vx * nx + vy * ny
+    tx, ty = vx - vn * nx, vy - vn * ny
+    v0n = max(-vn, 0.0)
+    v0t = math.hypot(tx, ty)
+    if floor_frac > 0.0:
+        speed = math.hypot(vx, vy)
+        v0n = max(v0n, floor_frac * speed)
+        lam = speed / v0n if v0n > 0.0 else 1.0
+        v0n, v0t = lam * v0n, lam * v0t
+    if hold > v0n and v0n > 0.0:
+        v0t = v0t * (hold / v0n)
+        v0n = hold
+    (cf[i, s, CF_E_N], cf[i, s, CF_E_T], cf[i, s, CF_T_COL], cf[i, s, CF_K_N],
+     cf[i, s, CF_ETA_N], cf[i, s, CF_K_T], cf[i, s, CF_ETA_T], cf[i, s, CF_PSI_N],
+     cf[i, s, CF_OMEGA_N], cf[i, s, CF_PSI_T]) = _onset_constants(
+        mass[i], diam[i], v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
+        t_col_fixed, rule)
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _concave_floor(i, k, nx, ny, v, mass, diam, cf, overlap_frac, tang, length, end_vertex,
+                   v_in):
+    """Raise slot 0's rates where its onset face ``k`` bends towards the particle (normal
+    ``(nx, ny)``): ``contact.collision_time.curvature_stiffness_factor`` with the curvature of
+    the centre's path at the face's more concave end (its turn over the mean length of the
+    two segments, ``concave_path_curvature``); rates times ``lambda``, stiffnesses times
+    ``lambda^2``, so the targets are kept (``docs/concave_contacts.md``)."""
+    r = 0.5 * diam[i]
+    side = 1.0 if -tang[k, 1] * nx + tang[k, 0] * ny >= 0.0 else -1.0
+    kappa = 0.0
+    for end in range(2):
+        q = v_in[k] if end == 0 else end_vertex[k]
+        if q < 0 or q >= tang.shape[0]:
+            continue
+        cross = tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0]
+        rise = side * cross if end == 1 else -side * cross
+        if rise <= 0.0:
+            continue
+        turn = math.atan2(abs(cross), tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1])
+        bend = 0.5 * (length[k] + length[q]) / turn
+        kappa = max(kappa, 1.0 / max(bend - r, CONCAVE_RADIUS_FLOOR * r))
+    if kappa == 0.0:
+        return
+    vn = v[i, 0] * nx + v[i, 1] * ny
+    vtx, vty = v[i, 0] - vn * nx, v[i, 1] - vn * ny
+    b = ((1.0 + cf[i, 0, CF_E_N]) * (vtx * vtx + vty * vty) * kappa
+         / (cf[i, 0, CF_K_N] / mass[i] * overlap_frac * diam[i]))
+    lam = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * b))
+    cf[i, 0, CF_T_COL] /= lam
+    for c in (CF_K_N, CF_K_T):
+        cf[i, 0, c] *= lam * lam
+    for c in (CF_ETA_N, CF_ETA_T, CF_PSI_N, CF_OMEGA_N, CF_PSI_T):
+        cf[i, 0, c] *= lam
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_contact,
+               c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps,
+               cf, element_of, wall_of, closure, rest_kind, rest_tab, overlap_frac,
+               t_col_fixed, rule, hold):
+    """Open contact slot ``s`` of particle ``i`` (from flight
+    with ``floor_frac = 0``, from the speed otherwise)."""
+    _set_constants(i, s, v[i, 0], v[i, 1], nx, ny, floor_frac, mass, diam, cf, closure,
+                   rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
+    in_contact[i] = True
+    c_slots[i] = s + 1
+    c_element[i, s] = element_of[seg]
+    c_wall[i, s] = wall_of[element_of[seg]]
+    c_normal[i, s, 0], c_normal[i, s, 1] = nx, ny
+    c_n_in[i, s, 0], c_n_in[i, s, 1] = nx, ny
+    c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
+    c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]
+    c_stretch[i, s, 0] = 0.0
+    c_stretch[i, s, 1] = 0.0
+    c_steps[i, s] = 0
+    cf[i, s, CF_DRAG_RATE] = rate
+    cf[i, s, CF_T_ONSET] = t_now
+    cf[i, s, CF_WORK_N] = 0.0
+    cf[i, s, CF_WORK_T] = 0.0
+    cf[i, s, CF_MAX_OVERLAP] = 0.0
+    cf[i, s, CF_OVERLAP] = 0.0
+    cf[i, s, CF_FACE] = -1.0

@@ -1,0 +1,614 @@
+"""Contact pieces: the exact propagators of the linear spring-dashpot (normal and tangential,
+with the drag rate), the Coulomb cap of Eq. 14, the times at which a piece ends (a new touch,
+the contact's end, the face it slides off), the two-contact pieces (the coupled linear system
+by its matrix exponential) and the ``paper`` and ``verlet`` sub-steps
+(``docs/integrators.md``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
+from particle_erosion.engine.layout import (
+    CF_DRAG_RATE,
+    CF_ETA_N,
+    CF_ETA_T,
+    CF_K_N,
+    CF_K_T,
+    CF_MAX_OVERLAP,
+    CF_OVERLAP,
+    CF_T_COL,
+    CF_T_ONSET,
+    CF_WORK_N,
+    CF_WORK_T,
+    FEAT_OVERLAP,
+)
+from particle_erosion.engine.numerics import NO_REFCOUNT, _expm
+from particle_erosion.engine.onset import _set_constants
+from particle_erosion.engine.wall_query import _before
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _keep_energy(i, s, y_old, y_new, v, mass, cf):
+    """Slot ``s``'s normal spring energy change where its overlap is measured again on the
+    contact feature (``y_old`` at the piece's end, ``y_new`` on the feature found there, 0
+    where the contact is lost), given back to the kinetic energy by scaling the velocity and
+    counted in the slot's normal work: a piece change makes and destroys no energy
+    (``docs/integrators.md``, "Energy across pieces")."""
+    jump = 0.5 * cf[i, s, CF_K_N] * (y_new * y_new - y_old * y_old)
+    s2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+    if jump == 0.0 or not s2 > 0.0:
+        return
+    f = 1.0 - 2.0 * jump / (mass[i] * s2)
+    if not f > 0.0:
+        return
+    g = math.sqrt(f)
+    v[i, 0] *= g
+    v[i, 1] *= g
+    cf[i, s, CF_WORK_N] += jump
+
+
+@njit(cache=True, error_model="numpy")
+def _dissipation(m, k, eta, rate, y0, yd0, y1, yd1):
+    """Dashpot work ``eta int y'^2 dt`` over a piece, from the oscillator's energy balance
+    ``dE/dt = -(eta + m r) y'^2`` with ``E = m y'^2 / 2 + k y^2 / 2``."""
+    total = eta + m * rate
+    if total <= 0.0:
+        return 0.0
+    de = 0.5 * m * (yd1 * yd1 - yd0 * yd0) + 0.5 * k * (y1 * y1 - y0 * y0)
+    return -eta * de / total
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_prop(t, y0, yd0, psi, om):
+    dec = math.exp(-psi * t)
+    c, s = math.cos(om * t), math.sin(om * t)
+    b = (yd0 + psi * y0) / om
+    return dec * (y0 * c + b * s), dec * (yd0 * c - (om * y0 + psi * b) * s)
+
+
+@njit(cache=True, error_model="numpy")
+def _tang_prop(t, w0, wd0, a, psi_t):
+    g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
+    gt = g * t
+    if gt < SINHC_SERIES_LIMIT:
+        ch = 1.0 + 0.5 * gt * gt
+        sh = t * (1.0 + gt * gt / 6.0)
+    else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
+        em = math.expm1(gt)
+        half = 0.5 / (1.0 + em)
+        ch = 1.0 + em * em * half
+        sh = em * (em + 2.0) * half / g
+    dec = math.exp(-a * t)
+    return dec * (w0 * ch + (wd0 + a * w0) * sh), dec * (wd0 * ch - (psi_t * psi_t * w0
+                                                                     + a * wd0) * sh)
+
+
+FRICTION_SLIP_TOLERANCE = 1e-9
+"""Relative round-off within which a slipping particle's spring force counts as at the cap:
+the slide goes on (the stretch left at the cap by the last slide, ``_capped_stretch``)."""
+
+FRICTION_MIN_PIECE = 1e-2
+"""Least fraction of a piece a mode of the Coulomb cap lasts once begun (1): where the
+stick and slide rules each hand the state to the other at once (a switching point both
+modes leave), the switch waits this long instead of cutting pieces of no length."""
+
+FRICTION_SAMPLES = 16
+"""Points per contact piece at which the Coulomb cap's switch (stick to slip, slip to stick,
+the normal force's change of sign) is looked for before its bisection."""
+
+
+@njit(cache=True, error_model="numpy")
+def _tang_state(t, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd):
+    """Tangential displacement and speed after ``t``: the spring-dashpot's (``ms`` NaN) or,
+    sliding, ``w'' + rr w' = ms (y'' + rr y')`` (Coulomb's force ``-mu_f F_n sgn(w')`` with
+    ``F_n = -m (y'' + rr y')``, ``ms = mu_f sgn(w')``), in closed form from the overlap's
+    ``y``, ``yd`` at ``t``."""
+    if ms != ms:
+        return _tang_prop(t, w0, wd0, at, psi_t)
+    amp = wd0 - ms * yd0
+    if rr > 0.0:
+        dec = math.exp(-rr * t)
+        return w0 + amp * (-math.expm1(-rr * t) / rr) + ms * (y - y0), amp * dec + ms * yd
+    return w0 + amp * t + ms * (y - y0), amp + ms * yd
+
+
+@njit(cache=True, error_model="numpy")
+def _friction_cut(hp, mu, kn, en, kt, et, mi, y0, yd0, w0, wd0, psi, om, at, psi_t, ms, sg, rr,
+                  bisections):
+    """First time in ``(0, hp]`` at which the Coulomb cap switches, else ``hp``: sticking
+    (``ms`` NaN), when ``|F_t|`` exceeds ``mu max(F_n, 0)``; sliding (``ms = mu sg`` or 0
+    while the normal force pulls, ``sg`` the slip's sign), when the slip stops or the normal
+    force changes sign or the slip would no longer hold the spring at the cap (``_slip_rate``;
+    ``docs/concave_contacts.md``)."""
+    fn0 = kn * y0 + en * yd0
+    lo = 0.0
+    hi = -1.0
+    for j in range(1, FRICTION_SAMPLES + 1):
+        t = hp * j / FRICTION_SAMPLES
+        y, yd = _normal_prop(t, y0, yd0, psi, om)
+        w, wd = _tang_state(t, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        if _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+            hi = t
+            break
+        lo = t
+    if hi < 0.0:
+        return hp
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        w, wd = _tang_state(mid, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        if _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+            hi = mid
+        else:
+            lo = mid
+    return max(hi, FRICTION_MIN_PIECE * hp)
+
+
+@njit(cache=True, error_model="numpy")
+def _slide_mode(mu, kn, en, kt, et, mi, psi, om, y0, yd0, w0, wd0):
+    """``(ms, sg, w0)`` of a piece starting at ``(y0, yd0, w0, wd0)``: sliding (``ms = mu
+    sg``, 0 while the normal force pulls; ``sg`` the slip's sign) where the particle slips,
+    the spring-dashpot's force is at the cap ``mu max(F_n, 0)`` or beyond and would outgrow
+    it (``_slip_rate``); else sticking (NaN), the stretch ``w0`` reset to the cap where the
+    force is beyond it (a slide of no duration: at onset, the dashpot's alone)."""
+    fn = kn * y0 + en * yd0
+    cap = mu * max(fn, 0.0)
+    force = abs(kt * w0 + et * wd0)
+    if wd0 == 0.0 or force < cap * (1.0 - FRICTION_SLIP_TOLERANCE):
+        return np.nan, 0.0, w0
+    sg = 1.0 if wd0 > 0.0 else -1.0
+    if _slip_rate(mu, kn, en, kt, et, mi, psi, om, y0, yd0, wd0) < 0.0:
+        # at or over the cap but the cap outgrows the trial force: a slide of no duration,
+        # the stretch reset to the cap, then the spring
+        return np.nan, 0.0, _capped_stretch(mu, sg, kn, en, kt, et, y0, yd0, wd0)
+    return (mu * sg if fn > 0.0 else 0.0), sg, w0
+
+
+@njit(cache=True, error_model="numpy")
+def _capped_stretch(mu, sg, kn, en, kt, et, y, yd, wd):
+    """The spring's stretch after a slide: its force with the dashpot's at the cap,
+    ``-k_t w - eta_t w' = -sg mu max(F_n, 0)``."""
+    return (sg * mu * max(kn * y + en * yd, 0.0) - et * wd) / kt
+
+
+@njit(cache=True, error_model="numpy")
+def _switched(mu, kn, en, kt, et, mi, psi, om, fn0, ms, sg, y, yd, w, wd):
+    fn = kn * y + en * yd
+    if ms != ms:
+        return abs(kt * w + et * wd) > mu * max(fn, 0.0)
+    return (sg * wd <= 0.0 or (fn > 0.0) != (fn0 > 0.0)
+            or _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd) < 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd):
+    """How fast the spring-dashpot's force would outgrow the cap were the slide to stop now
+    (N/s): ``k_t |w'| - eta_t mu F_n / m - mu dF_n/dt``; the particle slides while it is not
+    negative (Cundall and Strack's trial force, in continuous time)."""
+    fn = kn * y + en * yd
+    if fn <= 0.0:
+        return kt * abs(wd)
+    ydd = -2.0 * psi * yd - (om * om + psi * psi) * y
+    return kt * abs(wd) - et * mu * fn / mi - mu * (kn * yd + en * ydd)
+
+
+@njit(cache=True, error_model="numpy")
+def _single_eval(hmax, y0, yd0, w0, wd0, psi, om, at, psi_t):
+    """Slot 0's exact piece of at most ``hmax``, shortened to the overlap's return to zero:
+    (h, ending, y1, yd1, w1, wd1, largest overlap inside)."""
+    phi = math.atan2(y0, (yd0 + psi * y0) / om)
+    t_exit = (math.pi - phi) / om
+    ending = t_exit <= hmax
+    hp = t_exit if ending else hmax
+    y1, yd1 = _normal_prop(hp, y0, yd0, psi, om)
+    if ending:
+        y1 = 0.0
+    w1, wd1 = _tang_prop(hp, w0, wd0, at, psi_t)
+    t_star = (math.atan2(om, psi) - phi) / om
+    peak = max(y1, 0.0)
+    if 0.0 < t_star < hp:
+        ys, _ = _normal_prop(t_star, y0, yd0, psi, om)
+        peak = max(peak, ys)
+    return hp, ending, y1, yd1, w1, wd1, peak
+
+
+@njit(cache=True, error_model="numpy")
+def _gap(x, y, vertex, px, py, fnx, fny, r):
+    rx, ry = x - px, y - py
+    if vertex:
+        return math.hypot(rx, ry) - r
+    return rx * fnx + ry * fny - r
+
+
+@njit(cache=True, error_model="numpy")
+def _touch_time(x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, vertex, px,
+                py, fnx, fny, r, h, bisections, touch_tol, ms, rr):
+    """When slot 0's piece brings the surface to a new feature (``_touch_times``; sliding
+    where ``ms`` is not NaN, ``_tang_state``); ``inf`` where it does not: touching it already
+    (within ``touch_tol``) but moving away, and still moving away at the piece's end.
+
+    Touching it already at the start is a touch at once (0) only where the centre moves
+    towards it; moving away (a slot just ended there, or a corner's second face grazed), the
+    touch is its return: after the gap's largest value (where its rate turns negative, by
+    bisection), where the gap closes again (a touch at once there would open a slot with
+    no overlap, moving away, ended at once: a piece of no length, repeated)."""
+    lo, hi = 0.0, h
+    receding = False
+    if _gap(x0x, x0y, vertex, px, py, fnx, fny, r) <= 0.0:
+        if _gap_rate(0.0, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                     vertex, px, py, fnx, fny, ms, rr) <= 0.0:
+            return 0.0
+        if _gap_rate(h, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                     vertex, px, py, fnx, fny, ms, rr) > 0.0:
+            return np.inf
+        for _ in range(bisections):
+            mid = 0.5 * (lo + hi)
+            if _gap_rate(mid, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t,
+                         vertex, px, py, fnx, fny, ms, rr) > 0.0:
+                lo = mid
+            else:
+                hi = mid
+        y, yd = _normal_prop(lo, y0, yd0, psi, om)
+        w, _ = _tang_state(lo, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        if _gap(x0x + (-(y - y0) * nx + (w - w0) * tx), x0y + (-(y - y0) * ny + (w - w0) * ty),
+                vertex, px, py, fnx, fny, r) <= 0.0:
+            return hi  # never parted beyond round-off: the touch is where it turns back
+        hi = h
+        receding = True
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        w, _ = _tang_state(mid, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+        xx = x0x + (-(y - y0) * nx + (w - w0) * tx)
+        yy = x0y + (-(y - y0) * ny + (w - w0) * ty)
+        if _gap(xx, yy, vertex, px, py, fnx, fny, r) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    if receding or (_gap(x0x, x0y, vertex, px, py, fnx, fny, r) > 0.0 and hi > touch_tol * h):
+        return hi
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_rate(t, x0x, x0y, nx, ny, tx, ty, y0, yd0, w0, wd0, psi, om, at, psi_t, vertex, px,
+              py, fnx, fny, ms, rr):
+    """The rate of :func:`_gap` to a feature at time ``t`` of slot 0's piece (sliding where
+    ``ms`` is not NaN, ``_tang_state``)."""
+    y, yd = _normal_prop(t, y0, yd0, psi, om)
+    w, wd = _tang_state(t, w0, wd0, at, psi_t, ms, rr, y0, yd0, y, yd)
+    vx, vy = -yd * nx + wd * tx, -yd * ny + wd * ty
+    if not vertex:
+        return vx * fnx + vy * fny
+    rx = x0x + (-(y - y0) * nx + (w - w0) * tx) - px
+    ry = x0y + (-(y - y0) * ny + (w - w0) * ty) - py
+    d = math.hypot(rx, ry)
+    return (vx * rx + vy * ry) / d if d > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _pair_system(mi, h, nrm, y0, w0, kn, en, kt, et, rate, ux, uy, gvx, gvy, v0x, v0y, am, z0):
+    """The linear system of one particle's two-contact piece (both normals frozen): fills
+    ``am`` (5, 5) and ``z0``; returns the speed scale."""
+    # the 2 x 2 stiffness and damping, summed over the two contacts (entries as scalars:
+    # this helper allocates nothing)
+    s00 = s01 = s10 = s11 = 0.0
+    d00 = d01 = d10 = d11 = 0.0
+    gx = 0.0
+    gy = 0.0
+    for s in range(2):
+        n0, n1 = nrm[s, 0], nrm[s, 1]
+        t0, t1 = -n1, n0
+        s00 += kn[s] * (n0 * n0) + kt[s] * (t0 * t0)
+        s01 += kn[s] * (n0 * n1) + kt[s] * (t0 * t1)
+        s10 += kn[s] * (n1 * n0) + kt[s] * (t1 * t0)
+        s11 += kn[s] * (n1 * n1) + kt[s] * (t1 * t1)
+        d00 += en[s] * (n0 * n0) + et[s] * (t0 * t0)
+        d01 += en[s] * (n0 * n1) + et[s] * (t0 * t1)
+        d10 += en[s] * (n1 * n0) + et[s] * (t1 * t0)
+        d11 += en[s] * (n1 * n1) + et[s] * (t1 * t1)
+        gx += (kn[s] * y0[s]) * n0 - (kt[s] * w0[s]) * t0
+        gy += (kn[s] * y0[s]) * n1 - (kt[s] * w0[s]) * t1
+    d00 += mi * rate
+    d11 += mi * rate
+    gx = gx / mi + rate * ux + gvx
+    gy = gy / mi + rate * uy + gvy
+    scale = math.hypot(v0x, v0y) + h * math.hypot(gx, gy)
+    if not scale > 0.0:
+        scale = 1.0
+    am[:, :] = 0.0
+    am[0, 2] = 1.0
+    am[1, 3] = 1.0
+    hh, h1 = h * h / mi, h / mi
+    am[2, 0], am[2, 1], am[3, 0], am[3, 1] = -s00 * hh, -s01 * hh, -s10 * hh, -s11 * hh
+    am[2, 2], am[2, 3], am[3, 2], am[3, 3] = -d00 * h1, -d01 * h1, -d10 * h1, -d11 * h1
+    am[2, 4] = gx * (h / scale)
+    am[3, 4] = gy * (h / scale)
+    z0[0] = 0.0
+    z0[1] = 0.0
+    z0[2] = v0x / scale
+    z0[3] = v0y / scale
+    z0[4] = 1.0
+    return scale
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _pair_state(am, z0, frac, z, w5, e5, b5, t5, degree, norm_max, max_sq):
+    """``z = exp(A frac) z0``."""
+    for p in range(5):
+        for q in range(5):
+            w5[p, q] = am[p, q] * frac
+    _expm(w5, e5, b5, t5, degree, norm_max, max_sq)
+    for p in range(5):
+        acc = 0.0
+        for q in range(5):
+            acc += e5[p, q] * z0[q]
+        z[p] = acc
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_sq):
+    """``z(frac)`` and ``int_0^frac z z^T dtau`` of the two-contact piece's linear flow."""
+    w10[:, :] = 0.0
+    for p in range(5):
+        for q in range(5):
+            w10[p, q] = -am[p, q] * frac
+            w10[p, 5 + q] = z0[p] * z0[q] * frac
+            w10[5 + p, 5 + q] = am[q, p] * frac
+    _expm(w10, e10, b10, t10, degree, norm_max, max_sq)
+    for p in range(5):
+        acc = 0.0
+        for q in range(5):
+            acc += e10[5 + q, 5 + p] * z0[q]
+        z[p] = acc
+        for q in range(5):
+            acc = 0.0
+            for m in range(5):
+                acc += e10[5 + m, 5 + p] * e10[m, 5 + q]
+            gram[p, q] = acc
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _half_turn_tan(k, q, tang):
+    """``face_pieces.half_turn_tangent`` of segments ``k`` and ``q``."""
+    cos = tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1]
+    sin = abs(tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0])
+    den = 1.0 + cos
+    return sin / den if den > 0.0 else np.inf
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_vertex,
+               v_in):
+    """``face_pieces.face_piece_time(*face_rooms(...), ...)`` for the centre ``(px, py)`` on
+    face ``k``, in the contact frame of tangent ``(tx, ty)``."""
+    rx, ry = px - a[k, 0], py - a[k, 1]
+    along = rx * tang[k, 0] + ry * tang[k, 1]
+    signed = -rx * tang[k, 1] + ry * tang[k, 0]
+    height = abs(signed)
+    side = 1.0 if signed >= 0.0 else -1.0
+    room_start = np.inf
+    room_end = np.inf
+    prev = v_in[k]
+    nxt = end_vertex[k]
+    for end in range(2):
+        q = prev if end == 0 else (nxt if nxt < a.shape[0] else -1)
+        gap = along if end == 0 else length[k] - along
+        if q >= 0:
+            # the neighbour leaves the shared vertex along +t_q (end) or -t_q (start); it
+            # bends towards the centre's side (a concave end) where that has t . n_side > 0
+            rise = side * (tang[q, 1] * tang[k, 0] - tang[q, 0] * tang[k, 1])
+            if end == 0:
+                rise = -rise
+            if rise > 0.0:
+                t2 = _half_turn_tan(k, q, tang)
+                gap = -np.inf if t2 == np.inf else gap - height * t2
+        if end == 0:
+            room_start = gap
+        else:
+            room_end = gap
+    c = 1.0 if tx * tang[k, 0] + ty * tang[k, 1] >= 0.0 else -1.0
+    u0 = c * wd0
+    ahead = 1.0 if u0 >= 0.0 else -1.0
+    wf = ahead * c * w0
+    speed = abs(u0)
+    if ahead > 0.0:
+        room_ahead, room_behind = room_end, room_start
+    else:
+        room_ahead, room_behind = room_start, room_end
+    v_max = math.sqrt(speed * speed + psi_t * psi_t * wf * wf)
+    if v_max <= 0.0:
+        return np.inf
+    t_ahead = max(room_ahead, 0.0) / v_max
+    reach = v_max / psi_t if psi_t > 0.0 else np.inf
+    if reach + wf <= room_behind:
+        return t_ahead
+    # face_pieces.reversal_time
+    b = psi_t * psi_t * wf + at * speed
+    g = math.sqrt(max(at * at - psi_t * psi_t, 0.0))
+    if b <= 0.0:
+        t_rev = np.inf
+    elif speed <= 0.0:
+        t_rev = 0.0
+    elif g > 0.0:
+        z = g * (speed / b)
+        t_rev = math.atanh(z) / g if z < 1.0 else np.inf
+    else:
+        t_rev = speed / b
+    return min(t_ahead, t_rev + max(room_behind, 0.0) / v_max)
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _best_new(fb, nf, fcont, r, touch_tol, need_over):
+    """The deepest feature that continues no slot (``fcont == 0``), with an overlap above
+    ``touch_tol r`` where ``need_over``; ties: ``contact_features`` order. -1 if none."""
+    bf = -1
+    for f in range(nf):
+        if fcont[f] == 1 or (need_over and not fb[f, FEAT_OVERLAP] > touch_tol * r):
+            continue
+        if bf < 0 or fb[f, FEAT_OVERLAP] > fb[bf, FEAT_OVERLAP] or (
+                fb[f, FEAT_OVERLAP] == fb[bf, FEAT_OVERLAP] and _before(fb, f, bf)):
+            bf = f
+    return bf
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x, v, mass,
+             diam, c_slots, c_steps, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, cf, nrm,
+             act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
+             endg, closure, rest_kind, rest_tab, overlap_frac, t_col_fixed, rule,
+             floor_frac):
+    """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i``: moves it,
+    updates its slots' works, overlaps and stretches, sets ``endg[s]`` for slots whose overlap
+    returned to zero, returns the sub-step's length. The features are found again by the caller."""
+    mi = mass[i]
+    ns = c_slots[i]
+    for s in range(2):
+        act[s] = 1 if s < ns else 0
+        endg[s] = 0
+    if paper:  # constants and v_0 at the first sub-step with delta_n > 0
+        for s in range(ns):
+            if c_steps[i, s] == 0 and cf[i, s, CF_OVERLAP] > 0.0:
+                _set_constants(i, s, v[i, 0], v[i, 1], c_normal[i, s, 0], c_normal[i, s, 1],
+                               floor_frac if ns == 2 else 0.0, mass, diam, cf, closure,
+                               rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
+                c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
+                c_n_in[i, s, 0], c_n_in[i, s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
+                c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]
+                cf[i, s, CF_T_ONSET] = t_now
+                c_stretch[i, s, 0], c_stretch[i, s, 1] = 0.0, 0.0
+                cf[i, s, CF_WORK_N], cf[i, s, CF_WORK_T] = 0.0, 0.0
+                cf[i, s, CF_MAX_OVERLAP] = 0.0
+    v0x, v0y = v[i, 0], v[i, 1]
+    t_col = np.inf
+    fcx0, fcy0, fcx1, fcy1 = 0.0, 0.0, 0.0, 0.0
+    for s in range(2):
+        nrm[s, 0], nrm[s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
+        if act[s] == 0:
+            y0p[s] = w0p[s] = knp[s] = enp[s] = ktp[s] = etp[s] = 0.0
+            forced[s] = 0
+            continue
+        n0, n1 = nrm[s, 0], nrm[s, 1]
+        t0, t1 = -n1, n0
+        y0p[s] = cf[i, s, CF_OVERLAP]
+        w0p[s] = c_stretch[i, s, 0] * t0 + c_stretch[i, s, 1] * t1
+        forced[s] = 1 if (not paper or y0p[s] > 0.0) else 0
+        if forced[s] == 1:
+            knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
+            ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
+        else:
+            knp[s] = enp[s] = ktp[s] = etp[s] = 0.0
+        t_col = min(t_col, cf[i, s, CF_T_COL])
+        vn0p[s] = v0x * n0 + v0y * n1
+        vt0p[s] = v0x * t0 + v0y * t1
+        fn0p[s] = knp[s] * y0p[s] - enp[s] * vn0p[s]
+        ft0p[s] = -ktp[s] * w0p[s] - etp[s] * vt0p[s]
+        if s == 0:
+            fcx0, fcy0 = fn0p[s] * n0 + ft0p[s] * t0, fn0p[s] * n1 + ft0p[s] * t1
+        else:
+            fcx1, fcy1 = fn0p[s] * n0 + ft0p[s] * t0, fn0p[s] * n1 + ft0p[s] * t1
+    h = min(h_left, t_col / steps_per_contact)
+    rr = cf[i, 0, CF_DRAG_RATE]
+    mr = mi * rr
+    f0x = (fcx0 + fcx1) + mr * (ux - v0x) + mi * gvx
+    f0y = (fcy0 + fcy1) + mr * (uy - v0y) + mi * gvy
+    if paper:
+        v1x = v0x + (h / mi) * f0x
+        v1y = v0y + (h / mi) * f0y
+        dxx = h * (0.5 * (v0x + v1x))
+        dxy = h * (0.5 * (v0y + v1y))
+    else:
+        vhx = v0x + (0.5 * h / mi) * f0x
+        vhy = v0y + (0.5 * h / mi) * f0y
+        dxx, dxy = h * vhx, h * vhy
+        cut = np.inf
+        for s in range(2):
+            if act[s] == 0 or not y0p[s] > 0.0:
+                continue
+            n0, n1 = nrm[s, 0], nrm[s, 1]
+            if y0p[s] - (dxx * n0 + dxy * n1) <= 0.0:
+                aa = 0.5 * (f0x * n0 + f0y * n1) / mi
+                disc = max(vn0p[s] * vn0p[s] + 4.0 * aa * y0p[s], 0.0)
+                root = 2.0 * y0p[s] / (vn0p[s] + math.sqrt(disc))
+                if root >= 0.0 and root < np.inf:
+                    endg[s] = 1
+                    y1p[s] = root
+                    cut = min(cut, root)
+        if cut < h:
+            h = cut
+        for s in range(2):
+            if endg[s] == 1:
+                endg[s] = 1 if y1p[s] <= h else 0
+        vhx = v0x + (0.5 * h / mi) * f0x
+        vhy = v0y + (0.5 * h / mi) * f0y
+        dxx, dxy = h * vhx, h * vhy
+    for s in range(2):
+        if act[s] == 0:
+            y1p[s] = w1p[s] = 0.0
+            continue
+        n0, n1 = nrm[s, 0], nrm[s, 1]
+        y1p[s] = 0.0 if endg[s] == 1 else y0p[s] - (dxx * n0 + dxy * n1)
+        w1p[s] = w0p[s] + (dxx * -n1 + dxy * n0)
+    if paper:
+        for s in range(2):
+            if act[s] == 1 and y1p[s] <= 0.0:
+                endg[s] = 1
+    else:
+        a = 0.5 * h / mi
+        c00, c01, c11 = 0.0, 0.0, 0.0
+        fsx0, fsy0, fsx1, fsy1 = 0.0, 0.0, 0.0, 0.0
+        for s in range(2):
+            if act[s] == 0:
+                continue
+            n0, n1 = nrm[s, 0], nrm[s, 1]
+            t0, t1 = -n1, n0
+            c00 += enp[s] * n0 * n0 + etp[s] * t0 * t0
+            c01 += enp[s] * n0 * n1 + etp[s] * t0 * t1
+            c11 += enp[s] * n1 * n1 + etp[s] * t1 * t1
+            fx = (knp[s] * y1p[s]) * n0 - (ktp[s] * w1p[s]) * t0
+            fy = (knp[s] * y1p[s]) * n1 - (ktp[s] * w1p[s]) * t1
+            if s == 0:
+                fsx0, fsy0 = fx, fy
+            else:
+                fsx1, fsy1 = fx, fy
+        rhx = vhx + a * (((fsx0 + fsx1) + mr * ux) + mi * gvx)
+        rhy = vhy + a * (((fsy0 + fsy1) + mr * uy) + mi * gvy)
+        m00 = 1.0 + a * (c00 + mr)
+        m01 = a * c01
+        m11 = 1.0 + a * (c11 + mr)
+        det = m00 * m11 - m01 * m01
+        v1x = (m11 * rhx - m01 * rhy) / det
+        v1y = (m00 * rhy - m01 * rhx) / det
+    for s in range(2):
+        if act[s] == 0:
+            continue
+        n0, n1 = nrm[s, 0], nrm[s, 1]
+        t0, t1 = -n1, n0
+        vn1 = v1x * n0 + v1y * n1
+        vt1 = v1x * t0 + v1y * t1
+        if forced[s] == 1:
+            if paper:
+                dwn = -h * fn0p[s] * (0.5 * (vn0p[s] + vn1))
+                dwt = -h * ft0p[s] * (0.5 * (vt0p[s] + vt1))
+                peak = y0p[s]
+            else:
+                fn1 = knp[s] * y1p[s] - enp[s] * vn1
+                ft1 = -ktp[s] * w1p[s] - etp[s] * vt1
+                dwn = -0.5 * h * (fn0p[s] * vn0p[s] + fn1 * vn1)
+                dwt = -0.5 * h * (ft0p[s] * vt0p[s] + ft1 * vt1)
+                peak = y1p[s]
+            cf[i, s, CF_WORK_N] += dwn
+            cf[i, s, CF_WORK_T] += dwt
+            cf[i, s, CF_MAX_OVERLAP] = max(cf[i, s, CF_MAX_OVERLAP], peak)
+            c_steps[i, s] += 1
+        c_stretch[i, s, 0], c_stretch[i, s, 1] = w1p[s] * t0, w1p[s] * t1
+        cf[i, s, CF_OVERLAP] = y1p[s]
+    x[i, 0] += dxx
+    x[i, 1] += dxy
+    v[i, 0], v[i, 1] = v1x, v1y
+    return h
