@@ -23,7 +23,7 @@ from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.errors import InputError
 from particle_erosion.injection import BYTES_PER_PARCEL, check_parcel_memory, plan_injection
-from particle_erosion.sweep import MAX_RANGE_VALUES, parse_range
+from particle_erosion.sweep import MAX_RANGE_VALUES, MAX_SWEEP_IMPACTS, parse_range
 from tests.test_run_cli import one_line_error
 
 CASES = Path(__file__).parent / "cases"
@@ -129,6 +129,16 @@ def test_sweep_cli_refuses_a_huge_range(capsys, tmp_path):
     line = one_line_error(capsys, ["sweep", "--angles", "5:90:0.000001", "--out",
                                    str(tmp_path / "sw")])
     assert "--angles" in line and "8.5e+07 values" in line, line
+
+
+def test_sweep_cli_refuses_too_many_angle_speed_pairs(capsys, tmp_path):
+    """Each range within its cap, their product not: refused before any impact is run."""
+    assert 900 <= MAX_RANGE_VALUES and 900 * 900 > MAX_SWEEP_IMPACTS
+    line = one_line_error(capsys, ["sweep", "--angles", "0.1:90:0.1", "--speeds", "1:900:1",
+                                   "--out", str(tmp_path / "sw")])
+    assert "--angles x --speeds" in line and "900 x 900 impacts" in line, line
+    assert str(MAX_SWEEP_IMPACTS) in line, line
+    assert not (tmp_path / "sw").exists()
 
 
 # -- 4: non-finite numbers, particles in error ---------------------------------------------------

@@ -66,6 +66,11 @@ MAX_RANGE_VALUES = 1000
 impact: 1000 angles at 3 speeds took 43 s on 2 busy cores); counted before the values are
 made."""
 
+MAX_SWEEP_IMPACTS = 20_000
+"""Most angle and speed pairs (each a simulated impact, a few ms each) one sweep may hold:
+each range is capped by :data:`MAX_RANGE_VALUES`, and this caps their product (1000 angles at
+1000 speeds would run for most of an hour before writing anything)."""
+
 
 def parse_range(text: str, field: str, low: float, high: float, unit: str,
                 low_open: bool = True) -> np.ndarray:
@@ -185,6 +190,10 @@ def run_sweep(angles_deg, speeds, target: str | TargetMaterial | None = None,
     rest = parse_restitution(restitution, "--restitution")
     angles = np.asarray(angles_deg, dtype=float)
     v = np.asarray(speeds, dtype=float)
+    if angles.size * v.size > MAX_SWEEP_IMPACTS:
+        raise InputError("--angles x --speeds", f"{angles.size} x {v.size} impacts",
+                         f"a sweep allows at most {MAX_SWEEP_IMPACTS} (angles times speeds): "
+                         "use fewer angles or speeds")
     model = ContactModel(restitution=rest)
     part = Particle(diameter, p.density)
     results = [simulate_impact(ImpactSetup(particle=part, speed=float(s), angle_deg=float(a),
