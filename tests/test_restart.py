@@ -129,6 +129,25 @@ def test_resume_after_ctrl_c(tmp_path):
     assert_same_run(whole.files["hdf5"], resumed.files["hdf5"])
 
 
+def test_a_resumed_run_s_bar_starts_where_it_stopped(tmp_path):
+    """The progress bar of a resumed run is first moved to the checkpoint's step, and ends on
+    the whole run's step count."""
+    cfg, _ = load_run_config(PLATE, [])
+    whole = InterruptAfter(math.inf)
+    run_case(cfg, tmp_path / "whole", figures=False, progress_factory=lambda total: whole,
+             progress_every=1)
+    run_case(cfg, tmp_path / "cut", figures=False,
+             progress_factory=lambda total: InterruptAfter(40), progress_every=1)
+    bar = InterruptAfter(math.inf)
+    first = []
+    update = bar.update
+    bar.update = lambda k: (first.append(k) if not first else None, update(k))
+    run_case(cfg, tmp_path / "cut", figures=False, resume=True,
+             progress_factory=lambda total: bar, progress_every=1)
+    assert first[0] == 40  # (the interrupted run's checkpoint step)
+    assert bar.steps == whole.steps
+
+
 def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch):
     """SIGINT arriving during the 50th compiled call is held back until the call and its
     bookkeeping are done: the run stops at step 50 with a checkpoint that resumes to the
