@@ -148,6 +148,21 @@ def test_a_resumed_run_s_bar_starts_where_it_stopped(tmp_path):
     assert bar.steps == whole.steps
 
 
+def test_the_checkpoint_links_to_the_event_table_instead_of_a_copy(tmp_path):
+    """The checkpoint's event columns are the run file's ``/events`` datasets themselves
+    (hard links, the table stored once), and the run resumes from them bit for bit."""
+    cfg, _ = load_run_config(PLATE, ["run.output_interval=3e-6"])
+    whole = run_case(cfg, tmp_path / "whole", figures=False)
+    cut = run_case(cfg, tmp_path / "cut", figures=False, max_steps=71)
+    with h5py.File(cut.files["hdf5"], "r") as f:
+        columns = list(f["checkpoint/events"])
+        assert f["events/t_onset"].shape[0] > 0
+        assert columns and all(f[f"checkpoint/events/{k}"] == f[f"events/{k}"]
+                               for k in columns)
+    resumed = run_case(cfg, tmp_path / "cut", figures=False, resume=True)
+    assert_same_run(whole.files["hdf5"], resumed.files["hdf5"])
+
+
 def test_ctrl_c_inside_a_compiled_call_stops_between_steps(tmp_path, monkeypatch):
     """SIGINT arriving during the 50th compiled call is held back until the call and its
     bookkeeping are done: the run stops at step 50 with a checkpoint that resumes to the

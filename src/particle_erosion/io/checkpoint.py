@@ -10,7 +10,8 @@ Layout (the keys of :meth:`~particle_erosion.simulation.Simulation.snapshot`)::
     /checkpoint        attrs: format, and the run's scalars (time, step, dt, next output
                        time, next parcel, exits per side, ...)
         arrays/<name>  particle arrays (contact state included), time left in the step, ...
-        events/<col>   every column of the event table
+        events/<col>   every column of the event table (a hard link to the run file's
+                       ``/events/<col>`` where that holds the same values: stored once)
         ledgers/<f>    the ledgers taken at output times
         errors/        particle, reason
         tracks/        ids, step, time, x, v, status
@@ -41,6 +42,11 @@ FORMAT = 2
 ``x_end``, ``y_end``)."""
 
 
+SHARED_GROUPS = {"events": "/events"}
+"""Snapshot parts whose columns the run file already holds (bit for bit, as the event table
+it writes): the checkpoint links to them instead of storing them again."""
+
+
 class ResumeError(InputError):
     """A run that cannot be resumed: one line saying why (the CLI exits 2)."""
 
@@ -65,9 +71,14 @@ def write_group(f: h5py.File | h5py.Group, snap: dict) -> h5py.Group:
         if name == "scalars":
             continue
         sub = g.create_group(name)
+        shared = f.file.get(SHARED_GROUPS.get(name, ""))
         for key, arr in part.items():
             arr = np.asarray(arr)
-            if arr.dtype == object:
+            same = shared.get(key) if isinstance(shared, h5py.Group) else None
+            if (isinstance(same, h5py.Dataset) and same.dtype == arr.dtype
+                    and same.shape == arr.shape and same[()].tobytes() == arr.tobytes()):
+                sub[key] = same  # a hard link: the same values are stored once
+            elif arr.dtype == object:
                 sub.create_dataset(key, data=arr.astype(str).astype(object),
                                    dtype=h5py.string_dtype())
             else:
