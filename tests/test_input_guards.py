@@ -177,10 +177,16 @@ BOX_AROUND_INJECTOR = ('walls.0={type="polyline", name="box", closed=true, point
                        '-0.5e-3], [-1.0e-3, -0.5e-3], [-1.0e-3, 0.9e-3], [-1.45e-3, 0.9e-3]]}')
 
 
+OVERDAMPED = ("gas.model='stagnant'", "gas.viscosity=1e2", "gas.velocity=[76.2, 0.0]")
+"""A gas 5 million times as viscous as air, carrying the parcels onto the plate: its drag
+over-damps every contact (the kernels flag it, ``ERR_OVERDAMPED``)."""
+
+
 def test_a_run_with_particles_in_error_exits_non_zero(capsys, tmp_path):
-    """Parcels injected inside a solid end in error: exit 1 and a line on stderr saying so."""
-    rc = main(["run", PLATE, *QUIET, "--out", str(tmp_path / "o"), "--set",
-               BOX_AROUND_INJECTOR, "--set", "injection.position=[-1.2e-3, 0.2e-3]"])
+    """Parcels whose contacts the drag over-damps end in error: exit 1 and a line on stderr
+    saying so."""
+    rc = main(["run", PLATE, *QUIET, "--out", str(tmp_path / "o"),
+               *(a for s in OVERDAMPED for a in ("--set", s))])
     err = capsys.readouterr().err
     assert rc == 1, err
     assert "particle(s) ended in error" in err and "summary.txt" in err, err
@@ -387,3 +393,23 @@ def test_set_appends_a_wall(tmp_path):
     cfg, _ = load_run_config(PLATE, ['walls.1={type="polyline", name="b", '
                                      'points=[[0.0, 0.0], [1e-4, 0.0]]}'])
     assert [w.name for w in cfg.walls] == ["plate", "b"]
+
+
+def test_an_injector_inside_a_closed_wall_is_refused(capsys, tmp_path):
+    """Parcels starting inside a closed wall would fly through it unseen (a closed wall is
+    seen from outside only): refused before the run, naming injection.position, for a case
+    file (the CLI, one line) and a CaseConfig made in code alike."""
+    inside = (BOX_AROUND_INJECTOR, "injection.position=[-1.2e-3, 0.2e-3]")
+    line = one_line_error(capsys, ["run", PLATE, *QUIET, "--out", str(tmp_path / "o"),
+                                   *(a for s in inside for a in ("--set", s))])
+    assert "error: injection.position" in line and "inside a closed wall" in line, line
+    assert "8 of 8 parcels" in line, line
+    assert not (tmp_path / "o" / "run.h5").exists()
+    from particle_erosion.config import load_run_config
+    from particle_erosion.engine.build import build_run
+
+    cfg, _ = load_run_config(PLATE, list(inside))
+    with pytest.raises(InputError) as err:
+        build_run(cfg)
+    assert err.value.field == "injection.position"
+    assert build_run(load_run_config(PLATE, [])[0]).plan.position.shape[0] == 8

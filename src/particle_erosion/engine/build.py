@@ -16,6 +16,7 @@ import numpy as np
 from particle_erosion.config import CaseConfig
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.domain import Domain
+from particle_erosion.errors import InputError
 from particle_erosion.gas.carrier import Gas
 from particle_erosion.gas.field import Carrier, carrier_from_config
 from particle_erosion.geometry.case_walls import CaseWalls, build_case_walls
@@ -88,6 +89,7 @@ def build_run(cfg: CaseConfig, base_dir: Path | None = None,
     grid = DistanceGrid(walls.collision, (domain.xmin - margin, domain.ymin - margin),
                         (domain.xmax + margin, domain.ymax + margin),
                         GRID_SPACING_RADII * float(radius.min()))
+    check_injection_outside_walls(cfg, plan, grid)
     return RunParts(
         domain=domain, gas=gas_of(cfg),
         carrier=carrier if carrier is not None else carrier_from_config(cfg.gas),
@@ -95,3 +97,20 @@ def build_run(cfg: CaseConfig, base_dir: Path | None = None,
         steps_per_contact=c.steps_per_contact, integrator=c.integrator,
         lead_steps=c.lead_steps if c.integrator == "exact" else 0.0, plan=plan,
         injection_speed=float(np.hypot(*plan.velocity.T).max()), walls=walls, grid=grid)
+
+
+def check_injection_outside_walls(cfg: CaseConfig, plan: InjectionPlan,
+                                  grid: DistanceGrid) -> None:
+    """Refuse a case whose parcels would start with their centre inside a closed wall: the
+    swept test sees a closed wall from outside only (``geometry.query``), so they would fly
+    through it unseen. Checked for every run built (case files and a ``CaseConfig`` made in
+    code alike)."""
+    inside = grid.inside_solid(plan.position)
+    if inside.any():
+        first = plan.position[int(np.flatnonzero(inside)[0])]
+        inj = cfg.injection
+        raise InputError(
+            "injection.position", f"{list(inj.position)} with width {inj.width:g} m",
+            f"{int(inside.sum())} of {inside.size} parcels would start inside a closed wall "
+            f"(the first at ({first[0]:.6g}, {first[1]:.6g}) m), where no wall stops them: "
+            "the injector line must lie outside every closed wall")
