@@ -1,5 +1,6 @@
-"""Command line: ``particle-erosion impact``, ``reproduce``, ``run``, ``cases``, ``models``,
-``compare`` and ``sweep`` (each command's work lives in its own module; this file wires them).
+"""Command line: ``particle-erosion impact``, ``collide``, ``reproduce``, ``run``, ``cases``,
+``models``, ``compare`` and ``sweep`` (each command's work lives in its own module; this file
+wires them).
 
 The same functions are importable: :func:`particle_erosion.impact.simulate_impact` and
 :func:`particle_erosion.validation.run_validation`. A user's mistake prints one line naming the
@@ -181,6 +182,124 @@ def _print_impact(s: dict) -> None:
         f"  work tangential     {s['work_tangential_J']:.4e} J",
         f"  erosion (work)      {num(s['erosion_mg'], '.4e')} mg",
         f"  erosion (G&T)       {s['erosion_predicted_mg']:.4e} mg",
+    ]
+    click.echo("\n".join(lines))
+
+
+def _two_positive(unit: str):
+    """Callback for ``A,B``: two finite numbers > 0 in ``unit``."""
+
+    def check(field, text):
+        allowed = f"must be two numbers > 0 ({unit}) as 'A,B'"
+        parts = [p.strip() for p in str(text).split(",")]
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            raise InputError(field, text, allowed) from None
+        if len(values) != 2 or not all(math.isfinite(v) and v > 0 for v in values):
+            raise InputError(field, text, allowed)
+        return tuple(values)
+
+    return _checked(check)
+
+
+@cli.command()
+@click.option("--diameters", default="10e-6,10e-6", show_default=True, metavar="D1,D2",
+              callback=_two_positive("m"), help="Diameters of particles a and b (m).")
+@click.option("--densities", default="2650,2650", show_default=True, metavar="R1,R2",
+              callback=_two_positive("kg/m^3"), help="Densities of a and b (kg/m^3).")
+@click.option("--speed", type=float, default=10.0, show_default=True, callback=_positive("m/s"),
+              help="Relative speed (m/s): a is fired at b, at rest.")
+@click.option("--offset", type=float, default=0.5, show_default=True,
+              callback=_checked(lambda f, v: require_in_range(f, v, 0.0, 1.0, low_open=False,
+                                                              high_open=True)),
+              help="Impact parameter as a fraction of R_a + R_b, in [0, 1) (0: head-on).")
+@click.option("--closure", type=click.Choice(["mp", "cd"]), default="mp", show_default=True,
+              help="Normal closure with the reduced mass: MP (Eq. 24) or CD (Eq. 16).")
+@click.option("--restitution", default="0.9", show_default=True,
+              callback=_checked(_restitution),
+              help="Pair targets: constant 'EN[,ET]' in (0, 1] (or a correlation or "
+                   "'table:FILE.csv' of the impact angle, as for walls).")
+@click.option("--tangential", type=click.Choice(["spring-dashpot", "coulomb"]),
+              default="spring-dashpot", show_default=True,
+              help="Tangential force: Eq. 13 closed from e_T, or Eq. 14 with --friction.")
+@click.option("--friction", type=float, default=None,
+              callback=_checked(lambda f, v: require_in_range(f, v, 0.0, math.inf,
+                                                              low_open=False, high_open=True)),
+              help="Friction coefficient mu_f of Eq. 14 (>= 0); needs --tangential coulomb.")
+@click.option("--max-overlap", type=float, default=0.1, show_default=True,
+              callback=_checked(lambda f, v: require_in_range(
+                  f, v, 0.0, MAX_OVERLAP_FRACTION, high_open=True,
+                  unit="of the smaller diameter")),
+              help="Overlap limit as a fraction of the smaller diameter: t_col per pair "
+                   "(Eq. 54 or 53).")
+@click.option("--overlap-rule", type=click.Choice(["elastic", "general"]), default="elastic",
+              show_default=True,
+              help="How the overlap limit sets t_col: Eq. 54 (elastic) or Eq. 53 (general).")
+@click.option("--integrator", type=click.Choice(sorted(INTEGRATORS)), default="exact",
+              show_default=True,
+              help="exact (closed form, any step) or, for comparison, paper / verlet.")
+@click.option("--steps-per-contact", type=float, default=60.0, show_default=True,
+              callback=_positive(""),
+              help="N: time step = t_col/N. At least 3 for paper, 2.5 for verlet; any "
+                   "value > 0 for exact.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def collide(diameters, densities, speed, offset, closure, restitution, tangential, friction,
+            max_overlap, overlap_rule, integrator, steps_per_contact, as_json) -> None:
+    """Fire two particles at each other (vacuum) and print what happened."""
+    from particle_erosion.collide import CollideSetup, simulate_collision
+    from particle_erosion.contact.pair import PairContactLaw
+
+    if tangential == "coulomb" and friction is None:
+        raise click.BadParameter("is needed with --tangential coulomb (a number >= 0)",
+                                 param_hint="'--friction'")
+    if tangential != "coulomb" and friction is not None:
+        raise click.BadParameter(f"{friction!r} is not allowed; it is used by --tangential "
+                                 "coulomb only", param_hint="'--friction'")
+    if tangential == "coulomb" and integrator != "exact":
+        raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
+                                 "coulomb is solved by the exact integrator only",
+                                 param_hint="'--integrator'")
+    try:
+        check_steps_per_contact("--steps-per-contact", integrator, steps_per_contact)
+    except InputError as err:
+        raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
+                                 param_hint="'--steps-per-contact'") from None
+    law = PairContactLaw(closure=closure, restitution=restitution, tangential=tangential,
+                         friction=0.0 if friction is None else friction,
+                         max_overlap_fraction=max_overlap, overlap_rule=overlap_rule)
+    setup = CollideSetup(diameters=diameters, densities=densities, speed=speed, offset=offset,
+                         law=law, integrator=integrator, steps_per_contact=steps_per_contact)
+    s = simulate_collision(setup)
+    if as_json:
+        click.echo(json.dumps(s, indent=2))
+        return
+    _print_collision(s)
+
+
+def _print_collision(s: dict) -> None:
+    def num(v, fmt):
+        return "-" if v is None else format(v, fmt)
+
+    (da, db), (ra, rb) = s["diameters_m"], s["densities_kg_m3"]
+    p0, p1 = s["momentum_before"], s["momentum_after"]
+    lines = [
+        f"collision of a {da * 1e6:g} um, {ra:g} kg/m^3 particle with a {db * 1e6:g} um, "
+        f"{rb:g} kg/m^3 one ({s['closure'].upper()} closure, {s['tangential']}, "
+        f"{s['integrator']} integrator)",
+        f"  relative speed      {s['speed_m_s']:.4f} m/s, offset {s['offset']:g} "
+        f"(impact angle {s['impact_angle_deg']:.3f} deg)",
+        f"  e_N                 {s['e_n']:.6f}   (target {s['e_n_target']:.6f})",
+        f"  e_T                 {num(s['e_t'], '.6f')}   (target {num(s['e_t_target'], '.6f')})",
+        f"  momentum before     ({p0[0]:.6e}, {p0[1]:.6e}) kg m/s",
+        f"  momentum after      ({p1[0]:.6e}, {p1[1]:.6e}) kg m/s",
+        f"  energy lost         {s['energy_lost_J']:.6e} J   (closed form "
+        f"{s['energy_lost_closed_form_J']:.6e} J)",
+        f"  contact time        {s['contact_time_s']:.4e} s in {s['steps_in_contact']} steps "
+        f"of {s['time_step_s']:.4e} s",
+        f"  max overlap         {s['max_overlap_m']:.4e} m "
+        f"({100 * s['max_overlap_over_smaller_diameter']:.3f} % of the smaller d)",
+        f"  line of centres     turned {s['normal_turn_deg']:.3f} deg during the contact",
     ]
     click.echo("\n".join(lines))
 
