@@ -178,3 +178,13 @@ def test_refusals():
         PairContactLaw(friction=-0.1)
     with pytest.raises(InputError, match="offset"):
         head_on_setup(D_A, D_B, SPEED, 1.0)
+
+
+def test_verify_check_binary_collisions_passes():
+    from particle_erosion.verification import CHECKS, binary_collision_sweep
+
+    assert "binary-collisions" in CHECKS
+    w = binary_collision_sweep((0.0, 0.6), (0.5, 60.0), reference_every=8)
+    assert w["e_n"] <= 1e-13 and w["e_t"] <= 1e-13
+    assert w["momentum"] <= 1e-15 and w["energy"] <= 1e-13 and w["step"] <= 1e-13
+    assert w["reference"] <= 1e-9 and w["references"] >= 10

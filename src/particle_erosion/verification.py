@@ -511,3 +511,106 @@ def _check_two_way_box(quick: bool, out: Path | None) -> list[CheckResult]:
                         1e-12, "0 (round-off; pass <= 1e-12)",
                         note=f"{abs(p1 - p0) / abs(p0):.1%} of the particles' momentum "
                              "went to the gas")]
+
+
+# -- particle-particle contacts ------------------------------------------------------------------
+PAIR_BODIES = (((10e-6, 10e-6), (2650.0, 2650.0)), ((10e-6, 40e-6), (2650.0, 7800.0)),
+               ((30e-6, 12e-6), (1000.0, 2650.0)))
+"""Diameters (m) and densities (kg/m^3) of the pairs of the binary-collision check: equal,
+and unequal in size and density both ways round."""
+
+PAIR_TARGETS = ((0.05, 0.2), (0.5, 0.8), (1.0, 1.0))
+"""``(e_N, e_T)`` targets of the binary-collision check (1)."""
+
+PAIR_SPEED = 10.0
+"""Relative speed of the binary-collision check (m/s)."""
+
+
+def binary_collision_sweep(offsets: Sequence[float], steps: Sequence[float],
+                           reference_every: int = 1) -> dict[str, float]:
+    """Largest departures of exact binary collisions over closures, bodies, targets, offsets
+    and steps (and Eq. 14 at three friction coefficients), and against the solve_ivp
+    reference of both bodies (every ``reference_every``-th case).
+
+    Returns
+    -------
+    dict
+        ``e_n``, ``e_t`` (largest ``|e - target|``), ``momentum`` (largest relative change),
+        ``energy`` (largest ``|lost - closed form| / KE_before``), ``step`` (largest change
+        of the velocities after the contact between steps, over the speed), ``reference``
+        (largest ``|e - e_ref|`` of both restitutions), ``cases``, ``references``.
+    """
+    from particle_erosion.contact.analytic import normal_work, tangential_work
+    from particle_erosion.contact.pair import PairContactLaw, binary_collision, head_on_setup
+    from particle_erosion.contact.pair_reference import reference_collision
+    from particle_erosion.restitution import ConstantRestitution
+
+    laws = [PairContactLaw(closure=cl, restitution=ConstantRestitution(en, et))
+            for cl in ("cd", "mp") for en, et in PAIR_TARGETS]
+    laws += [PairContactLaw(tangential="coulomb", friction=mu) for mu in (0.0, 0.1, 0.5)]
+    worst = dict.fromkeys(("e_n", "e_t", "momentum", "energy", "step", "reference"), 0.0)
+    cases = refs = 0
+    for law in laws:
+        for (d_a, d_b), (rho_a, rho_b) in PAIR_BODIES:
+            m_a, m_b = (rho * math.pi * d**3 / 6 for d, rho in ((d_a, rho_a), (d_b, rho_b)))
+            for off in offsets:
+                x_a, v_a, x_b, v_b = head_on_setup(d_a, d_b, PAIR_SPEED, off)
+                first = None
+                for n in steps:
+                    r = binary_collision(x_a, v_a, x_b, v_b, d_a, d_b, m_a, m_b, law,
+                                         "exact", n)
+                    cases += 1
+                    worst["e_n"] = max(worst["e_n"], abs(r.e_n - r.e_n_target))
+                    if r.v0t != 0.0:
+                        worst["e_t"] = max(worst["e_t"], abs(r.e_t - r.e_t_target))
+                    p0 = m_a * v_a + m_b * v_b
+                    p1 = m_a * r.v_a + m_b * r.v_b
+                    worst["momentum"] = max(worst["momentum"],
+                                            float(np.max(np.abs(p1 - p0)) / np.max(np.abs(p0))))
+                    ke0 = 0.5 * m_a * float(v_a @ v_a)
+                    ke1 = 0.5 * (m_a * float(r.v_a @ r.v_a) + m_b * float(r.v_b @ r.v_b))
+                    lost = float(normal_work(r.mass, r.v0n, r.e_n_target)
+                                 + tangential_work(r.mass, r.v0t, r.e_t_target))
+                    worst["energy"] = max(worst["energy"], abs(ke0 - ke1 - lost) / ke0)
+                    if first is None:
+                        first = r
+                    else:
+                        dv = max(np.max(np.abs(r.v_a - first.v_a)),
+                                 np.max(np.abs(r.v_b - first.v_b)))
+                        worst["step"] = max(worst["step"], float(dv) / PAIR_SPEED)
+                if cases % reference_every == 0 or refs == 0:
+                    ref = reference_collision(x_a, v_a, x_b, v_b, d_a, d_b, m_a, m_b, law)
+                    refs += 1
+                    dev = abs(first.e_n - ref.e_n)
+                    if first.v0t != 0.0:
+                        dev = max(dev, abs(first.e_t - ref.e_t))
+                    worst["reference"] = max(worst["reference"], dev)
+    worst["cases"] = float(cases)
+    worst["references"] = float(refs)
+    return worst
+
+
+@register("binary-collisions", "exact particle-particle contacts: e_N, e_T, momentum and "
+          "energy to round-off at any step, against a solve_ivp integration of both bodies")
+def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]:
+    offsets = (0.0, 0.45, 0.9) if quick else (0.0, 0.2, 0.45, 0.7, 0.9, 0.97)
+    steps = (0.3, 7.5, 60.0) if quick else (0.1, 0.3, 1.0, 2.5, 7.5, 30.0, 60.0, 240.0)
+    w = binary_collision_sweep(offsets, steps)
+    note = (f"{int(w['cases'])} collisions: CD and MP, 3 target pairs, Eq. 14 at 3 mu_f, "
+            f"3 pairs of bodies, offsets {list(offsets)}, steps per contact {list(steps)}")
+    name = "binary-collisions"
+    return [
+        CheckResult(name, "largest |e_N - target|", w["e_n"], 0.0, 1e-13,
+                    "0 (round-off; pass <= 1e-13)", note=note),
+        CheckResult(name, "largest |e_T - target|", w["e_t"], 0.0, 1e-13,
+                    "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest relative change of the momentum", w["momentum"], 0.0,
+                    1e-15, "0 (round-off; pass <= 1e-15)"),
+        CheckResult(name, "largest |energy lost - closed form| / kinetic energy", w["energy"],
+                    0.0, 1e-13, "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest change of the velocities after with the step / speed",
+                    w["step"], 0.0, 1e-13, "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest |e - e_ref| against solve_ivp (DOP853, rtol 1e-12)",
+                    w["reference"], 0.0, 1e-9, "0 (the reference's tolerance; pass <= 1e-9)",
+                    note=f"{int(w['references'])} reference integrations of both bodies"),
+    ]
