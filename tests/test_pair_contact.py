@@ -188,3 +188,58 @@ def test_verify_check_binary_collisions_passes():
     assert w["e_n"] <= 1e-13 and w["e_t"] <= 1e-13
     assert w["momentum"] <= 1e-15 and w["energy"] <= 1e-13 and w["step"] <= 1e-13
     assert w["reference"] <= 1e-9 and w["references"] >= 10
+
+
+# -- the [collisions] section of a case file ---------------------------------------------------
+def _case(**injection):
+    import tomllib
+
+    from particle_erosion.cases import case_path
+
+    data = tomllib.loads(case_path("periodic_box").read_text())
+    data["injection"].pop("parcel_rate")
+    data["injection"].update(injection)
+    return data
+
+
+def test_collisions_section_defaults_and_choices():
+    from particle_erosion.config import load_run_config_from_dict
+
+    cfg = load_run_config_from_dict(_case())
+    c = cfg.collisions
+    assert (c.enabled, c.closure, c.restitution, c.tangential) == (False, "mp", "0.9",
+                                                                   "spring-dashpot")
+    assert c.friction_coefficient is None and c.max_overlap_fraction == 0.1
+    cfg = load_run_config_from_dict(_case(), ["collisions.tangential=coulomb",
+                                              "collisions.friction_coefficient=0.3",
+                                              "collisions.restitution=0.5,0.7",
+                                              "collisions.closure=cd"])
+    assert cfg.collisions.friction_coefficient == 0.3
+
+
+@pytest.mark.parametrize(("sets", "needle"), [
+    (["collisions.restitution=1.5"], "collisions.restitution: 1.5"),
+    (["collisions.restitution=grant-tabakoff"], "constant"),
+    (["collisions.tangential=coulomb"], "friction_coefficient: needed"),
+    (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
+    (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
+    (["collisions.closure=hertz"], "collisions.closure"),
+    (["collisions.enabled=true"], "collisions.enabled = true: particle-particle contacts are "
+                                  "not in the ensemble engine yet"),
+    (["collisions.enabled=true", "injection.parcel_rate=1e12"], "injection: a parcel weight of"),
+])
+def test_collisions_section_refusals(sets, needle):
+    from particle_erosion.config import load_run_config_from_dict
+
+    with pytest.raises(InputError) as err:
+        load_run_config_from_dict(_case(), sets)
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_parcel_weight_is_checked_before_the_engine_refusal(capsys):
+    from particle_erosion.cli import main
+
+    assert main(["run", "periodic_box", "--set", "collisions.enabled=true"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "injection" in err and "9.00877" in err
+    assert "weight of 9.00877" in err and "Traceback" not in err

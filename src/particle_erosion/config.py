@@ -794,6 +794,71 @@ class OutputConfig(Strict):
     """Full trajectories of chosen or sampled parcels (``tracks.vtp``)."""
 
 
+PARCEL_WEIGHT_TOL = 1e-9
+"""Largest relative departure of the parcel weight from one (1) a case with particle-particle
+collisions accepts (round-off of ``real_rate / parcel_rate``)."""
+
+
+class CollisionsConfig(Strict):
+    """Particle-particle contacts (the seed's Eq. 2 ``F_p^C``, Section IV): the spring-dashpot
+    of Eqs. 12-13 between two particles, with the reduced mass ``m* = m_a m_b / (m_a + m_b)``
+    in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
+    contacts are between real particles: a case with collisions needs one particle per parcel
+    (``injection.parcel_rate`` unset). Not yet in the ensemble engine: ``enabled = true`` is
+    refused until it is."""
+
+    enabled: bool = False
+    """Particle-particle contacts on or off."""
+    closure: Literal["mp", "cd"] = "mp"
+    """Normal closure of a pair contact, with ``m = m*``: ``mp`` (Eq. 24) or ``cd``
+    (Eq. 16)."""
+    restitution: str = "0.9"
+    """Constant targets of a pair contact, ``'EN[,ET]'`` in (0, 1] (``e_T = e_N`` when one is
+    given); separate from the wall's ``contact.restitution``."""
+    tangential: Literal["spring-dashpot", "coulomb"] = "spring-dashpot"
+    """Tangential force of a pair contact: ``spring-dashpot`` (Eq. 13, closed from ``e_T``) or
+    ``coulomb`` (Eq. 14, ``F_t = -mu_f |F_n| t`` with ``friction_coefficient``)."""
+    friction_coefficient: Annotated[float, Field(ge=0)] | None = Field(
+        None, json_schema_extra={"unit": "1"})
+    """``mu_f`` of Eq. 14; needed with ``tangential = 'coulomb'``, not allowed otherwise."""
+    max_overlap_fraction: Annotated[float, Field(gt=0, lt=MAX_OVERLAP_FRACTION)] = Field(
+        0.1, json_schema_extra={"unit": "1"})
+    """Largest overlap of an elastic pair contact, as a fraction of the smaller diameter of the
+    two: it sets each pair's collision time ``t_col = pi f min(d_a, d_b) / v_0n`` from its
+    normal approach speed (Eq. 54)."""
+
+    @field_validator("restitution", mode="before")
+    @classmethod
+    def _number_as_text(cls, value):
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            return str(value)
+        return value
+
+    @field_validator("restitution")
+    @classmethod
+    def _constant_restitution(cls, value: str) -> str:
+        from particle_erosion.restitution import ConstantRestitution, parse_restitution
+
+        try:
+            model = parse_restitution(value, "collisions.restitution")
+        except InputError as err:
+            raise ValueError(err.allowed) from None
+        if not isinstance(model, ConstantRestitution):
+            raise ValueError("pair contacts take constant targets 'EN[,ET]' in (0, 1] for now")
+        return value
+
+    @model_validator(mode="after")
+    def _friction(self) -> CollisionsConfig:
+        mu = self.friction_coefficient
+        if self.tangential == "coulomb" and mu is None:
+            raise ValueError("friction_coefficient: needed with tangential = 'coulomb' (a "
+                             "number >= 0)")
+        if self.tangential != "coulomb" and mu is not None:
+            raise ValueError(f"friction_coefficient: {mu!r} is used only with tangential = "
+                             "'coulomb'")
+        return self
+
+
 class CaseConfig(Strict):
     """A whole ensemble case."""
 
@@ -814,6 +879,28 @@ class CaseConfig(Strict):
     the erosion elements."""
     output: OutputConfig = OutputConfig()
     """Optional outputs beyond the standard ones: full trajectories (``[output.tracks]``)."""
+    collisions: CollisionsConfig = CollisionsConfig()
+    """Particle-particle contacts (``[collisions]``); off by default."""
+
+    @model_validator(mode="after")
+    def _collisions_need_real_particles(self) -> CaseConfig:
+        if not self.collisions.enabled:
+            return self
+        from particle_erosion.injection import mean_cube
+
+        inj = self.injection
+        mean_mass = self.particles.density * math.pi / 6.0 * mean_cube(self.particles.diameter)
+        real_rate = inj.mass_flow_rate / mean_mass
+        weight = real_rate / (inj.parcel_rate if inj.parcel_rate is not None else real_rate)
+        if abs(weight - 1.0) > PARCEL_WEIGHT_TOL:
+            raise ValueError(
+                f"injection: a parcel weight of {weight:.10g} real particles per parcel "
+                f"(injection.parcel_rate = {inj.parcel_rate:g} 1/s, real rate "
+                f"{real_rate:.6g} 1/s) is not allowed with collisions.enabled = true; "
+                "soft-sphere contacts are between real particles: leave "
+                "injection.parcel_rate unset (one particle per parcel)")
+        raise ValueError("collisions.enabled = true: particle-particle contacts are not in the "
+                         "ensemble engine yet")
 
     @model_validator(mode="after")
     def _gas_flow(self) -> CaseConfig:
