@@ -178,6 +178,8 @@ def test_refusals():
         PairContactLaw(friction=-0.1)
     with pytest.raises(InputError, match="offset"):
         head_on_setup(D_A, D_B, SPEED, 1.0)
+    with pytest.raises(InputError, match="mass_b"):
+        binary_collision(xa, va, xb, vb, D_A, D_B, M_A, 0.0)
 
 
 def test_verify_check_binary_collisions_passes():

@@ -486,6 +486,9 @@ def binary_collision(x_a: ArrayLike, v_a: ArrayLike, x_b: ArrayLike, v_b: ArrayL
         choices are not allowed.
     """
     law = PairContactLaw() if law is None else law
+    for name, value, unit in (("diameter_a", diameter_a, "m"), ("diameter_b", diameter_b, "m"),
+                              ("mass_a", mass_a, "kg"), ("mass_b", mass_b, "kg")):
+        require_positive(name, value, unit)
     require_choice("integrator", integrator, sorted(INTEGRATORS))
     require_positive("steps_per_contact", steps_per_contact)
     if law.tangential == "coulomb" and integrator != "exact":
