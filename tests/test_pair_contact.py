@@ -189,7 +189,7 @@ def test_verify_check_binary_collisions_passes():
     w = binary_collision_sweep((0.0, 0.6), (0.5, 60.0), reference_every=8)
     assert w["e_n"] <= 1e-13 and w["e_t"] <= 1e-13
     assert w["momentum"] <= 1e-15 and w["energy"] <= 1e-13 and w["step"] <= 1e-13
-    assert w["reference"] <= 1e-9 and w["references"] >= 10
+    assert w["reference"] <= 1e-10 and w["references"] >= 10
 
 
 # -- the [collisions] section of a case file ---------------------------------------------------

@@ -611,6 +611,7 @@ def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]
         CheckResult(name, "largest change of the velocities after with the step / speed",
                     w["step"], 0.0, 1e-13, "0 (round-off; pass <= 1e-13)"),
         CheckResult(name, "largest |e - e_ref| against solve_ivp (DOP853, rtol 1e-12)",
-                    w["reference"], 0.0, 1e-9, "0 (the reference's tolerance; pass <= 1e-9)",
+                    w["reference"], 0.0, 1e-10,
+                    "0 (to the reference's tolerance; pass <= 1e-10)",
                     note=f"{int(w['references'])} reference integrations of both bodies"),
     ]

@@ -8,8 +8,10 @@ onset), not the closed form, the reduced-mass reduction or the impulses: each bo
 integrated with its own mass, ``m_a x_a'' = -F``, ``m_b x_b'' = +F``, from the onset (found
 in closed form from the straight-line approach) until the overlap returns to zero (an event
 of the integrator). With ``coulomb`` a second event stops the friction where the tangential
-relative velocity vanishes. Time is scaled by the contact duration and lengths by
-``R_a + R_b`` so that the tolerances are relative.
+relative velocity vanishes, and the integration restarts at each kink of the forces (there
+and where ``|F_n|`` turns). Time is scaled by the contact duration and lengths by
+``R_a + R_b``, and the positions are integrated from their values at the onset, so that the
+tolerances are relative and the overlap is resolved to round-off.
 """
 
 from __future__ import annotations
@@ -64,18 +66,18 @@ def reference_collision(x_a: ArrayLike, v_a: ArrayLike, x_b: ArrayLike, v_b: Arr
     r_onset = xb - xa
     scale_t, scale_x = c["duration"], reach
     scale_v = scale_x / scale_t
-    y0 = np.concatenate([xa / scale_x, xb / scale_x, va0 / scale_v, vb0 / scale_v])
+    y0 = np.concatenate([np.zeros(4), va0 / scale_v, vb0 / scale_v])   # x from onset
     coulomb = law.tangential == "coulomb"
 
     def rhs(_s, y, sticking):
-        r = (y[2:4] - y[0:2]) * scale_x
+        r = r_onset + (y[2:4] - y[0:2]) * scale_x
         w = (y[6:8] - y[4:6]) * scale_v
         f = pair_force(c, r, w, r_onset, n, t, law.tangential, sticking)
         acc = scale_t**2 / scale_x
         return np.concatenate([y[4:6], y[6:8], -f / mass_a * acc, f / mass_b * acc])
 
     def overlap(_s, y, *_):
-        return float((r_onset / scale_x - (y[2:4] - y[0:2])) @ n)
+        return -float((y[2:4] - y[0:2]) @ n)
 
     overlap.terminal = True
     overlap.direction = -1.0
@@ -86,24 +88,37 @@ def reference_collision(x_a: ArrayLike, v_a: ArrayLike, x_b: ArrayLike, v_b: Arr
     slip.terminal = True
     slip.direction = -np.sign(v0t) if v0t != 0.0 else 0.0
 
-    events = [overlap, slip] if coulomb and v0t != 0.0 else [overlap]
+    def normal_force(_s, y, *_):
+        r = r_onset + (y[2:4] - y[0:2]) * scale_x
+        w = (y[6:8] - y[4:6]) * scale_v
+        return (c["k_n"] * float((r_onset - r) @ n) - c["eta_n"] * float(w @ n)) / (
+            c["k_n"] * reach)
+
+    normal_force.terminal = True
+    normal_force.direction = -1.0
+
+    # the integration restarts at each kink of the forces: where the friction stops (slip)
+    # and where |F_n| of Eq. 14 turns (normal_force)
+    kinks = [slip, normal_force] if coulomb and v0t != 0.0 else []
     s0, y, sticking, deepest = 0.0, y0, not coulomb or v0t == 0.0, 0.0
     while True:
         sol = solve_ivp(rhs, (s0, 2.0), y, method=REFERENCE_METHOD, rtol=rtol,
-                        atol=rtol * 1e-3, events=events, args=(sticking,),
+                        atol=rtol * 1e-3, events=[overlap, *kinks], args=(sticking,),
                         dense_output=True, first_step=1e-6)
         grid = np.linspace(sol.t[0], sol.t[-1], 2001)
         ys = sol.sol(grid)
-        over = r_onset / scale_x @ n - n @ (ys[2:4] - ys[0:2])
+        over = -(n @ (ys[2:4] - ys[0:2]))
         deepest = max(deepest, float(over.max()) * scale_x)
-        if coulomb and not sticking and len(sol.t_events) > 1 and sol.t_events[1].size:
-            s0, y, sticking = float(sol.t_events[1][0]), sol.y_events[1][0], True
-            events = [overlap]
-            continue
-        if not sol.t_events[0].size:
+        if sol.t_events[0].size:
+            s_end, y_end = float(sol.t_events[0][0]), sol.y_events[0][0]
+            break
+        hit = [k for k in range(len(kinks)) if sol.t_events[1 + k].size]
+        if not hit:
             raise RuntimeError("the reference contact did not end within two durations")
-        s_end, y_end = float(sol.t_events[0][0]), sol.y_events[0][0]
-        break
+        k = hit[0]
+        s0, y = float(sol.t_events[1 + k][0]), sol.y_events[1 + k][0]
+        sticking = sticking or kinks[k] is slip
+        kinks = [e for i, e in enumerate(kinks) if i != k and not (sticking and e is slip)]
     va1, vb1 = y_end[4:6] * scale_v, y_end[6:8] * scale_v
     w1 = vb1 - va1
     return ReferenceCollision(
