@@ -48,6 +48,8 @@ def test_coulomb_and_substepped_forms(capsys):
     assert 0 < coul["e_t"] < 1 and coul["e_t"] == pytest.approx(coul["e_t_target"], abs=1e-14)
     paper = run_json(capsys, "--integrator", "paper", "--steps-per-contact", "30")
     assert paper["e_n"] > paper["e_n_target"]       # the paper's first-order scheme gains
+    assert main(["collide", "--integrator", "paper", "--steps-per-contact", "3"]) == 0
+    assert "collide: warning: --steps-per-contact" in capsys.readouterr().err
     verlet = run_json(capsys, "--integrator", "verlet", "--steps-per-contact", "60")
     assert verlet["e_n"] == pytest.approx(0.9, abs=1e-3)
 

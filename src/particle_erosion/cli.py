@@ -265,6 +265,11 @@ def collide(diameters, densities, speed, offset, closure, restitution, tangentia
     except InputError as err:
         raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
                                  param_hint="'--steps-per-contact'") from None
+    # the impact angle between the relative velocity and the contact plane is acos(offset)
+    e_n_target = float(restitution.targets(math.acos(offset))[0])
+    warning = steps_per_contact_warning(integrator, steps_per_contact, e_n_target)
+    if warning:
+        click.echo(f"{PROG} collide: warning: --steps-per-contact: {warning}", err=True)
     law = PairContactLaw(closure=closure, restitution=restitution, tangential=tangential,
                          friction=0.0 if friction is None else friction,
                          max_overlap_fraction=max_overlap, overlap_rule=overlap_rule)
