@@ -15,31 +15,30 @@ from particle_erosion.engine.layout import K0, LRE, UX, UY, VX, VY
 from particle_erosion.engine.numerics import exp_poly, phi2_series
 from particle_erosion.gas import drag_laws as _drag_laws
 from particle_erosion.gas.drag_laws import (
-    NEWTON_DRAG_COEFF,
-    NEWTON_REGIME_RE,
-    SCHILLER_NAUMANN_COEFF,
+    NEWTON_FACTOR,  # noqa: F401 (the kernels' namespace, engine.kernels, has it from here)
     SCHILLER_NAUMANN_EXPONENT,
-    STOKES_CD_RE,
+    STOKES_RATE_FACTOR,
     drag_factor,
+    schiller_naumann_of_power,
+    stokes,
 )
 
 DRAG_LAW_CODES = _drag_laws.drag_law_codes()
 """Integer codes of the registered drag laws (:mod:`particle_erosion.gas.drag_laws`) in the
 kernels: :func:`~particle_erosion.gas.drag_laws.drag_factor` takes the code."""
 
+STOKES_CODE = DRAG_LAW_CODES["stokes"]
+"""Kernel code of the Stokes law (the vectorised flight's ``f = 1``)."""
+
 DRAG_LAWS_STAMP = _drag_laws.registry_stamp()
 """Fingerprint of the drag-law registry the kernels were compiled with (a constant of this
 module, so that a changed or added law drops the cached kernels)."""
 
 FAST_DRAG_LAWS = 1
-"""Codes ``0..FAST_DRAG_LAWS`` (Stokes, Schiller-Naumann) also have the vectorised form of
-the hot-slot flight (:func:`_flight`); the other laws take the scalar path."""
-
-STOKES_RATE_FACTOR = 18.0
-"""``18`` of the Stokes relaxation rate ``18 mu / (rho_p d^2)`` (1/s; ``gas.drag``)."""
-
-NEWTON_FACTOR = NEWTON_DRAG_COEFF / STOKES_CD_RE
-"""``f / Re = 0.44 / 24`` in the Newton regime, one factor (the vectorised flight's)."""
+"""Codes ``0..FAST_DRAG_LAWS`` (Stokes, Schiller-Naumann) are also called by the vectorised
+hot-slot flight (:func:`_flight`, the registry's functions); the other laws take the scalar
+path. (``STOKES_RATE_FACTOR`` and ``NEWTON_FACTOR`` are ``gas.drag_laws``', imported here for
+the kernels.)"""
 
 LOG_RE_FLOOR = 1e-300
 """Least argument of ``ln Re``: a particle at rest relative to the gas gets a finite
@@ -96,10 +95,11 @@ fifth of the drag time, ``run.drag_time_fraction``, so flights stay well below i
 def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
     """The closed-form flight of one slot over ``hq`` (:func:`flight_hot`), with ``Re`` and
     ``ln Re`` given (scalars only, so that the loops calling it stay vectorised): (end
-    position, end velocity, travel, ``rate h``)."""
-    low = 1.0 + SCHILLER_NAUMANN_COEFF * exp_poly(SCHILLER_NAUMANN_EXPONENT * lre)
-    f = low if re < NEWTON_REGIME_RE else NEWTON_FACTOR * re
-    f = 1.0 if drag_law == 0 else f
+    position, end velocity, travel, ``rate h``). The drag law is the registry's
+    (``gas.drag_laws``): Schiller-Naumann's one formula given ``Re^0.687 = exp(0.687 ln Re)``
+    by :func:`exp_poly` (no libm), Stokes' ``f = 1`` for :data:`STOKES_CODE`."""
+    f = schiller_naumann_of_power(re, exp_poly(SCHILLER_NAUMANN_EXPONENT * lre))
+    f = stokes(re, 1.0) if drag_law == STOKES_CODE else f
     rate = f * k1 if drag else 0.0
     rh = rate * hq
     ph = phi2_series(rh)  # one series for both: expm1(-rh) = rh (rh phi2(rh) - 1)

@@ -61,6 +61,7 @@ from particle_erosion.gas.drag_laws import (
     NEWTON_REGIME_RE,
     SCHILLER_NAUMANN_COEFF,
     SCHILLER_NAUMANN_EXPONENT,
+    STOKES_RATE_FACTOR,
     TENNETI_A,
     TENNETI_B,
     TENNETI_C,
@@ -78,8 +79,8 @@ __all__ = [
 
 
 def stokes_relaxation_time(diameter: ArrayLike, density: ArrayLike, viscosity: float):
-    """``tau_p = rho_p d^2 / (18 mu)`` (s)."""
-    return np.asarray(density) * np.asarray(diameter) ** 2 / (18.0 * viscosity)
+    """``tau_p = rho_p d^2 / (18 mu)`` (s; ``18`` is ``STOKES_RATE_FACTOR``)."""
+    return np.asarray(density) * np.asarray(diameter) ** 2 / (STOKES_RATE_FACTOR * viscosity)
 
 
 def particle_reynolds(slip_speed: ArrayLike, diameter: ArrayLike, gas_density: float,
@@ -175,5 +176,5 @@ def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
     if entry.reads_eps and not (math.isfinite(eps) and 0.0 < eps <= 1.0):
         _volume_fraction(eps)  # raises the InputError naming eps_f
     re = gas_density * slip * diameter / viscosity
-    tau = density * (diameter * diameter) / (18.0 * viscosity)
+    tau = density * (diameter * diameter) / (STOKES_RATE_FACTOR * viscosity)
     return entry.factor(re, eps) / tau

@@ -14,8 +14,9 @@ one ``@njit`` function of two floats, ``(Re_p, eps_f) -> f``, and one entry of
 
 Adding a law is one function below and one :func:`register_drag_law` call (or, at run time,
 a call before :mod:`particle_erosion.engine.kernels` is first imported: the kernels freeze the
-dispatcher). ``stokes`` (code 0) and ``schiller-naumann`` (code 1) also have the vectorised
-form of the hot-slot flight (``engine.flight._flight``: ``Re^0.687`` by polynomials, no
+dispatcher). ``stokes`` (code 0) and ``schiller-naumann`` (code 1) are also called by the
+vectorised hot-slot flight (``engine.flight._flight``): Schiller-Naumann through
+:func:`schiller_naumann_of_power`, the same formula given ``Re^0.687`` by polynomials (no
 libm); every other law takes the engine's scalar path (``engine.particle_step.advance``).
 """
 
@@ -49,6 +50,13 @@ NEWTON_DRAG_COEFF = 0.44
 STOKES_CD_RE = 24.0
 """``C_D Re = 24`` of Stokes drag: the Newton regime's ``f = 0.44 Re / 24``."""
 
+NEWTON_FACTOR = NEWTON_DRAG_COEFF / STOKES_CD_RE
+"""``f / Re = 0.44 / 24`` in the Newton regime, as one factor (a multiplication, no division,
+in the vectorised flight's loop)."""
+
+STOKES_RATE_FACTOR = 18.0
+"""``18`` of the Stokes relaxation rate ``1 / tau_p = 18 mu / (rho_p d^2)`` (1)."""
+
 WEN_YU_EXPONENT = -2.65
 """Wen & Yu (1966) voidage exponent on ``beta`` (Gidaspow 1994): ``eps_f^-2.65``; the
 per-particle force carries ``eps_f^-1.65``, the relaxation rate ``eps_f^-2.65``."""
@@ -73,13 +81,22 @@ def stokes(re, eps):
     return 1.0
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def schiller_naumann_of_power(re, re_power):
+    """Schiller-Naumann from ``Re`` and ``re_power = Re^0.687``: ``f = 1 + 0.15 Re^0.687``
+    (``Re < 1000``), ``0.44 Re / 24`` above. The law's one formula: :func:`schiller_naumann`
+    gives it ``Re^0.687`` by libm's power, the engine's vectorised flight
+    (``engine.flight._flight``) by its libm-free ``exp(0.687 ln Re)``."""
+    if re < NEWTON_REGIME_RE:
+        return 1.0 + SCHILLER_NAUMANN_COEFF * re_power
+    return NEWTON_FACTOR * re
+
+
 @njit(**LAW_OPTIONS)
 def schiller_naumann(re, eps):
-    """Schiller-Naumann: ``f = 1 + 0.15 Re^0.687`` (``Re < 1000``), ``0.44 Re / 24`` above;
-    ``eps_f`` is not read."""
-    if re < NEWTON_REGIME_RE:
-        return 1.0 + SCHILLER_NAUMANN_COEFF * re**SCHILLER_NAUMANN_EXPONENT
-    return NEWTON_DRAG_COEFF * re / STOKES_CD_RE
+    """Schiller-Naumann: ``f = 1 + 0.15 Re^0.687`` (``Re < 1000``), ``0.44 Re / 24`` above
+    (:func:`schiller_naumann_of_power`); ``eps_f`` is not read."""
+    return schiller_naumann_of_power(re, re**SCHILLER_NAUMANN_EXPONENT)
 
 
 @njit(**LAW_OPTIONS)
