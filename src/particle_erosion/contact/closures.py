@@ -16,17 +16,62 @@ Two closures choose ``k_n`` and ``eta_n`` so that the continuous problem recover
   ``shared/PAPER_NOTES.md``).
 
 For a wall the effective mass is the particle mass, ``m_ab = m_p`` (Eq. 17 with ``m_b -> inf``).
-All functions accept NumPy arrays and broadcast.
+
+Each law is one compiled scalar function (:func:`normal_closure`, :func:`oscillator_rates`),
+which the engine's contact onset (``engine.onset``) calls; the NumPy functions below apply them
+element by element, accept arrays and broadcast.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 PI2 = np.pi**2
+
+CLOSURE_CODES = {"cd": 0, "mp": 1}
+"""The closures' integer codes in the compiled laws and the engine's kernels."""
+
+CLOSURE_MP = CLOSURE_CODES["mp"]
+"""Code of the MP closure (any other code is CD)."""
+
+
+@njit(cache=True, error_model="numpy")
+def normal_closure(closure, m, t_col, lg):
+    """``(k_n, eta_n, duration)`` of closure code ``closure`` (:data:`CLOSURE_CODES`) for the
+    effective mass ``m`` (kg), collision-time parameter ``t_col`` (s) and ``lg = ln e_N``:
+    CD, Eqs. (16) and (18), lasting ``t_col``; MP, Eqs. (24) and (18), lasting
+    ``t_col (1 + (ln e_N / pi)^2)`` (Eq. 52)."""
+    pi2 = math.pi * math.pi
+    if closure == CLOSURE_MP:
+        k_n = m * pi2 / t_col**2 * (pi2 / (pi2 + lg * lg))
+        duration = t_col * (1.0 + lg * lg / pi2)
+    else:
+        k_n = m / t_col**2 * (pi2 + lg * lg)
+        duration = t_col
+    eta_n = -2.0 * lg * math.sqrt(m * k_n) / math.sqrt(pi2 + lg * lg)
+    return k_n, eta_n, duration
+
+
+@njit(cache=True, error_model="numpy")
+def oscillator_rates(m, k_n, eta_n):
+    """``(psi_n, Omega_n)`` of the normal contact: ``eta_n / (2 m)`` (Eq. 31) and
+    ``sqrt(k_n / m - psi_n^2)`` (Eqs. 32-33)."""
+    psi_n = eta_n / (2.0 * m)
+    return psi_n, math.sqrt(k_n / m - psi_n * psi_n)
+
+
+def _closure_arrays(closure: int, mass, t_col, e_n):
+    """:func:`normal_closure` over broadcast arrays: ``(k_n, eta_n, duration)``."""
+    m, t, lg = np.broadcast_arrays(np.asarray(mass, dtype=float),
+                                   np.asarray(t_col, dtype=float), _log_e(e_n))
+    out = np.vectorize(lambda a, b, c: normal_closure(closure, a, b, c),
+                       otypes=[float, float, float])(m, t, lg)
+    return tuple(o[()] if o.ndim == 0 else o for o in out)
 
 
 def _log_e(e_n: ArrayLike) -> np.ndarray:
@@ -54,11 +99,7 @@ def cd_normal_constants(mass: ArrayLike, t_col: ArrayLike, e_n: ArrayLike):
         Normal damping coefficient (kg/s), ``-2 ln(e_N) sqrt(m k_n) / sqrt(pi^2 + ln(e_N)^2)``
         (Eq. 18).
     """
-    m = np.asarray(mass, dtype=float)
-    t = np.asarray(t_col, dtype=float)
-    lg = _log_e(e_n)
-    k_n = m / t**2 * (PI2 + lg**2)
-    eta_n = -2.0 * lg * np.sqrt(m * k_n) / np.sqrt(PI2 + lg**2)
+    k_n, eta_n, _ = _closure_arrays(CLOSURE_CODES["cd"], mass, t_col, e_n)
     return k_n, eta_n
 
 
@@ -81,11 +122,7 @@ def mp_normal_constants(mass: ArrayLike, t_col_min: ArrayLike, e_n: ArrayLike):
     eta_n : ndarray
         Eq. (18) with this ``k_n``, kg/s.
     """
-    m = np.asarray(mass, dtype=float)
-    t = np.asarray(t_col_min, dtype=float)
-    lg = _log_e(e_n)
-    k_n = m * PI2 / t**2 * (PI2 / (PI2 + lg**2))
-    eta_n = -2.0 * lg * np.sqrt(m * k_n) / np.sqrt(PI2 + lg**2)
+    k_n, eta_n, _ = _closure_arrays(CLOSURE_MP, mass, t_col_min, e_n)
     return k_n, eta_n
 
 
@@ -116,10 +153,9 @@ def oscillator(mass: ArrayLike, k_n: ArrayLike, eta_n: ArrayLike):
         every ``e_N`` in (0, 1].
     """
     m = np.asarray(mass, dtype=float)
-    psi = np.asarray(eta_n, dtype=float) / (2.0 * m)
+    psi, omega = np.vectorize(oscillator_rates, otypes=[float, float])(m, k_n, eta_n)
     omega0 = np.sqrt(np.asarray(k_n, dtype=float) / m)
-    omega = np.sqrt(omega0**2 - psi**2)
-    return psi, omega0, omega
+    return psi[()] if psi.ndim == 0 else psi, omega0, omega[()] if omega.ndim == 0 else omega
 
 
 def contact_duration(closure: str, t_col: ArrayLike, e_n: ArrayLike) -> np.ndarray:
@@ -127,13 +163,9 @@ def contact_duration(closure: str, t_col: ArrayLike, e_n: ArrayLike) -> np.ndarr
 
     ``cd``: ``t_c = t_col``. ``mp``: ``t_c = t_col,min (1 + (ln e_N / pi)^2)`` (from Eq. 52).
     """
-    t = np.asarray(t_col, dtype=float)
-    if closure == "cd":
-        return t * np.ones_like(np.asarray(e_n, dtype=float))
-    if closure == "mp":
-        lg = _log_e(e_n)
-        return t * (1.0 + lg**2 / PI2)
-    raise ValueError(f"closure: {closure!r} is not one of {sorted(CLOSURES)}")
+    if closure not in CLOSURE_CODES:
+        raise ValueError(f"closure: {closure!r} is not one of {sorted(CLOSURES)}")
+    return _closure_arrays(CLOSURE_CODES[closure], 1.0, t_col, e_n)[2]
 
 
 def restitution_of(mass: ArrayLike, k_n: ArrayLike, eta_n: ArrayLike) -> np.ndarray:

@@ -5,14 +5,55 @@ sin(Omega_n t)``; its maximum is at ``t_max = atan(Omega_n / psi_n) / Omega_n`` 
 Choosing the collision-time parameter so that this maximum equals a given overlap gives Eq. (53)
 for the MP closure; its elastic limit is Eq. (54), ``t_col = pi delta_max / v_0n``, which the
 paper uses with ``delta_max = 0.1 d_p``.
+
+The laws the engine's contact onset also uses are compiled scalar functions
+(:func:`collision_time`, :func:`stiffness_factor`), which the NumPy functions here apply
+element by element.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
-from particle_erosion.contact.closures import PI2
+from particle_erosion.contact.closures import CLOSURE_CODES, CLOSURE_MP
+
+OVERLAP_RULE_CODES = {"elastic": 0, "general": 1}
+"""The overlap rules' integer codes in :func:`collision_time` and the engine's kernels."""
+
+OVERLAP_RULE_GENERAL = OVERLAP_RULE_CODES["general"]
+"""Code of the general rule, Eq. (53) (any other code is the elastic Eq. 54)."""
+
+
+@njit(cache=True, error_model="numpy")
+def collision_time(rule, closure, lg, overlap_frac, d, v0n, t_col_fixed):
+    """The closure's collision-time parameter (s) of an impact at normal speed ``v0n`` (m/s)
+    with ``lg = ln e_N``, for a particle of diameter ``d`` (m) and the overlap limit
+    ``overlap_frac d``: ``t_col_fixed`` where it is positive, else Eq. (54) (``rule`` 0,
+    ``pi delta_max / v_0n``) or Eq. (53) (``rule`` :data:`OVERLAP_RULE_GENERAL`, reaching
+    ``delta_max`` exactly for closure code ``closure``, :func:`collision_time_for_overlap`)."""
+    if t_col_fixed > 0.0:
+        return t_col_fixed
+    if rule == OVERLAP_RULE_GENERAL:
+        theta = math.atan2(math.pi, -lg)
+        shape = math.exp(lg * theta / math.pi) * math.sin(theta)
+        delta = overlap_frac * d
+        if closure == CLOSURE_MP:
+            return delta * math.pi**3 / (v0n * (math.pi * math.pi + lg * lg)) / shape
+        return delta * math.pi / v0n / shape
+    return math.pi * overlap_frac * d / v0n
+
+
+@njit(cache=True, error_model="numpy")
+def stiffness_factor(e_n, vt2, curvature, stiffness_overlap):
+    """``lambda = (1 + sqrt(1 + 4 b)) / 2``, ``b = (1 + e_N) v_t^2 kappa / (k_n / m
+    delta_max)``, of :func:`curvature_stiffness_factor` from ``vt2 = v_t^2`` (m^2/s^2), the
+    curvature ``kappa`` (1/m) and ``stiffness_overlap = k_n / m delta_max`` (m/s^2)."""
+    b = (1.0 + e_n) * vt2 * curvature / stiffness_overlap
+    return 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * b))
 
 DEFAULT_MAX_OVERLAP_FRACTION = 0.1
 """Maximum overlap as a fraction of the particle diameter chosen by the paper (Section VIII)."""
@@ -28,15 +69,14 @@ def collision_time_elastic(max_overlap: ArrayLike, v0n: ArrayLike) -> np.ndarray
     v0n : array_like
         Normal impact speed (m/s), > 0.
     """
-    return np.pi * np.asarray(max_overlap, dtype=float) / np.asarray(v0n, dtype=float)
+    return _scalar_or_array(np.vectorize(
+        lambda delta, v: collision_time(0, 0, 0.0, delta, 1.0, v, 0.0), otypes=[float])(
+        np.asarray(max_overlap, dtype=float), np.asarray(v0n, dtype=float)))
 
 
-def _overlap_shape(e_n: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """``theta = Omega_n t_max = atan(-pi / ln e_N)`` (in (0, pi/2]) and the factor
-    ``exp(ln(e_N) theta / pi) sin(theta)`` common to both closures."""
-    lg = np.log(np.asarray(e_n, dtype=float))
-    theta = np.arctan2(np.pi, -lg)
-    return theta, np.exp(lg * theta / np.pi) * np.sin(theta)
+def _scalar_or_array(a: np.ndarray):
+    """A 0-d result as a NumPy scalar (as NumPy's arithmetic gives), else the array."""
+    return a[()] if a.ndim == 0 else a
 
 
 def collision_time_for_overlap(
@@ -48,15 +88,13 @@ def collision_time_for_overlap(
     derivation with Eqs. (16) and (18) gives ``t_col = pi delta / v_0n * exp(-ln(e) theta / pi) /
     sin(theta)``. Both reduce to Eq. (54) for ``e_N = 1``.
     """
-    delta = np.asarray(max_overlap, dtype=float)
-    v = np.asarray(v0n, dtype=float)
-    lg = np.log(np.asarray(e_n, dtype=float))
-    _, shape = _overlap_shape(e_n)
-    if closure == "mp":
-        return delta * np.pi**3 / (v * (PI2 + lg**2)) / shape
-    if closure == "cd":
-        return delta * np.pi / v / shape
-    raise ValueError(f"closure: {closure!r} is not one of ['cd', 'mp']")
+    if closure not in CLOSURE_CODES:
+        raise ValueError(f"closure: {closure!r} is not one of ['cd', 'mp']")
+    code = CLOSURE_CODES[closure]
+    return _scalar_or_array(np.vectorize(
+        lambda delta, v, lg: collision_time(OVERLAP_RULE_GENERAL, code, lg, delta, 1.0, v, 0.0),
+        otypes=[float])(np.asarray(max_overlap, dtype=float), np.asarray(v0n, dtype=float),
+                        np.log(np.asarray(e_n, dtype=float))))
 
 
 def time_of_max_overlap(psi_n: ArrayLike, omega_n: ArrayLike) -> np.ndarray:
@@ -114,10 +152,10 @@ def curvature_stiffness_factor(
         ``lambda``: the collision time is divided by it, the stiffnesses multiplied by its
         square and the dashpots by it (1 on a flat wall).
     """
-    b = ((1.0 + np.asarray(e_n, dtype=float)) * np.asarray(v0t, dtype=float)**2
-         * np.asarray(curvature, dtype=float)
-         / (np.asarray(k_n_per_mass, dtype=float) * np.asarray(max_overlap, dtype=float)))
-    return 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * b))
+    v = np.asarray(v0t, dtype=float)
+    return _scalar_or_array(np.vectorize(stiffness_factor, otypes=[float])(
+        np.asarray(e_n, dtype=float), v * v, np.asarray(curvature, dtype=float),
+        np.asarray(k_n_per_mass, dtype=float) * np.asarray(max_overlap, dtype=float)))
 
 
 CONCAVE_RADIUS_FLOOR = 0.5

@@ -12,19 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from particle_erosion.contact.closures import (
-    CLOSURES,
-    contact_duration,
-    normal_constants,
-    oscillator,
-)
+from particle_erosion.contact.closures import CLOSURE_CODES, CLOSURES
 from particle_erosion.contact.collision_time import (
     DEFAULT_MAX_OVERLAP_FRACTION,
-    collision_time_elastic,
-    collision_time_for_overlap,
+    OVERLAP_RULE_CODES,
+    collision_time,
     max_overlap,
 )
-from particle_erosion.contact.tangential import SOLVERS, tangential_constants
+from particle_erosion.contact.onset_law import CONSTANTS_FIELDS, contact_constants
+from particle_erosion.contact.tangential import SOLVERS
 from particle_erosion.errors import require_choice, require_in_range, require_positive
 from particle_erosion.restitution import GrantTabakoffRestitution, RestitutionModel
 
@@ -108,8 +104,8 @@ class ContactModel:
     overlap_rule : {'elastic', 'general'}
         ``'elastic'``: Eq. (54), ``t_col = pi delta / v_0n`` (the paper's default);
         ``'general'``: Eq. (53), which reaches exactly ``delta`` for the impact's ``e_N``.
-    tangential_solver : {'lambertw', 'newton'}
-        Inversion of Eq. (27).
+    tangential_solver : {'lambertw', 'newton', 'halley'}
+        Inversion of Eq. (27) (``'halley'``: the engine's).
     """
 
     closure: str = "mp"
@@ -133,12 +129,21 @@ class ContactModel:
     def collision_time_parameter(self, diameter, v0n, e_n):
         """The closure's collision-time parameter (s) for impacts at normal speed ``v0n``
         (arrays broadcast)."""
-        if self.collision_time is not None:
-            return np.full(np.broadcast(diameter, v0n, e_n).shape, float(self.collision_time))
-        delta = self.max_overlap_fraction * np.asarray(diameter, dtype=float)
-        if self.overlap_rule == "general":
-            return collision_time_for_overlap(delta, v0n, e_n, self.closure)
-        return collision_time_elastic(delta, v0n)
+        rule, closure, frac, fixed = self._codes()
+        t = np.vectorize(lambda d, v, e: collision_time(rule, closure, np.log(e), frac, d, v,
+                                                        fixed), otypes=[float])(
+            np.asarray(diameter, dtype=float), np.asarray(v0n, dtype=float),
+            np.asarray(e_n, dtype=float))
+        return t[()] if t.ndim == 0 else t
+
+    def _codes(self) -> tuple[int, int, float, float]:
+        """The overlap rule's and the closure's codes, the overlap fraction and the fixed
+        collision time (0 for none), as the compiled laws take them
+        (:func:`~particle_erosion.contact.onset_law.contact_constants`)."""
+        fixed = float(self.collision_time) if self.collision_time is not None else 0.0
+        frac = float(self.max_overlap_fraction) if self.max_overlap_fraction else 0.0
+        return (OVERLAP_RULE_CODES[self.overlap_rule], CLOSURE_CODES[self.closure], frac,
+                fixed)
 
     def targets(self, beta):
         """Target ``(e_N, e_T)`` for impact angles ``beta`` (rad), checked to lie in (0, 1].
@@ -165,15 +170,15 @@ class ContactModel:
         v0t = np.asarray(v0t, dtype=float)
         beta = np.arctan2(v0n, v0t)
         e_n, e_t = self.targets(beta)
-        t_col = self.collision_time_parameter(diameter, v0n, e_n)
-        k_n, eta_n = normal_constants(self.closure, mass, t_col, e_n)
-        psi_n, _, omega_n = oscillator(mass, k_n, eta_n)
-        duration = contact_duration(self.closure, t_col, e_n)
-        psi_t, k_t, eta_t = tangential_constants(mass, duration, e_t, self.tangential_solver)
-        return {"e_n": e_n, "e_t": e_t, "beta": beta, "v0n": v0n, "v0t": v0t, "t_col": t_col,
-                "k_n": k_n, "eta_n": eta_n, "k_t": k_t, "eta_t": eta_t, "psi_n": psi_n,
-                "omega_n": omega_n, "psi_t": psi_t, "duration": duration,
-                "max_overlap": max_overlap(v0n, psi_n, omega_n)}
+        rule, closure, frac, fixed = self._codes()
+        x_t = SOLVERS[self.tangential_solver](e_t)
+        values = np.vectorize(
+            lambda m, d, v, e, x: contact_constants(m, d, v, e, x, closure, frac, fixed, rule),
+            otypes=[float] * len(CONSTANTS_FIELDS))(
+            mass, np.asarray(diameter, dtype=float), v0n, e_n, x_t)
+        c = {k: v[()] if v.ndim == 0 else v for k, v in zip(CONSTANTS_FIELDS, values, strict=True)}
+        return {"e_n": e_n, "e_t": e_t, "beta": beta, "v0n": v0n, "v0t": v0t, **c,
+                "max_overlap": max_overlap(v0n, c["psi_n"], c["omega_n"])}
 
     def constants_at_onset(
         self, mass: float, diameter: float, v0n: float, v0t: float

@@ -9,13 +9,18 @@ tangential velocity ``v_t(t) = v_0t exp(-psi_t t) (1 - psi_t t)``. At the end of
     e_T = exp(-x) (1 - x),     x = psi_t t_c in [0, 1).
 
 The inverse has the closed form ``x = 1 - W0(e e_T)`` with the principal branch of the Lambert W
-function; the paper solves it by Newton-Raphson. Both are provided. Then
-``eta_t = 2 m psi_t`` (Eq. 28) and ``k_t = m psi_t^2`` (Eq. 29).
+function; the paper solves it by Newton-Raphson; the engine's contact onset by Halley's
+iteration from a fitted start (:func:`damping_parameter_halley_scalar`, compiled), which agrees
+with Lambert W to round-off. All three are provided. Then ``eta_t = 2 m psi_t`` (Eq. 28) and
+``k_t = m psi_t^2`` (Eq. 29), :func:`tangential_from_root` (compiled, the engine's too).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 from scipy.special import lambertw
 
@@ -24,6 +29,41 @@ NEWTON_TOLERANCE = 1e-15
 
 NEWTON_MAX_ITERATIONS = 100
 """Iteration cap for the Newton-Raphson solve."""
+
+HALLEY_ITERATIONS = 60
+"""Cap on Halley's iterations for ``x`` (:func:`damping_parameter_halley_scalar`)."""
+
+TANGENTIAL_GUESS = np.array([0.99055292, -2.34187659, 3.10559574, -2.73733758, 0.98700386])
+"""Coefficients (ascending powers of ``e_t``) of a quartic within 0.01 of ``x = 1 - W0(e
+e_t)`` on [0, 1]: the start of Halley's iteration."""
+
+
+@njit(cache=True, error_model="numpy")
+def damping_parameter_halley_scalar(e_t):
+    """``x = 1 - W0(e e_T)``, the root of ``e^-x (1 - x) = e_T`` (Eq. 27), by Halley's
+    iteration from a quartic fit of ``x(e_T)`` (within 0.01 on [0, 1]): three iterations
+    instead of about six of Newton's from 0, to :data:`NEWTON_TOLERANCE`."""
+    x = TANGENTIAL_GUESS[4]
+    for k in range(3, -1, -1):
+        x = x * e_t + TANGENTIAL_GUESS[k]
+    for _ in range(HALLEY_ITERATIONS):
+        ex = math.exp(-x)
+        f = ex * (1.0 - x) - e_t
+        fp = ex * (x - 2.0)
+        step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
+        x -= step
+        if abs(step) <= NEWTON_TOLERANCE:
+            break
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def tangential_from_root(m, x, duration):
+    """``(psi_t, k_t, eta_t)`` from the root ``x = psi_t t_c`` of Eq. (27), the effective
+    mass ``m`` (kg) and the contact's duration ``t_c`` (s): ``x / t_c``, ``m psi_t^2``
+    (Eq. 29), ``2 m psi_t`` (Eq. 28)."""
+    psi_t = x / duration
+    return psi_t, m * psi_t * psi_t, 2.0 * m * psi_t
 
 
 def tangential_restitution(x: ArrayLike) -> np.ndarray:
@@ -68,7 +108,16 @@ def damping_parameter_newton(
     return x
 
 
-SOLVERS = {"lambertw": damping_parameter_lambertw, "newton": damping_parameter_newton}
+def damping_parameter_halley(e_t: ArrayLike) -> np.ndarray:
+    """Solve Eq. (27) for ``x = psi_t t_c`` as the engine does:
+    :func:`damping_parameter_halley_scalar` element by element."""
+    x = np.vectorize(damping_parameter_halley_scalar, otypes=[float])(
+        np.asarray(e_t, dtype=float))
+    return x[()] if x.ndim == 0 else x
+
+
+SOLVERS = {"lambertw": damping_parameter_lambertw, "newton": damping_parameter_newton,
+           "halley": damping_parameter_halley}
 """Solvers of Eq. (27) by name."""
 
 
@@ -85,7 +134,7 @@ def tangential_constants(
         Contact duration ``t_c = pi / Omega_n`` (s), set by the normal contact.
     e_t : array_like
         Target tangential restitution, in (0, 1].
-    solver : {'lambertw', 'newton'}
+    solver : {'lambertw', 'newton', 'halley'}
         How Eq. (27) is inverted.
 
     Returns
@@ -97,7 +146,6 @@ def tangential_constants(
     eta_t : ndarray
         Tangential damping coefficient (kg/s), ``2 m psi_t`` (Eq. 28).
     """
-    x = SOLVERS[solver](e_t)
-    m = np.asarray(mass, dtype=float)
-    psi_t = x / np.asarray(duration, dtype=float)
-    return psi_t, m * psi_t**2, 2.0 * m * psi_t
+    out = np.vectorize(tangential_from_root, otypes=[float, float, float])(
+        np.asarray(mass, dtype=float), SOLVERS[solver](e_t), np.asarray(duration, dtype=float))
+    return tuple(o[()] if o.ndim == 0 else o for o in out)

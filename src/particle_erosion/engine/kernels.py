@@ -125,9 +125,8 @@ from particle_erosion.engine.numerics import (  # noqa: F401
     phi2_series,
 )
 from particle_erosion.engine.onset import (  # noqa: F401
+    CONTACT_LAWS_STAMP,
     DEG_PER_RAD,
-    NEWTON_ITERATIONS,
-    TANGENTIAL_GUESS,
     _concave_floor,
     _onset_constants,
     _open_slot,

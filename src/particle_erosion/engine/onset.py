@@ -9,11 +9,17 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR
-from particle_erosion.contact.tangential import NEWTON_TOLERANCE
+from particle_erosion import kernel_cache as _kernel_cache
+from particle_erosion.contact import closures as _closures
+from particle_erosion.contact import collision_time as _collision_time
+from particle_erosion.contact import onset_law as _onset_law
+from particle_erosion.contact import propagator as _propagator
+from particle_erosion.contact import tangential as _tangential
+from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR, stiffness_factor
+from particle_erosion.contact.onset_law import contact_constants
+from particle_erosion.contact.tangential import damping_parameter_halley_scalar
 from particle_erosion.engine.layout import (
     CF_DRAG_RATE,
     CF_E_N,
@@ -39,12 +45,11 @@ from particle_erosion.engine.layout import (
 from particle_erosion.engine.numerics import NO_REFCOUNT, _interp
 from particle_erosion.engine.tables import REST_POLYNOMIAL, REST_TABLE
 
-NEWTON_ITERATIONS = 60
-"""Cap on the iterations for the tangential damping parameter at a contact's onset."""
-
-TANGENTIAL_GUESS = np.array([0.99055292, -2.34187659, 3.10559574, -2.73733758, 0.98700386])
-"""Coefficients (ascending powers of ``e_t``) of a quartic within 0.01 of ``x = 1 - W0(e
-e_t)`` on [0, 1] (``contact.tangential``'s damping parameter): Halley's start at an onset."""
+CONTACT_LAWS_STAMP = _kernel_cache.kernels_fingerprint(
+    (_closures, _collision_time, _tangential, _onset_law, _propagator))
+"""Fingerprint of the :mod:`particle_erosion.contact` modules whose compiled laws the kernels
+call (a constant of this module, so that an edited law drops the cached kernels, as
+``engine.flight.DRAG_LAWS_STAMP`` does for the drag laws)."""
 
 DEG_PER_RAD = 180.0 / math.pi
 """Degrees per radian (a restitution table's angles are in degrees)."""
@@ -53,6 +58,10 @@ DEG_PER_RAD = 180.0 / math.pi
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
                      t_col_fixed, rule):
+    """The constants of a contact from its onset speeds: the restitution targets at the impact
+    angle (the case's restitution model as :func:`~particle_erosion.engine.tables.restitution_table`
+    packs it), then :func:`~particle_erosion.contact.onset_law.contact_constants` with the
+    tangential root by Halley's iteration."""
     beta = math.atan2(v0n, v0t)
     if rest_kind == REST_POLYNOMIAL:  # Horner, as numpy.polynomial.polynomial.polyval
         e_n = 0.0
@@ -66,46 +75,10 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
         e_t = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T])
     else:
         e_n, e_t = rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
-    lg = math.log(e_n)
-    pi2 = math.pi * math.pi
-    if t_col_fixed > 0.0:
-        t_col = t_col_fixed
-    elif rule == 1:
-        theta = math.atan2(math.pi, -lg)
-        shape = math.exp(lg * theta / math.pi) * math.sin(theta)
-        delta = overlap_frac * d
-        if closure == 1:
-            t_col = delta * math.pi**3 / (v0n * (pi2 + lg * lg)) / shape
-        else:
-            t_col = delta * math.pi / v0n / shape
-    else:
-        t_col = math.pi * overlap_frac * d / v0n
-    if closure == 1:
-        k_n = m * pi2 / t_col**2 * (pi2 / (pi2 + lg * lg))
-        duration = t_col * (1.0 + lg * lg / pi2)
-    else:
-        k_n = m / t_col**2 * (pi2 + lg * lg)
-        duration = t_col
-    eta_n = -2.0 * lg * math.sqrt(m * k_n) / math.sqrt(pi2 + lg * lg)
-    psi_n = eta_n / (2.0 * m)
-    omega_n = math.sqrt(k_n / m - psi_n * psi_n)
-    # x = 1 - W0(e e_t) solves e^-x (1 - x) = e_t (contact.tangential): Halley's iteration
-    # from a quartic fit of x(e_t) (within 0.01 on [0, 1]): three iterations instead of about
-    # six of Newton's from 0
-    x = TANGENTIAL_GUESS[4]
-    for k in range(3, -1, -1):
-        x = x * e_t + TANGENTIAL_GUESS[k]
-    for _ in range(NEWTON_ITERATIONS):
-        ex = math.exp(-x)
-        f = ex * (1.0 - x) - e_t
-        fp = ex * (x - 2.0)
-        step = 2.0 * f * fp / (2.0 * fp * fp - f * ex * (3.0 - x))
-        x -= step
-        if abs(step) <= NEWTON_TOLERANCE:
-            break
-    psi_t = x / duration
-    return e_n, e_t, t_col, k_n, eta_n, m * psi_t * psi_t, 2.0 * m * psi_t, psi_n, omega_n, \
-        psi_t
+    t_col, k_n, eta_n, psi_n, omega_n, _, psi_t, k_t, eta_t = contact_constants(
+        m, d, v0n, e_n, damping_parameter_halley_scalar(e_t), closure, overlap_frac,
+        t_col_fixed, rule)
+    return e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -158,9 +131,8 @@ def _concave_floor(i, k, nx, ny, v, mass, diam, cf, overlap_frac, tang, length, 
         return
     vn = v[i, 0] * nx + v[i, 1] * ny
     vtx, vty = v[i, 0] - vn * nx, v[i, 1] - vn * ny
-    b = ((1.0 + cf[i, 0, CF_E_N]) * (vtx * vtx + vty * vty) * kappa
-         / (cf[i, 0, CF_K_N] / mass[i] * overlap_frac * diam[i]))
-    lam = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * b))
+    lam = stiffness_factor(cf[i, 0, CF_E_N], vtx * vtx + vty * vty, kappa,
+                           cf[i, 0, CF_K_N] / mass[i] * overlap_frac * diam[i])
     cf[i, 0, CF_T_COL] /= lam
     for c in (CF_K_N, CF_K_T):
         cf[i, 0, c] *= lam * lam
