@@ -443,10 +443,11 @@ def test_the_onset_s_tangential_damping_matches_lambertw():
     assert np.max(np.abs(np.exp(-x) * (1.0 - x) - et)) <= 4e-16
 
 
-def test_the_compiled_tangential_propagator_is_the_reference_s():
-    """``_tang_prop`` (cosh and sinh from one ``expm1``) against
-    ``contact.propagator.tangential_propagate`` (NumPy's cosh and sinh), over the stiffnesses,
-    dampings and times of contacts: within a few units in the last place of the terms' size."""
+def test_the_compiled_tangential_propagator_is_the_closed_form():
+    """``_tang_prop`` (cosh and sinh from one ``expm1``; ``contact.propagator``'s, which its
+    NumPy form ``tangential_propagate`` applies too) against the closed form with NumPy's cosh
+    and sinh, over the stiffnesses, dampings and times of contacts: within a few units in the
+    last place of the terms' size."""
     from particle_erosion.contact.propagator import tangential_propagate
 
     rng = np.random.default_rng(4)
@@ -455,11 +456,14 @@ def test_the_compiled_tangential_propagator_is_the_reference_s():
     a = 10.0 ** rng.uniform(4, 8, n)
     psi_t = a * rng.uniform(0.0, 1.0, n)
     w0, wd0 = rng.normal(0.0, 1e-6, n), rng.normal(0.0, 10.0, n)
-    ref_w, ref_wd = tangential_propagate(t, w0, wd0, a, psi_t)
     got = np.array([kf._tang_prop(t[k], w0[k], wd0[k], a[k], psi_t[k]) for k in range(n)])
+    np.testing.assert_array_equal(np.column_stack(tangential_propagate(t, w0, wd0, a, psi_t)),
+                                  got)
     g = np.sqrt(a * a - psi_t * psi_t)
     ch, sh = np.cosh(g * t), np.where(g > 0, np.sinh(g * t) / np.where(g > 0, g, 1.0), t)
     dec = np.exp(-a * t)
+    ref_w = dec * (w0 * ch + (wd0 + a * w0) * sh)
+    ref_wd = dec * (wd0 * ch - (psi_t * psi_t * w0 + a * wd0) * sh)
     size_w = dec * (np.abs(w0) * ch + np.abs(wd0 + a * w0) * sh)
     size_wd = dec * (np.abs(wd0) * ch + np.abs(psi_t**2 * w0 + a * wd0) * sh)
     assert np.max(np.abs(got[:, 0] - ref_w) / size_w) < 8e-16

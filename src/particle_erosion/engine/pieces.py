@@ -12,7 +12,9 @@ import math
 import numpy as np
 from numba import njit
 
-from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
+from particle_erosion.contact.propagator import normal_exit_phase
+from particle_erosion.contact.propagator import normal_prop as _normal_prop
+from particle_erosion.contact.propagator import tangential_prop as _tang_prop
 from particle_erosion.engine.layout import (
     CF_DRAG_RATE,
     CF_ETA_N,
@@ -61,31 +63,6 @@ def _dissipation(m, k, eta, rate, y0, yd0, y1, yd1):
         return 0.0
     de = 0.5 * m * (yd1 * yd1 - yd0 * yd0) + 0.5 * k * (y1 * y1 - y0 * y0)
     return -eta * de / total
-
-
-@njit(cache=True, error_model="numpy")
-def _normal_prop(t, y0, yd0, psi, om):
-    dec = math.exp(-psi * t)
-    c, s = math.cos(om * t), math.sin(om * t)
-    b = (yd0 + psi * y0) / om
-    return dec * (y0 * c + b * s), dec * (yd0 * c - (om * y0 + psi * b) * s)
-
-
-@njit(cache=True, error_model="numpy")
-def _tang_prop(t, w0, wd0, a, psi_t):
-    g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
-    gt = g * t
-    if gt < SINHC_SERIES_LIMIT:
-        ch = 1.0 + 0.5 * gt * gt
-        sh = t * (1.0 + gt * gt / 6.0)
-    else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
-        em = math.expm1(gt)
-        half = 0.5 / (1.0 + em)
-        ch = 1.0 + em * em * half
-        sh = em * (em + 2.0) * half / g
-    dec = math.exp(-a * t)
-    return dec * (w0 * ch + (wd0 + a * w0) * sh), dec * (wd0 * ch - (psi_t * psi_t * w0
-                                                                     + a * wd0) * sh)
 
 
 FRICTION_SLIP_TOLERANCE = 1e-9
@@ -201,8 +178,7 @@ def _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd):
 def _single_eval(hmax, y0, yd0, w0, wd0, psi, om, at, psi_t):
     """Slot 0's exact piece of at most ``hmax``, shortened to the overlap's return to zero:
     (h, ending, y1, yd1, w1, wd1, largest overlap inside)."""
-    phi = math.atan2(y0, (yd0 + psi * y0) / om)
-    t_exit = (math.pi - phi) / om
+    phi, t_exit = normal_exit_phase(y0, yd0, psi, om)
     ending = t_exit <= hmax
     hp = t_exit if ending else hmax
     y1, yd1 = _normal_prop(hp, y0, yd0, psi, om)

@@ -29,6 +29,7 @@ from particle_erosion.contact.analytic import (
 )
 from particle_erosion.contact.collision_time import max_overlap
 from particle_erosion.contact.integrators.base import IntegratorBase, WallFrameState
+from particle_erosion.contact.propagator import drag_damping
 from particle_erosion.events import ImpactEvent
 
 
@@ -43,8 +44,7 @@ class ExactIntegrator(IntegratorBase):
         k = c.constants
         if c.drag_rate == 0.0:
             return k.psi_n, k.omega_n, k.duration
-        psi = k.psi_n + 0.5 * c.drag_rate
-        omega2 = k.omega_n**2 + k.psi_n**2 - psi**2
+        psi, omega2 = drag_damping(k.psi_n, k.omega_n, c.drag_rate)
         if omega2 <= 0.0:
             raise ValueError(
                 f"drag rate {c.drag_rate:g} 1/s over-damps the contact (omega_n "
