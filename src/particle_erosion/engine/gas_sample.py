@@ -1,5 +1,10 @@
 """The gas at a particle from a grid carrier's fields (``GridCarrier.kernel_fields``):
 bilinear interpolation on a node grid, periodic or clamped per axis (:func:`sample_grid`).
+
+The one bilinear sampler of a lattice: :func:`axis_weights` locates a coordinate among an
+axis's nodes, :func:`_bilinear` blends the four corner values. The gas solver's coupling
+(``gas.interpolate``) calls them too, with its own rule at a bounded edge (linear
+extrapolation over the half cell beyond the outermost node, where a carrier holds the value).
 """
 
 from __future__ import annotations
@@ -25,14 +30,21 @@ from particle_erosion.engine.numerics import NO_REFCOUNT
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
-    """``gas.field._axis`` for one coordinate: (lower node, upper node, upper weight)."""
+def axis_weights(coord, origin, step, offset, n_nodes, periodic, n_cells, extrapolate):
+    """(lower node, upper node, upper weight) of a finite ``coord`` on the axis whose
+    ``n_nodes`` nodes sit at ``origin + (k + offset) step``: periodic, the index wraps modulo
+    ``n_cells``; else beyond the outermost nodes the value is held (the weight 0 on the
+    nearest node) or, with ``extrapolate``, extended linearly from the outermost interval
+    (weights outside [0, 1])."""
     f = (coord - origin) / step - offset
     fl = math.floor(f)
     w = f - fl
     i0 = int(fl)
     if periodic:
         return i0 % n_cells, (i0 + 1) % n_cells, w
+    if extrapolate:
+        i0 = min(max(i0, 0), n_nodes - 2)
+        return i0, i0 + 1, f - i0
     if i0 < 0 or i0 >= n_nodes - 1:
         w = 0.0
     i0 = min(max(i0, 0), n_nodes - 1)
@@ -40,7 +52,14 @@ def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
+    """:func:`axis_weights` of a carrier, which holds the value beyond the outermost nodes."""
+    return axis_weights(coord, origin, step, offset, n_nodes, periodic, n_cells, False)
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _bilinear(arr, i0, i1, wx, j0, j1, wy):
+    """The blend of ``arr``'s four corner values with the upper weights ``wx``, ``wy``."""
     return ((1.0 - wx) * ((1.0 - wy) * arr[i0, j0] + wy * arr[i0, j1])
             + wx * ((1.0 - wy) * arr[i1, j0] + wy * arr[i1, j1]))
 

@@ -11,6 +11,11 @@ the boundary (for example between the wall and the first row of ``u`` values) is
 linear extrapolation from the outermost lattice cell, which keeps linear fields exact there
 too; the solver's boundary values are not needed. Points outside the grid rectangle are first
 moved onto its edge along bounded directions.
+
+The arithmetic is the engine's one bilinear sampler (``engine.gas_sample``: ``axis_weights``
+with linear extrapolation at a bounded edge, and ``_bilinear``), point by point in a compiled
+loop; a :class:`~particle_erosion.gas.field.GridCarrier` calls the same functions, holding the
+value at a bounded edge instead.
 """
 
 from __future__ import annotations
@@ -22,6 +27,15 @@ from particle_erosion.gas.grid import StaggeredGrid
 
 Periodic = tuple[bool, bool]
 
+FACE_OFFSET = 0.0
+"""Offset of face-located values from the grid's origin, in cells."""
+
+CENTRE_OFFSET = 0.5
+"""Offset of cell-centred values from the grid's origin, in cells."""
+
+_SAMPLER: list = []
+"""The compiled loop of :func:`_sample` (made on its first call)."""
+
 
 def _points(points: np.ndarray) -> np.ndarray:
     pts = np.asarray(points, dtype=float)
@@ -32,44 +46,50 @@ def _points(points: np.ndarray) -> np.ndarray:
     return pts
 
 
-def _axis_weights(coord: np.ndarray, origin: float, h: float, n_lattice: int, length: float,
-                  lo: float, periodic: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Lower and upper lattice indices and the upper weight along one axis.
+def _sampler():
+    """``out[k]`` = the bilinear value of a lattice at ``x[k]`` by the engine's
+    ``axis_weights`` (extrapolating at a bounded edge, after moving the point onto the
+    rectangle) and ``_bilinear``; NaN at a non-finite point. Compiled on first use."""
+    if not _SAMPLER:
+        from numba import njit
 
-    The lattice has points ``origin + k h`` for ``k = 0 .. n_lattice - 1``; on a periodic axis
-    they repeat every ``length``.
-    """
-    if periodic:
-        s = np.mod((coord - origin) / h, length / h)
-        k0 = np.floor(s).astype(np.int64)
-        t = s - k0
-        k0 = np.mod(k0, n_lattice)
-        return k0, np.mod(k0 + 1, n_lattice), t
-    c = np.clip(coord, lo, lo + length)
-    s = (c - origin) / h
-    k0 = np.clip(np.floor(s).astype(np.int64), 0, n_lattice - 2)
-    return k0, k0 + 1, s - k0
+        from particle_erosion.engine.gas_sample import _bilinear, axis_weights
+
+        def sample(values, x, gp, offset, out):
+            # gp: x0, y0, dx, dy, x1, y1, cells x, cells y, periodic x, periodic y
+            nxl, nyl = values.shape[0], values.shape[1]
+            perx, pery = gp[8] != 0.0, gp[9] != 0.0
+            for k in range(x.shape[0]):
+                px, py = x[k, 0], x[k, 1]
+                if not (np.isfinite(px) and np.isfinite(py)):
+                    out[k] = np.nan
+                    continue
+                if not perx:
+                    px = min(max(px, gp[0]), gp[4])
+                if not pery:
+                    py = min(max(py, gp[1]), gp[5])
+                i0, i1, wx = axis_weights(px, gp[0], gp[2], offset[0], nxl, perx, int(gp[6]),
+                                          True)
+                j0, j1, wy = axis_weights(py, gp[1], gp[3], offset[1], nyl, pery, int(gp[7]),
+                                          True)
+                out[k] = _bilinear(values, i0, i1, wx, j0, j1, wy)
+
+        _SAMPLER.append(njit(error_model="numpy")(sample))
+    return _SAMPLER[0]
 
 
-def bilinear(values: np.ndarray, origin: tuple[float, float], spacing: tuple[float, float],
-             grid: StaggeredGrid, points: np.ndarray, periodic: Periodic) -> np.ndarray:
-    """Interpolate lattice ``values[i, j]`` at ``origin + (i dx, j dy)`` to ``points``.
-
-    ``values`` holds the unique lattice points: along a periodic axis the duplicate last face is
-    already dropped. Returns shape ``(n,)`` (or ``(n, k)`` for ``values`` of shape
-    ``(nx, ny, k)``).
-    """
-    pts = _points(points)
-    nxl, nyl = values.shape[:2]
-    i0, i1, tx = _axis_weights(pts[:, 0], origin[0], spacing[0], nxl, grid.lx, grid.x0,
-                               periodic[0])
-    j0, j1, ty = _axis_weights(pts[:, 1], origin[1], spacing[1], nyl, grid.ly, grid.y0,
-                               periodic[1])
-    if values.ndim == 3:
-        tx = tx[:, None]
-        ty = ty[:, None]
-    return ((1.0 - tx) * (1.0 - ty) * values[i0, j0] + tx * (1.0 - ty) * values[i1, j0]
-            + (1.0 - tx) * ty * values[i0, j1] + tx * ty * values[i1, j1])
+def _sample(values: np.ndarray, offset: tuple[float, float], grid: StaggeredGrid,
+            points: np.ndarray, periodic: Periodic) -> np.ndarray:
+    """Interpolate the lattice ``values[i, j]`` at ``(x0, y0) + ((i, j) + offset) (dx, dy)``
+    (the whole array: along a periodic axis its index wraps modulo the cells, so a face
+    array's duplicate last entry is not read) to ``points``; shape ``(n,)``."""
+    pts = np.ascontiguousarray(_points(points))
+    gp = np.array([grid.x0, grid.y0, grid.dx, grid.dy, grid.x0 + grid.lx, grid.y0 + grid.ly,
+                   grid.nx, grid.ny, float(periodic[0]), float(periodic[1])])
+    out = np.empty(pts.shape[0])
+    _sampler()(np.ascontiguousarray(values, dtype=float), pts, gp,
+               np.array(offset, dtype=float), out)
+    return out
 
 
 def _check(name: str, arr: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -83,28 +103,21 @@ def interpolate_u(grid: StaggeredGrid, u: np.ndarray, points: np.ndarray,
                   periodic: Periodic = (False, False)) -> np.ndarray:
     """x-velocity (on x-faces, shape ``(nx + 1, ny)``) at ``points`` (n, 2); shape ``(n,)``."""
     u = _check("u", u, grid.u_shape)
-    if periodic[0]:
-        u = u[:-1]
-    return bilinear(u, (grid.x0, grid.y0 + 0.5 * grid.dy), (grid.dx, grid.dy), grid, points,
-                    periodic)
+    return _sample(u, (FACE_OFFSET, CENTRE_OFFSET), grid, points, periodic)
 
 
 def interpolate_v(grid: StaggeredGrid, v: np.ndarray, points: np.ndarray,
                   periodic: Periodic = (False, False)) -> np.ndarray:
     """y-velocity (on y-faces, shape ``(nx, ny + 1)``) at ``points`` (n, 2); shape ``(n,)``."""
     v = _check("v", v, grid.v_shape)
-    if periodic[1]:
-        v = v[:, :-1]
-    return bilinear(v, (grid.x0 + 0.5 * grid.dx, grid.y0), (grid.dx, grid.dy), grid, points,
-                    periodic)
+    return _sample(v, (CENTRE_OFFSET, FACE_OFFSET), grid, points, periodic)
 
 
 def interpolate_centres(grid: StaggeredGrid, c: np.ndarray, points: np.ndarray,
                         periodic: Periodic = (False, False)) -> np.ndarray:
     """A cell-centred field (shape ``(nx, ny)``) at ``points`` (n, 2); shape ``(n,)``."""
     c = _check("field", c, grid.shape)
-    return bilinear(c, (grid.x0 + 0.5 * grid.dx, grid.y0 + 0.5 * grid.dy), (grid.dx, grid.dy),
-                    grid, points, periodic)
+    return _sample(c, (CENTRE_OFFSET, CENTRE_OFFSET), grid, points, periodic)
 
 
 def interpolate_velocity(grid: StaggeredGrid, u: np.ndarray, v: np.ndarray, points: np.ndarray,
