@@ -191,3 +191,44 @@ def test_the_coupling_s_sampler_and_the_carrier_s_are_the_engine_s():
     np.testing.assert_allclose(interpolate_centres(g, c, edge), lin(edge), rtol=0, atol=1e-13)
     held = np.column_stack([np.full(200, g.x0 + 0.5 * g.dx), np.full(200, g.y0 + 0.5 * g.dy)])
     np.testing.assert_allclose(car.sample(edge)[1], lin(held), rtol=0, atol=1e-13)
+
+
+def test_the_face_piece_time_is_one_function_in_the_engine_and_numpy():
+    """``engine.pieces._face_time`` and ``face_pieces.face_piece_time(*face_rooms(...))`` call
+    the same compiled rooms and time: the same bits on a bent polyline, for centres on both
+    sides and either direction of slip. Where the centre cannot come back (``W + w0`` within
+    the room behind) the time is the closed form ``room_ahead / v_max``."""
+    from types import SimpleNamespace
+
+    from particle_erosion.contact.face_pieces import face_piece_time, face_rooms
+
+    b = math.radians(20.0)
+    p = np.array([[-math.cos(b), math.sin(b)], [0.0, 0.0], [2.0, 0.0],
+                  [2.0 + math.cos(b), -math.sin(b)]]) * 1e-4
+    d = np.diff(p, axis=0)
+    length = np.hypot(*d.T)
+    tang = d / length[:, None]
+    walls = SimpleNamespace(a=p[:-1], tangent=tang, length=length, prev=np.array([-1, 0, 1]),
+                            next=np.array([1, 2, -1]))
+    end_vertex, v_in = np.array([1, 2, 3]), np.array([-1, 0, 1])
+    rng = np.random.default_rng(9)
+    n = 400
+    x = np.column_stack([rng.uniform(0.0, 2e-4, n), rng.choice([-1.0, 1.0], n) * 2e-5])
+    w0, wd0 = rng.normal(0.0, 1e-6, n), rng.normal(0.0, 5.0, n)
+    at = 10.0 ** rng.uniform(5, 7, n)
+    psi_t = at * rng.uniform(0.0, 1.0, n)
+    tsign = rng.choice([-1.0, 1.0], n)
+    eng = np.array([kn._face_time(x[j, 0], x[j, 1], 1, tsign[j], 0.0, w0[j], wd0[j], at[j],
+                                  psi_t[j], walls.a, tang, length, end_vertex, v_in)
+                    for j in range(n)])
+    u0 = tsign * wd0  # the slip along the segment's tangent
+    ahead = np.where(u0 >= 0.0, 1.0, -1.0)
+    wf, speed = ahead * tsign * w0, np.abs(u0)
+    room_ahead, room_behind = face_rooms(x, np.ones(n, dtype=np.int64), ahead, walls)
+    npy = face_piece_time(room_ahead, room_behind, wf, speed, at, psi_t)
+    np.testing.assert_array_equal(eng, npy)
+    v_max = np.sqrt(speed**2 + (psi_t * wf) ** 2)
+    alone = v_max / psi_t + wf <= room_behind
+    assert alone.sum() > 20
+    np.testing.assert_allclose(eng[alone], np.maximum(room_ahead[alone], 0.0) / v_max[alone],
+                               rtol=1e-15)

@@ -29,25 +29,81 @@ walls approaching within the piece are found at its end, as for any piece (a con
 neighbour is then touched, and the piece cut at that touch).
 A gas moving at the particle, or gravity, adds its impulse at a piece's end (first order in
 the piece's length), so pieces under such forcing keep the ``t_col / steps_per_contact`` rule.
+
+The laws are compiled scalar functions (:func:`half_turn_tan`, :func:`end_room`,
+:func:`reversal_time_scalar`, :func:`face_piece_time_scalar`), which the engine's contact pieces
+(``engine.pieces._face_time``) call; the NumPy functions below apply them element by element.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 NO_FACE = -1
 """Slot code (``c_face``) of a contact whose feature is a vertex, or not yet known (from its
 onset until the first piece's end)."""
 
 
+@njit(cache=True, error_model="numpy")
+def half_turn_tan(fx, fy, tx, ty):
+    """``tan(alpha / 2)`` of the angle ``alpha`` between the unit tangents ``(fx, fy)`` and
+    ``(tx, ty)``; ``inf`` where they are opposite (a turn of 180 degrees)."""
+    cos = fx * tx + fy * ty
+    sin = abs(fx * ty - fy * tx)
+    den = 1.0 + cos
+    return sin / den if den > 0.0 else np.inf
+
+
+@njit(cache=True, error_model="numpy")
+def end_room(gap, height, rise, fx, fy, tx, ty):
+    """The room (m) at one end of a face of unit tangent ``(fx, fy)``, ``gap`` (m) from the
+    centre's projection: ``gap`` less ``height tan(alpha / 2)`` where the neighbour (tangent
+    ``(tx, ty)``) bends towards the centre's side (``rise > 0``, a concave end; ``-inf`` for a
+    turn of 180 degrees), else ``gap``; ``height`` is the centre's distance to the face's
+    line (module docstring)."""
+    if rise > 0.0:
+        t2 = half_turn_tan(fx, fy, tx, ty)
+        return -np.inf if t2 == np.inf else gap - height * t2
+    return gap
+
+
+@njit(cache=True, error_model="numpy")
+def reversal_time_scalar(w0, wd0, a, psi_t):
+    """:func:`reversal_time` of one contact."""
+    b = psi_t * psi_t * w0 + a * wd0
+    g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
+    if b <= 0.0:
+        return np.inf
+    if wd0 <= 0.0:
+        return 0.0
+    if g > 0.0:
+        z = g * (wd0 / b)
+        return math.atanh(z) / g if z < 1.0 else np.inf
+    return wd0 / b
+
+
+@njit(cache=True, error_model="numpy")
+def face_piece_time_scalar(room_ahead, room_behind, w0, wd0, a, psi_t):
+    """:func:`face_piece_time` of one contact."""
+    v_max = math.sqrt(wd0 * wd0 + psi_t * psi_t * w0 * w0)
+    if v_max <= 0.0:
+        return np.inf
+    t_ahead = max(room_ahead, 0.0) / v_max
+    reach = v_max / psi_t if psi_t > 0.0 else np.inf
+    if reach + w0 <= room_behind:
+        return t_ahead
+    return min(t_ahead, reversal_time_scalar(w0, wd0, a, psi_t) + max(room_behind, 0.0) / v_max)
+
+
 def half_turn_tangent(t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
     """``tan(alpha / 2)`` of the angle ``alpha`` between unit tangents (rows); ``inf`` where
-    they are opposite (a turn of 180 degrees)."""
-    cos = np.sum(t_from * t_to, axis=-1)
-    sin = np.abs(t_from[..., 0] * t_to[..., 1] - t_from[..., 1] * t_to[..., 0])
-    den = 1.0 + cos
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0.0, sin / np.where(den > 0.0, den, 1.0), np.inf)
+    they are opposite (a turn of 180 degrees): :func:`half_turn_tan` row by row."""
+    t_from, t_to = np.asarray(t_from, dtype=float), np.asarray(t_to, dtype=float)
+    return np.vectorize(half_turn_tan, otypes=[float])(t_from[..., 0], t_from[..., 1],
+                                                       t_to[..., 0], t_to[..., 1])
 
 
 def face_rooms(x: np.ndarray, seg: np.ndarray, ahead: np.ndarray, walls
@@ -74,12 +130,9 @@ def face_rooms(x: np.ndarray, seg: np.ndarray, ahead: np.ndarray, walls
         # the neighbour leaves the shared vertex along away * t_q; concave where that bends
         # towards the centre's side
         tq = walls.tangent[np.where(nb >= 0, nb, 0)]
-        rise = away * side * (tq[:, 1] * t[:, 0] - tq[:, 0] * t[:, 1])
-        concave = (nb >= 0) & (rise > 0.0)
-        tan = np.zeros(seg.size)
-        tan[concave] = half_turn_tangent(t[concave], tq[concave])
-        with np.errstate(invalid="ignore"):
-            rooms.append(np.where(np.isinf(tan), -np.inf, gap - height * tan))
+        rise = np.where(nb >= 0, away * side * (tq[:, 1] * t[:, 0] - tq[:, 0] * t[:, 1]), 0.0)
+        rooms.append(np.vectorize(end_room, otypes=[float])(
+            gap, height, rise, t[:, 0], t[:, 1], tq[:, 0], tq[:, 1]))
     start, end = rooms
     forward = np.asarray(ahead) > 0.0
     return np.where(forward, end, start), np.where(forward, start, end)
@@ -91,15 +144,7 @@ def reversal_time(w0: np.ndarray, wd0: np.ndarray, a: np.ndarray, psi_t: np.ndar
     ``wd0 >= 0`` (``propagator.tangential_propagate``, damping ``a >= psi_t``): ``w' = 0``
     where ``tanh(g t) / g = wd0 / B``, ``B = psi_t^2 w0 + a wd0``, ``g = sqrt(a^2 -
     psi_t^2)`` (``t = wd0 / B`` as ``g -> 0``); ``inf`` if never, 0 if it starts backwards."""
-    b = psi_t * psi_t * w0 + a * wd0
-    g = np.sqrt(np.maximum(a * a - psi_t * psi_t, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(b > 0.0, wd0 / np.where(b > 0.0, b, 1.0), np.inf)
-        z = g * ratio
-        t = np.where(g > 0.0, np.arctanh(np.minimum(z, 1.0)) / np.where(g > 0.0, g, 1.0),
-                     ratio)
-        t = np.where((g > 0.0) & (z >= 1.0), np.inf, t)
-    return np.where((wd0 <= 0.0) & (b > 0.0), 0.0, t)
+    return np.vectorize(reversal_time_scalar, otypes=[float])(w0, wd0, a, psi_t)
 
 
 def face_piece_time(room_ahead: np.ndarray, room_behind: np.ndarray, w0: np.ndarray,
@@ -107,12 +152,5 @@ def face_piece_time(room_ahead: np.ndarray, room_behind: np.ndarray, w0: np.ndar
     """Longest exact piece (s) on a face with these rooms (m), from the tangential state
     ``w0`` (m, stretch counted positive ahead), ``wd0 >= 0`` (m/s, its rate), damping ``a``
     and ``psi_t`` (1/s): module docstring. ``inf`` where the centre cannot leave the room."""
-    v_max = np.sqrt(wd0 * wd0 + psi_t * psi_t * w0 * w0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        reach = np.where(psi_t > 0.0, v_max / np.where(psi_t > 0.0, psi_t, 1.0), np.inf)
-        inv = np.where(v_max > 0.0, 1.0 / np.where(v_max > 0.0, v_max, 1.0), np.inf)
-        t_ahead = np.maximum(room_ahead, 0.0) * inv
-        t_behind = reversal_time(w0, wd0, a, psi_t) + np.maximum(room_behind, 0.0) * inv
-        t_ahead = np.where(np.isnan(t_ahead), np.inf, t_ahead)
-        t_behind = np.where(np.isnan(t_behind), np.inf, t_behind)
-    return np.where(reach + w0 <= room_behind, t_ahead, np.minimum(t_ahead, t_behind))
+    return np.vectorize(face_piece_time_scalar, otypes=[float])(
+        room_ahead, room_behind, w0, wd0, a, psi_t)

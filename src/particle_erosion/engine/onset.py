@@ -14,6 +14,7 @@ from numba import njit
 from particle_erosion import kernel_cache as _kernel_cache
 from particle_erosion.contact import closures as _closures
 from particle_erosion.contact import collision_time as _collision_time
+from particle_erosion.contact import face_pieces as _face_pieces
 from particle_erosion.contact import onset_law as _onset_law
 from particle_erosion.contact import propagator as _propagator
 from particle_erosion.contact import tangential as _tangential
@@ -46,7 +47,7 @@ from particle_erosion.engine.numerics import NO_REFCOUNT, _interp
 from particle_erosion.engine.tables import REST_POLYNOMIAL, REST_TABLE
 
 CONTACT_LAWS_STAMP = _kernel_cache.kernels_fingerprint(
-    (_closures, _collision_time, _tangential, _onset_law, _propagator))
+    (_closures, _collision_time, _tangential, _onset_law, _propagator, _face_pieces))
 """Fingerprint of the :mod:`particle_erosion.contact` modules whose compiled laws the kernels
 call (a constant of this module, so that an edited law drops the cached kernels, as
 ``engine.flight.DRAG_LAWS_STAMP`` does for the drag laws)."""

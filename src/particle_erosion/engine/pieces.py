@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from particle_erosion.contact.face_pieces import end_room, face_piece_time_scalar, half_turn_tan
 from particle_erosion.contact.propagator import normal_exit_phase
 from particle_erosion.contact.propagator import normal_prop as _normal_prop
 from particle_erosion.contact.propagator import tangential_prop as _tang_prop
@@ -351,18 +352,16 @@ def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _half_turn_tan(k, q, tang):
-    """``face_pieces.half_turn_tangent`` of segments ``k`` and ``q``."""
-    cos = tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1]
-    sin = abs(tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0])
-    den = 1.0 + cos
-    return sin / den if den > 0.0 else np.inf
+    """``face_pieces.half_turn_tan`` of segments ``k`` and ``q``."""
+    return half_turn_tan(tang[k, 0], tang[k, 1], tang[q, 0], tang[q, 1])
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_vertex,
                v_in):
     """``face_pieces.face_piece_time(*face_rooms(...), ...)`` for the centre ``(px, py)`` on
-    face ``k``, in the contact frame of tangent ``(tx, ty)``."""
+    face ``k``, in the contact frame of tangent ``(tx, ty)``: the rooms by
+    ``face_pieces.end_room``, the time by ``face_pieces.face_piece_time_scalar``."""
     rx, ry = px - a[k, 0], py - a[k, 1]
     along = rx * tang[k, 0] + ry * tang[k, 1]
     signed = -rx * tang[k, 1] + ry * tang[k, 0]
@@ -381,9 +380,7 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
             rise = side * (tang[q, 1] * tang[k, 0] - tang[q, 0] * tang[k, 1])
             if end == 0:
                 rise = -rise
-            if rise > 0.0:
-                t2 = _half_turn_tan(k, q, tang)
-                gap = -np.inf if t2 == np.inf else gap - height * t2
+            gap = end_room(gap, height, rise, tang[k, 0], tang[k, 1], tang[q, 0], tang[q, 1])
         if end == 0:
             room_start = gap
         else:
@@ -397,26 +394,7 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
         room_ahead, room_behind = room_end, room_start
     else:
         room_ahead, room_behind = room_start, room_end
-    v_max = math.sqrt(speed * speed + psi_t * psi_t * wf * wf)
-    if v_max <= 0.0:
-        return np.inf
-    t_ahead = max(room_ahead, 0.0) / v_max
-    reach = v_max / psi_t if psi_t > 0.0 else np.inf
-    if reach + wf <= room_behind:
-        return t_ahead
-    # face_pieces.reversal_time
-    b = psi_t * psi_t * wf + at * speed
-    g = math.sqrt(max(at * at - psi_t * psi_t, 0.0))
-    if b <= 0.0:
-        t_rev = np.inf
-    elif speed <= 0.0:
-        t_rev = 0.0
-    elif g > 0.0:
-        z = g * (speed / b)
-        t_rev = math.atanh(z) / g if z < 1.0 else np.inf
-    else:
-        t_rev = speed / b
-    return min(t_ahead, t_rev + max(room_behind, 0.0) / v_max)
+    return face_piece_time_scalar(room_ahead, room_behind, wf, speed, at, psi_t)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
