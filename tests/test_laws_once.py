@@ -232,3 +232,27 @@ def test_the_face_piece_time_is_one_function_in_the_engine_and_numpy():
     assert alone.sum() > 20
     np.testing.assert_allclose(eng[alone], np.maximum(room_ahead[alone], 0.0) / v_max[alone],
                                rtol=1e-15)
+
+
+def test_the_restitution_targets_are_one_function_and_the_correlations():
+    """The models of ``restitution`` evaluate ``engine.onset.restitution_targets`` (what a
+    contact's onset calls): Grant & Tabakoff's Eqs. (37)-(38) and Forder's fits as written,
+    and a table linear in degrees, held beyond its ends."""
+    from particle_erosion import restitution as rs
+
+    beta = np.linspace(0.0, math.pi / 2, 181)
+    for model, cn, ctt in ((rs.GrantTabakoffRestitution(), rs.GT_NORMAL_COEFFS,
+                            rs.GT_TANGENTIAL_COEFFS),
+                           (rs.ForderRestitution(), rs.FORDER_NORMAL_COEFFS,
+                            rs.FORDER_TANGENTIAL_COEFFS)):
+        e_n, e_t = model.targets(beta)
+        kind, tab = restitution_table(model)
+        eng = np.array([kn.restitution_targets(kind, tab, b) for b in beta])
+        np.testing.assert_array_equal(np.column_stack([e_n, e_t]), eng)
+        for e, coeffs in ((e_n, cn), (e_t, ctt)):
+            closed = [sum(c * b**k for k, c in enumerate(coeffs)) for b in beta]
+            np.testing.assert_allclose(e, closed, rtol=1e-14, atol=1e-15)
+    table = rs.TableRestitution((10.0, 40.0, 90.0), (0.9, 0.6, 0.5), (0.95, 0.8, 0.7))
+    e_n, e_t = table.targets(np.radians([0.0, 10.0, 25.0, 65.0, 90.0]))
+    np.testing.assert_allclose(e_n, [0.9, 0.9, 0.75, 0.55, 0.5], rtol=1e-14)
+    np.testing.assert_allclose(e_t, [0.95, 0.95, 0.875, 0.75, 0.7], rtol=1e-14)

@@ -74,10 +74,20 @@ def grant_tabakoff_restitution(beta: ArrayLike) -> tuple[np.ndarray, np.ndarray]
     e_n, e_t : ndarray
         Normal and tangential restitution (dimensionless).
     """
-    b = np.asarray(beta, dtype=float)
-    e_n = np.polynomial.polynomial.polyval(b, GT_NORMAL_COEFFS)
-    e_t = np.polynomial.polynomial.polyval(b, GT_TANGENTIAL_COEFFS)
-    return e_n, e_t
+    return _engine_targets(GrantTabakoffRestitution(), beta)
+
+
+def _engine_targets(model, beta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """``(e_N, e_T)`` of ``model`` at the angles ``beta`` (rad) by the function a contact's
+    onset calls in the engine (``engine.onset.restitution_targets``, compiled), element by
+    element: the correlation is written once."""
+    from particle_erosion.engine.kernels import restitution_targets  # (drops stale kernels)
+    from particle_erosion.engine.tables import restitution_table
+
+    kind, tab = restitution_table(model)
+    e_n, e_t = np.vectorize(lambda b: restitution_targets(kind, tab, b),
+                            otypes=[float, float])(np.asarray(beta, dtype=float))
+    return (e_n[()], e_t[()]) if e_n.ndim == 0 else (e_n, e_t)
 
 
 @dataclass(frozen=True)
@@ -144,9 +154,7 @@ class ForderRestitution:
 
     def targets(self, beta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(e_N, e_T)`` for impact angles ``beta`` (rad)."""
-        b = np.asarray(beta, dtype=float)
-        return (np.polynomial.polynomial.polyval(b, FORDER_NORMAL_COEFFS),
-                np.polynomial.polynomial.polyval(b, FORDER_TANGENTIAL_COEFFS))
+        return _engine_targets(self, beta)
 
     def describe(self) -> str:
         return self.name
@@ -193,9 +201,7 @@ class TableRestitution:
 
     def targets(self, beta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(e_N, e_T)`` for impact angles ``beta`` (rad)."""
-        deg = np.degrees(np.asarray(beta, dtype=float))
-        return (np.interp(deg, self.angle_deg, self.e_n),
-                np.interp(deg, self.angle_deg, self.e_t))
+        return _engine_targets(self, beta)
 
     def describe(self) -> str:
         return f"table:{self.source}"

@@ -131,6 +131,7 @@ from particle_erosion.engine.onset import (  # noqa: F401
     _onset_constants,
     _open_slot,
     _set_constants,
+    restitution_targets,
 )
 from particle_erosion.engine.particle_step import (  # noqa: F401
     ADVANCE_WS_FLOATS,

@@ -57,25 +57,34 @@ DEG_PER_RAD = 180.0 / math.pi
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
-                     t_col_fixed, rule):
-    """The constants of a contact from its onset speeds: the restitution targets at the impact
-    angle (the case's restitution model as :func:`~particle_erosion.engine.tables.restitution_table`
-    packs it), then :func:`~particle_erosion.contact.onset_law.contact_constants` with the
-    tangential root by Halley's iteration."""
-    beta = math.atan2(v0n, v0t)
-    if rest_kind == REST_POLYNOMIAL:  # Horner, as numpy.polynomial.polynomial.polyval
+def restitution_targets(rest_kind, rest_tab, beta):
+    """``(e_N, e_T)`` at the impact angle ``beta`` (rad) of the restitution model packed as
+    ``(rest_kind, rest_tab)`` (:func:`~particle_erosion.engine.tables.restitution_table`): the
+    polynomial fits by Horner's scheme (as ``numpy.polynomial.polynomial.polyval``), a table
+    linear in degrees (as ``np.interp``), or the constants. The models of
+    :mod:`particle_erosion.restitution` evaluate their targets with it too."""
+    if rest_kind == REST_POLYNOMIAL:
         e_n = 0.0
         e_t = 0.0
         for k in range(rest_tab.shape[1] - 1, -1, -1):
             e_n = e_n * beta + rest_tab[REST_E_N, k]
             e_t = e_t * beta + rest_tab[REST_E_T, k]
-    elif rest_kind == REST_TABLE:  # as TableRestitution: linear in degrees
+        return e_n, e_t
+    if rest_kind == REST_TABLE:
         deg = beta * DEG_PER_RAD
-        e_n = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_N])
-        e_t = _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T])
-    else:
-        e_n, e_t = rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
+        return (_interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_N]),
+                _interp(deg, rest_tab[REST_ANGLE], rest_tab[REST_E_T]))
+    return rest_tab[REST_E_N, 0], rest_tab[REST_E_T, 0]
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
+                     t_col_fixed, rule):
+    """The constants of a contact from its onset speeds: the restitution targets at the impact
+    angle (:func:`restitution_targets`), then
+    :func:`~particle_erosion.contact.onset_law.contact_constants` with the tangential root by
+    Halley's iteration."""
+    e_n, e_t = restitution_targets(rest_kind, rest_tab, math.atan2(v0n, v0t))
     t_col, k_n, eta_n, psi_n, omega_n, _, psi_t, k_t, eta_t = contact_constants(
         m, d, v0n, e_n, damping_parameter_halley_scalar(e_t), closure, overlap_frac,
         t_col_fixed, rule)
