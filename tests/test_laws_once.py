@@ -155,6 +155,12 @@ def test_the_propagators_are_one_function_and_solve_the_oscillators():
         w, wd = propagator.tangential_propagate(t, y0, yd0, a, psi_t)
         assert (y, yd) == propagator.normal_prop(t, y0, yd0, psi, om)
         assert (w, wd) == propagator.tangential_prop(t, y0, yd0, a, psi_t)
+        _, t_exit = propagator.normal_exit_phase(y0, yd0, psi, om)  # the overlap's next zero
+        assert float(propagator.normal_exit_time(y0, yd0, psi, om)) == t_exit
+        y_exit, yd_exit = propagator.normal_prop(t_exit, y0, yd0, psi, om)
+        assert abs(y_exit) <= 1e-12 * (abs(y0) + abs(yd0) / om) and yd_exit < 0.0
+        assert propagator.normal_exit_phase(0.0, 1.0, psi, om)[1] == pytest.approx(
+            math.pi / om, rel=1e-15)
         for (k2, damp), (got, gotd) in (((om * om + psi * psi, psi), (y, yd)),
                                         ((psi_t * psi_t, a), (w, wd))):
             sol = solve_ivp(lambda _, s, k2=k2, damp=damp: [s[1], -2 * damp * s[1] - k2 * s[0]],
