@@ -12,7 +12,10 @@ import math
 import numpy as np
 from numba import njit
 
-from particle_erosion.contact.propagator import SINHC_SERIES_LIMIT
+from particle_erosion.contact.face_pieces import end_room, face_piece_time_scalar, half_turn_tan
+from particle_erosion.contact.propagator import normal_exit_phase
+from particle_erosion.contact.propagator import normal_prop as _normal_prop
+from particle_erosion.contact.propagator import tangential_prop as _tang_prop
 from particle_erosion.engine.layout import (
     CF_DRAG_RATE,
     CF_ETA_N,
@@ -61,31 +64,6 @@ def _dissipation(m, k, eta, rate, y0, yd0, y1, yd1):
         return 0.0
     de = 0.5 * m * (yd1 * yd1 - yd0 * yd0) + 0.5 * k * (y1 * y1 - y0 * y0)
     return -eta * de / total
-
-
-@njit(cache=True, error_model="numpy")
-def _normal_prop(t, y0, yd0, psi, om):
-    dec = math.exp(-psi * t)
-    c, s = math.cos(om * t), math.sin(om * t)
-    b = (yd0 + psi * y0) / om
-    return dec * (y0 * c + b * s), dec * (yd0 * c - (om * y0 + psi * b) * s)
-
-
-@njit(cache=True, error_model="numpy")
-def _tang_prop(t, w0, wd0, a, psi_t):
-    g = math.sqrt(max(a * a - psi_t * psi_t, 0.0))
-    gt = g * t
-    if gt < SINHC_SERIES_LIMIT:
-        ch = 1.0 + 0.5 * gt * gt
-        sh = t * (1.0 + gt * gt / 6.0)
-    else:  # cosh and sinh from one expm1 (e^gt = 1 + em), to a few ulp
-        em = math.expm1(gt)
-        half = 0.5 / (1.0 + em)
-        ch = 1.0 + em * em * half
-        sh = em * (em + 2.0) * half / g
-    dec = math.exp(-a * t)
-    return dec * (w0 * ch + (wd0 + a * w0) * sh), dec * (wd0 * ch - (psi_t * psi_t * w0
-                                                                     + a * wd0) * sh)
 
 
 FRICTION_SLIP_TOLERANCE = 1e-9
@@ -201,8 +179,7 @@ def _slip_rate(mu, kn, en, kt, et, mi, psi, om, y, yd, wd):
 def _single_eval(hmax, y0, yd0, w0, wd0, psi, om, at, psi_t):
     """Slot 0's exact piece of at most ``hmax``, shortened to the overlap's return to zero:
     (h, ending, y1, yd1, w1, wd1, largest overlap inside)."""
-    phi = math.atan2(y0, (yd0 + psi * y0) / om)
-    t_exit = (math.pi - phi) / om
+    phi, t_exit = normal_exit_phase(y0, yd0, psi, om)
     ending = t_exit <= hmax
     hp = t_exit if ending else hmax
     y1, yd1 = _normal_prop(hp, y0, yd0, psi, om)
@@ -375,18 +352,16 @@ def _pair_gram(am, z0, frac, z, gram, w10, e10, b10, t10, degree, norm_max, max_
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _half_turn_tan(k, q, tang):
-    """``face_pieces.half_turn_tangent`` of segments ``k`` and ``q``."""
-    cos = tang[k, 0] * tang[q, 0] + tang[k, 1] * tang[q, 1]
-    sin = abs(tang[k, 0] * tang[q, 1] - tang[k, 1] * tang[q, 0])
-    den = 1.0 + cos
-    return sin / den if den > 0.0 else np.inf
+    """``face_pieces.half_turn_tan`` of segments ``k`` and ``q``."""
+    return half_turn_tan(tang[k, 0], tang[k, 1], tang[q, 0], tang[q, 1])
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_vertex,
                v_in):
     """``face_pieces.face_piece_time(*face_rooms(...), ...)`` for the centre ``(px, py)`` on
-    face ``k``, in the contact frame of tangent ``(tx, ty)``."""
+    face ``k``, in the contact frame of tangent ``(tx, ty)``: the rooms by
+    ``face_pieces.end_room``, the time by ``face_pieces.face_piece_time_scalar``."""
     rx, ry = px - a[k, 0], py - a[k, 1]
     along = rx * tang[k, 0] + ry * tang[k, 1]
     signed = -rx * tang[k, 1] + ry * tang[k, 0]
@@ -405,9 +380,7 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
             rise = side * (tang[q, 1] * tang[k, 0] - tang[q, 0] * tang[k, 1])
             if end == 0:
                 rise = -rise
-            if rise > 0.0:
-                t2 = _half_turn_tan(k, q, tang)
-                gap = -np.inf if t2 == np.inf else gap - height * t2
+            gap = end_room(gap, height, rise, tang[k, 0], tang[k, 1], tang[q, 0], tang[q, 1])
         if end == 0:
             room_start = gap
         else:
@@ -421,26 +394,7 @@ def _face_time(px, py, k, tx, ty, w0, wd0, at, psi_t, a, tang, length, end_verte
         room_ahead, room_behind = room_end, room_start
     else:
         room_ahead, room_behind = room_start, room_end
-    v_max = math.sqrt(speed * speed + psi_t * psi_t * wf * wf)
-    if v_max <= 0.0:
-        return np.inf
-    t_ahead = max(room_ahead, 0.0) / v_max
-    reach = v_max / psi_t if psi_t > 0.0 else np.inf
-    if reach + wf <= room_behind:
-        return t_ahead
-    # face_pieces.reversal_time
-    b = psi_t * psi_t * wf + at * speed
-    g = math.sqrt(max(at * at - psi_t * psi_t, 0.0))
-    if b <= 0.0:
-        t_rev = np.inf
-    elif speed <= 0.0:
-        t_rev = 0.0
-    elif g > 0.0:
-        z = g * (speed / b)
-        t_rev = math.atanh(z) / g if z < 1.0 else np.inf
-    else:
-        t_rev = speed / b
-    return min(t_ahead, t_rev + max(room_behind, 0.0) / v_max)
+    return face_piece_time_scalar(room_ahead, room_behind, wf, speed, at, psi_t)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
