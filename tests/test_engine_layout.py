@@ -43,13 +43,13 @@ def test_contact_columns_are_the_particle_arrays_views():
     assert p.c_x_in.strides[0] == p.cf.strides[0]
 
 
-LENGTHS = {"DT_PARAMS", "RUN_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS", "DRAG_K_FIELDS",
+LENGTHS = {"DT_PARAMS", "GRID_PARAMS", "KNOWN_FIELDS", "DRAG_K_FIELDS",
            "LOG_RE_FIELDS", "REST_ROWS", "ERROR_FIELDS"}
 """The names of the vectors' lengths (not indices)."""
 
 
 @pytest.mark.parametrize(("prefix", "size"), [
-    ("DT_", lay.DT_PARAMS), ("RUN_", lay.RUN_PARAMS), ("RULE_", lay.RULES),
+    ("DT_", lay.DT_PARAMS),
     ("GRID_", lay.GRID_PARAMS), ("KNOWN_", lay.KNOWN_FIELDS), ("FEAT_", lay.FEATURE_FIELDS),
     ("DRAG_K_", lay.DRAG_K_FIELDS), ("LOG_RE", lay.LOG_RE_FIELDS), ("REST_", lay.REST_ROWS),
     ("ERROR_", lay.ERROR_FIELDS)])

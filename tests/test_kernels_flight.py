@@ -210,6 +210,26 @@ def test_sides_scan_flags_the_slots_outside_or_not_finite():
     assert moving == np.count_nonzero(w2[counted] >= stall2)
 
 
+def _settle_inputs(x, v, remaining, diam, p, t, grid, cells):
+    """``settle_slots``' containers (``engine.state``) of a small case: particles ``x``, ``v``,
+    ``remaining``, ``diam`` with the contact state of ``ParticleArrays`` ``p``, wall tables
+    ``t``, distance grid ``grid`` and cell grid ``cells``."""
+    from particle_erosion.engine import state as es
+
+    n = x.shape[0]
+    parts = es.Particles(x, v, diam, p.mass, 2650.0, p.status, remaining, np.zeros((n, 2)),
+                         p.t_inject, p.exit_side)
+    con = es.Contacts(p.in_contact, p.c_slots, p.c_element, p.c_wall, p.c_normal, p.c_stretch,
+                      p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps, p.cf)
+    walls = es.Walls(t["a"], t["b"], t["tang"], t["normal"], t["length"], t["seg_closed"],
+                     t["end_vertex"], t["vert"], t["v_in"], t["v_out"], t["v_closed"],
+                     t["n_mid"], np.zeros(t["a"].shape[0], dtype=np.int64),
+                     np.zeros(1, dtype=np.int64))
+    dist = es.DistanceField(grid.distance, grid.lower, float(grid.spacing))
+    cg = es.Cells(cells.lower, cells.cell, cells.nx, cells.ny, cells.start, cells.items)
+    return parts, con, walls, dist, cg
+
+
 def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     """Slots whose carried clearance ran out, beside a plate (y = 0): far from it (the grid's
     clearance covers the flight: carried on, less the travel), within reach but flying
@@ -247,13 +267,9 @@ def test_settle_slots_never_carries_a_clearance_it_does_not_have():
     slow = np.empty(n, dtype=np.int64)
     slow_q = np.empty(n, dtype=np.int64)
     known = np.full((n, kf.KNOWN_FIELDS), np.nan)
-    n_slow, _ = kf.settle_slots(
-        c, 0, n, hid, x, v, remaining, diam, grid.distance, grid.lower, grid.spacing, cells.lower,
-        cells.cell, cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"],
-        t["length"], t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
-        t["v_out"], t["v_closed"], t["n_mid"], gbuf, gstamp, 0, slow, slow_q, p.mass,
-        p.status, np.zeros((n, 2)), p.in_contact, p.c_slots, p.cf, p.c_element, known,
-        np.empty(n, dtype=np.int64))
+    parts, con, ws, dist, cg = _settle_inputs(x, v, remaining, diam, p, t, grid, cells)
+    n_slow, _ = kf.settle_slots(c, 0, n, hid, parts, con, ws, dist, cg, gbuf, gstamp, 0, slow,
+                                slow_q, known, np.empty(n, dtype=np.int64))
     assert list(slow[:n_slow]) == [2] and list(slow_q[:n_slow]) == [2]
     # its hit, for advance: three quarters of the chord (its 15 um gap of 20 um), on the
     # plate's face, whose normal faces the particle
@@ -294,15 +310,12 @@ def test_settle_slots_flies_a_slot_leaving_the_wall_with_its_end_s_clearance():
     ox, oy = c[lay.OX, 0], c[lay.OY, 0]
     p = ParticleArrays(1, np.full(1, 2 * r), 2650.0)
     gstamp = np.full(t["a"].shape[0], -1, dtype=np.int64)
+    parts, con, ws, dist, cg = _settle_inputs(np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1),
+                                              np.full(1, 2 * r), p, t, grid, cells)
     n_slow, query = kf.settle_slots(
-        c, 0, 1, np.zeros(1, dtype=np.int64), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1),
-        np.full(1, 2 * r), grid.distance, grid.lower, grid.spacing, cells.lower, cells.cell,
-        cells.nx, cells.ny, cells.start, cells.items, t["a"], t["tang"], t["length"],
-        t["normal"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"], t["v_out"],
-        t["v_closed"], t["n_mid"], np.empty(t["a"].shape[0], dtype=np.int64), gstamp, 0,
-        np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64), p.mass, p.status,
-        np.zeros((1, 2)), p.in_contact, p.c_slots, p.cf, p.c_element,
-        np.zeros((1, kf.KNOWN_FIELDS)), np.empty(1, dtype=np.int64))
+        c, 0, 1, np.zeros(1, dtype=np.int64), parts, con, ws, dist, cg,
+        np.empty(t["a"].shape[0], dtype=np.int64), gstamp, 0, np.empty(1, dtype=np.int64),
+        np.empty(1, dtype=np.int64), np.zeros((1, kf.KNOWN_FIELDS)), np.empty(1, dtype=np.int64))
     assert n_slow == 0 and query == 0  # no swept test
     assert c[lay.FAR, 0] == kf.FLOWN
     assert (c[lay.PX, 0], c[lay.PY, 0]) == (ox, oy)

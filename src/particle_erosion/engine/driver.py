@@ -49,12 +49,6 @@ from particle_erosion.engine.layout import (
     OX,
     PX,
     PY,
-    RUN_BLOCK,
-    RUN_CHECK_EVERY,
-    RUN_INJECTION_SPEED,
-    RUN_LEAD_STEPS,
-    RUN_NEXT_OUTPUT,
-    RUN_STALL_SPEED,
     ST_ACTIVE,
     ST_DT,
     ST_ERRORS,
@@ -171,32 +165,29 @@ def run_workspace(n_particles, n_segments):
 
 
 @njit(cache=True, error_model="numpy")
-def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_vel,
-              plan_clear, bounds, sides, exits, t_inject, exit_side, traj_ids, traj, err,
-              remaining, x, v, diam, mass, rho_p, status, in_contact, c_slots, c_element,
-              c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf, element_of,
-              wall_of, gas_u, grav, rho_f, mu, drag_law, drag_k, gas_uniform, closure, rest_kind,
-              rest_tab, overlap_frac, t_col_fixed, rule, steps_per_contact, integ, rules, a, b,
-              tang,
-              normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg,
-              dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ev,
-              max_pieces, poly_pts, poly_start, gas_grid, gp, gu, gv, ge, eps_f, log_re, ws):
+def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con, gas, model,
+              walls, dist, cells, grid, ev, log_re, ws):
     """Up to ``k_max`` whole steps of ``Stepper.step`` (a uniform gas or a carrier's
     ``kernel_fields``): the
     time step from the fastest particle, injection, :func:`advance`, the domain's sides, the
     non-finite check, the trajectories, with the same arithmetic as the Python step.
 
     ``st_f`` (``ST_TIME``, ``ST_DT``) and ``st_i`` (``ST_STEP`` .. ``ST_MOVING``) are the run's
-    state in and out, ``run_p`` its parameters (``RUN_INJECTION_SPEED`` .. ``RUN_LEAD_STEPS``; the
-    block size is :data:`HOT_BLOCK`), ``dtp`` the time step's (:func:`_choose_dt`):
-    :mod:`particle_erosion.engine.layout` names their entries. ``active[:st_i[ST_ACTIVE]]`` are the
+    state in and out, ``dtp`` the time step's inputs (:func:`_choose_dt`):
+    :mod:`particle_erosion.engine.layout` names their entries. The other inputs are the
+    containers of :mod:`particle_erosion.engine.state`: ``run_p`` the call's parameters
+    (``RunParams``; the block size is :data:`HOT_BLOCK`), ``plan`` the injection plan,
+    ``dom`` the domain's sides and the closed walls' polygons (``Sides``), ``rec`` what the
+    call records besides events (``Record``), ``parts``, ``con``, ``gas``, ``model``,
+    ``walls``, ``dist``, ``cells`` as :func:`advance` takes them, ``grid`` a grid carrier's
+    fields (``GasGrid``). ``active[:st_i[ST_ACTIVE]]`` are the
     particles in the domain; events go to ``ev`` from event ``st_i[ST_EVENTS]`` on (blocks,
-    :func:`_end_slots`), errors (particle, code) to ``err``, trajectory rows to ``traj[k]``. Every
-    ``run_p[RUN_CHECK_EVERY]``-th step (``DistanceGrid.inside_solid`` of the Python check) the
-    particles near a wall whose centre lies inside a closed wall (polygons
+    :func:`_end_slots`), errors (particle, code) to ``rec.err``, trajectory rows to
+    ``rec.traj[k]``. Every ``run_p.check_every``-th step (``DistanceGrid.inside_solid`` of the
+    Python check) the particles near a wall whose centre lies inside a closed wall (polygons
     ``poly_pts[poly_start[w]:poly_start[w + 1]]``) are flagged. Returns (steps done, stop reason,
     the event buffer: ``ev``, or a larger copy holding its rows if the call's events needed more
-    room). With ``gas_grid`` the gas is sampled from the grid field (``sample_grid``) at each
+    room). With ``grid.on`` the gas is sampled from the grid field (``sample_grid``) at each
     particle at the start of each step; a particle outside it is
     flagged. ``log_re`` (a row per particle: ``ln Re``, and the velocity it goes with) carries
     :func:`flight_hot`'s ``ln Re`` from one call to the next, so that where a run's calls end does
@@ -210,12 +201,26 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
     ``active`` then lists the particles in the domain in id order. The results match the
     per-step Python path to round-off (the flight's polynomials), not bit for bit.
     """
+    plan_time, plan_pos, plan_vel, plan_clear = plan.time, plan.position, plan.velocity, \
+        plan.clear
+    bounds, sides, poly_pts, poly_start = dom.bounds, dom.kinds, dom.poly_pts, dom.poly_start
+    exits, traj_ids, traj, err = rec.exits, rec.traj_ids, rec.traj, rec.err
+    x, v, diam, status, remaining = parts.x, parts.v, parts.diam, parts.status, parts.remaining
+    drag_k, t_inject, exit_side = parts.drag_k, parts.t_inject, parts.exit_side
+    in_contact, c_slots = con.in_contact, con.slots
+    gas_u, eps_f, grav, rho_f, drag_law = gas.u, gas.eps, gas.grav, gas.density, gas.drag_law
+    gas_uniform = gas.uniform
+    gas_grid, gp, gu, gv, ge = grid.on != 0, grid.params, grid.u, grid.v, grid.eps
+    integ = model.integrator
+    a = walls.a
+    dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
+    max_pieces = run_p.max_pieces
     n = plan_time.size
-    inj_speed, stall = run_p[RUN_INJECTION_SPEED], run_p[RUN_STALL_SPEED]
-    next_out = run_p[RUN_NEXT_OUTPUT]
-    check_every = int(run_p[RUN_CHECK_EVERY])
-    block = max(int(run_p[RUN_BLOCK]), 1)
-    lead_steps = run_p[RUN_LEAD_STEPS] if integ == 0 else 0.0
+    inj_speed, stall = run_p.injection_speed, run_p.stall_speed
+    next_out = run_p.next_output
+    check_every = run_p.check_every
+    block = max(run_p.block, 1)
+    lead_steps = run_p.lead_steps if integ == 0 else 0.0
     stall2 = stall * stall
     end_time = dtp[DT_END_TIME]
     time = st_f[ST_TIME]
@@ -326,7 +331,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
         # whose clearance covers the flight fly in one vectorised pass; where it does not, the
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
-        # the slots are taken in blocks (run_p[RUN_BLOCK], HOT_BLOCK), each through every phase
+        # the slots are taken in blocks (run_p.block, HOT_BLOCK), each through every phase
         # before the next (its rows stay in the cache); slot order, and so every result, is the same
         n_dead = 0
         s2, moving = -1.0, 0
@@ -337,12 +342,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 flight_hot(hot, q0, q1, gvx, gvy, drag_law, rho_f, straight)
             else:
                 hot[FAR, q0:q1] = SLOW
-            n_slow, query = settle_slots(hot, q0, q1, hid, x, v, remaining, diam, dg, dg_lower,
-                                         dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start,
-                                         cg_items, a, tang, length, normal, seg_closed, end_vertex,
-                                         vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query,
-                                         slow, slow_q, mass, status, drag_k, in_contact, c_slots,
-                                         cf, c_element, known, todo)
+            n_slow, query = settle_slots(hot, q0, q1, hid, parts, con, walls, dist, cells, gbuf,
+                                         gstamp, query, slow, slow_q, known, todo)
             need = n_ev + EVENTS_PER_PARTICLE * n_slow + 64  # (only these end contacts)
             if ev.shape[0] * ev.shape[2] < need:
                 grown = np.empty((max(2 * ev.shape[0], -(-need // ev.shape[2])), ev.shape[1],
@@ -350,21 +351,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 grown[:ev.shape[0]] = ev
                 ev = grown
             # (a block with no slot for the scalar path skips advance and its workspace)
-            got = 0 if n_slow == 0 else advance(
-                          slow[:n_slow], t1, remaining, x, v, diam, mass, rho_p, status,
-                          in_contact, c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
-                          c_n_in, c_x_in, c_steps, cf, element_of, wall_of, gas_u, eps_f, grav,
-                          rho_f, mu,
-                          drag_law, drag_k, gas_uniform, closure, rest_kind, rest_tab, overlap_frac,
-                          t_col_fixed,
-                          rule, steps_per_contact, integ, rules, a, b, tang, normal, length,
-                          seg_closed, end_vertex, vert, v_in, v_out, v_closed, n_mid, dg, dg_lower,
-                          dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                          ev, n_ev, max_pieces, known, lead, wsf, wsi)
+            got = 0 if n_slow == 0 else advance(slow[:n_slow], t1, parts, con, gas, model, walls,
+                                                 dist, cells, ev, n_ev, max_pieces, known, lead,
+                                                 wsf, wsi)
             ok = got >= 0
             if not ok:
-                n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots, remaining, err,
-                              n_err)
+                n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots,
+                              remaining, err, n_err)
             else:
                 if got > ev.shape[0] * ev.shape[2] - n_ev:
                     raise RuntimeError("event buffer overflow")
@@ -373,8 +366,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                 i, q = slow[r_], slow_q[r_]
                 if status[i] != ACTIVE:
                     if ok and status[i] == ERROR:  # advance's over-damped contact, or a jam
-                        n_err = _flag(i, ERR_CORNER if remaining[i] == JAMMED else ERR_OVERDAMPED,
-                                      status, in_contact, c_slots, remaining, err, n_err)
+                        code = ERR_CORNER if remaining[i] == JAMMED else ERR_OVERDAMPED
+                        n_err = _flag(i, code, status, in_contact, c_slots, remaining, err,
+                                      n_err)
                     hot[CON, q] = DEAD
                     dead[n_dead] = q
                     n_dead += 1
@@ -436,8 +430,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
             if not (math.isfinite(hot[PX, q]) and math.isfinite(hot[PY, q])
                     and math.isfinite(hot[VX, q]) and math.isfinite(hot[VY, q])):
                 _store_slot(hot, q, i, x, v)
-                n_err = _flag(i, ERR_NONFINITE, status, in_contact, c_slots, remaining, err,
-                              n_err)
+                n_err = _flag(i, ERR_NONFINITE, status, in_contact, c_slots,
+                              remaining, err, n_err)
                 hot[CON, q] = DEAD
                 dead[n_dead] = q
                 n_dead += 1
@@ -487,8 +481,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan_time, plan_pos, plan_v
                     if hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q] >= stall2:
                         moving -= 1
                     _store_slot(hot, q, i, x, v)
-                    n_err = _flag(i, ERR_INSIDE, status, in_contact, c_slots, remaining, err,
-                                  n_err)
+                    n_err = _flag(i, ERR_INSIDE, status, in_contact, c_slots,
+                                  remaining, err, n_err)
                     if traj_ids.size:
                         for q2 in range(traj_ids.size):
                             if traj_ids[q2] == i:

@@ -165,10 +165,8 @@ vectors: ``engine.layout.SLOT_ROW_FLOATS``)."""
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_spacing, cg_lower,
-                 cg_cell, cg_nx, cg_ny, cg_start, cg_items, a, tang, length, normal, seg_closed,
-                 end_vertex, vert, v_in, v_out, v_closed, n_mid, gbuf, gstamp, query, slow,
-                 slow_q, mass, status, drag_k, in_contact, c_slots, cf, c_element, known, todo):
+def settle_slots(hot, q0, n_hot, hid, parts, con, walls, dist, cells, gbuf, gstamp, query, slow,
+                 slow_q, known, todo):
     """After :func:`flight_hot`, for slots ``q0..n_hot-1``: each slot whose carried clearance
     ran out (``REFRESH``) reads the distance grid's and takes its flight where the grid's bounds
     at its chord's ends clear it (:func:`_chord_clearance`, whose bound it carries on); if not,
@@ -179,7 +177,18 @@ def settle_slots(hot, q0, n_hot, hid, x, v, remaining, diam, dg, dg_lower, dg_sp
     swept test sent there in ``known`` (``advance``'s; ``frac = -1`` for the others), and their
     contact state is prefetched (:func:`_prefetch_particle`). Returns (their number, the swept
     queries' counter). The slots not yet flown are first listed in ``todo`` (no branch: most
-    slots are flown, and a test on each would be mispredicted on the others)."""
+    slots are flown, and a test on each would be mispredicted on the others). ``parts``,
+    ``con``, ``walls``, ``dist``, ``cells``: the containers of
+    :mod:`particle_erosion.engine.state`."""
+    x, v, remaining, diam, mass = parts.x, parts.v, parts.remaining, parts.diam, parts.mass
+    status, drag_k = parts.status, parts.drag_k
+    in_contact, c_slots, cf, c_element = con.in_contact, con.slots, con.cf, con.element
+    dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
+    cg_lower, cg_cell, cg_nx, cg_ny = cells.lower, cells.cell, cells.nx, cells.ny
+    cg_start, cg_items = cells.start, cells.items
+    a, tang, length, normal = walls.a, walls.tang, walls.length, walls.normal
+    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
+    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
     n_todo = 0
     for q in range(q0, n_hot):
         todo[n_todo] = q

@@ -38,6 +38,7 @@ from particle_erosion.engine import numerics as numerics_module
 from particle_erosion.engine import onset as onset_module
 from particle_erosion.engine import particle_step as particle_step_module
 from particle_erosion.engine import pieces as pieces_module
+from particle_erosion.engine import state as state_module
 from particle_erosion.engine import wall_query as wall_query_module
 from particle_erosion.engine.driver import (  # noqa: F401
     ERR_CORNER,
@@ -197,6 +198,7 @@ from particle_erosion.engine.wall_query import (  # noqa: F401
 
 KERNEL_MODULES = (
     numerics_module,
+    state_module,
     onset_module,
     wall_query_module,
     flight_module,
@@ -207,6 +209,8 @@ KERNEL_MODULES = (
     hot_slots_module,
     driver_module,
 )
-"""The engine's modules of compiled kernels, in the order they import each other."""
+"""The engine's modules of compiled kernels, in the order they import each other (and
+:mod:`~particle_erosion.engine.state`, whose named tuples the kernels take: a change of them
+drops the cached kernels too)."""
 
 _kernel_cache.drop_stale_kernels(KERNEL_MODULES)

@@ -103,15 +103,8 @@ viscosity (Pa s), drag law (its code in ``engine.flight.DRAG_LAW_CODES``), parti
 DT_PARAMS = 10
 """Length of ``dtp``."""
 
-# -- the fused run's parameters and state ---------------------------------------------------------
-(RUN_INJECTION_SPEED, RUN_STALL_SPEED, RUN_NEXT_OUTPUT, RUN_CHECK_EVERY, RUN_BLOCK,
- RUN_LEAD_STEPS) = range(6)
-"""Entries of ``run_steps``' ``run_p``: injection speed (m/s), stall speed (m/s), next output
-time (s), steps between inside-solid checks, hot slots per block of a step's phases, how far
-a contact may run past a step's end (steps, ``contact.lead_steps``)."""
-RUN_PARAMS = 6
-"""Length of ``run_p``."""
-
+# -- the fused run's state ---------------------------------------------------------------------
+# (its parameters are the named tuple ``engine.state.RunParams``)
 ST_TIME, ST_DT = range(2)
 """Entries of ``run_steps``' float state ``st_f``: time (s), time step (s)."""
 ST_FLOATS = 2
@@ -125,17 +118,6 @@ buffer, errors, particles moving at the stall speed or faster after the last ste
 entry)."""
 ST_INTS = 7
 """Length of ``st_i``."""
-
-# -- the two-contact rules ------------------------------------------------------------------------
-(RULE_COS_SAME, RULE_TOUCH_TOLERANCE, RULE_BISECTIONS, RULE_ONSET_FLOOR, RULE_EXPM_DEGREE,
- RULE_EXPM_NORM, RULE_EXPM_SQUARINGS, RULE_FRICTION) = range(8)
-"""Entries of ``advance``'s ``rules`` (the NumPy path's constants of the same meaning,
-``simulation``): cosine of the continuity angle (1), touch tolerance (fraction of the radius),
-bisections of a touch time, onset normal floor (fraction of the speed), Taylor degree, scaled
-inf-norm and most squarings of the matrix exponential, and the Coulomb friction
-coefficient ``mu_f`` capping the tangential spring (``inf``: no cap)."""
-RULES = 8
-"""Length of ``rules``."""
 
 # -- the gas grid's parameters ------------------------------------------------------------------
 (GRID_X0, GRID_Y0, GRID_DX, GRID_DY, GRID_NX, GRID_NY, GRID_PERIODIC_X, GRID_PERIODIC_Y,

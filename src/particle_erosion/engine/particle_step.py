@@ -45,14 +45,6 @@ from particle_erosion.engine.layout import (
     KNOWN_NX,
     KNOWN_NY,
     KNOWN_SEGMENT,
-    RULE_BISECTIONS,
-    RULE_COS_SAME,
-    RULE_EXPM_DEGREE,
-    RULE_EXPM_NORM,
-    RULE_EXPM_SQUARINGS,
-    RULE_FRICTION,
-    RULE_ONSET_FLOOR,
-    RULE_TOUCH_TOLERANCE,
 )
 from particle_erosion.engine.numerics import NO_REFCOUNT
 from particle_erosion.engine.onset import _concave_floor, _open_slot, _set_constants
@@ -95,9 +87,9 @@ and never ends (the tangential springs hold it)."""
 
 NO_PROGRESS_PIECES = 64
 """Consecutive pieces of one particle that each advance its time by less than
-``RULE_TOUCH_TOLERANCE`` of the time it had at the step's start: :func:`advance` flags it
-(``JAMMED``) at the next (a few pieces of no length are normal: a touch at once, a contact
-that ends where it opens)."""
+``Model.touch_tol`` (:mod:`~particle_erosion.engine.state`) of the time it had at the step's
+start: :func:`advance` flags it (``JAMMED``) at the next (a few pieces of no length are
+normal: a touch at once, a contact that ends where it opens)."""
 
 JAMMED = -np.inf
 """``remaining[i]`` of a particle :func:`advance` flagged (``status[i] = ERROR``) as jammed
@@ -126,42 +118,55 @@ def advance_workspace(n_segments):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def advance(idx, t_end_step, remaining, x, v, diam, mass, rho_p, status, in_contact, c_slots,
-            c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf,
-            element_of, wall_of, gas_u, gas_eps, grav, rho_f, mu, drag_law, drag_k, gas_uniform,
-            closure,
-            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, steps_per_contact, integ,
-            rules, a, b, tang, normal, length, seg_closed, end_vertex, vert, v_in, v_out, v_closed,
-            n_mid, dg, dg_lower, dg_spacing, cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-            ev, ev0, max_pieces, known, lead, wsf, wsi):
+def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0, max_pieces,
+            known, lead, wsf, wsi):
     """Advance particles ``idx`` through their ``remaining`` time (see module docstring).
 
-    The contact state has a slot axis (``c_slots[i]`` active, see ``ParticleArrays``); ``cf[i, s]``
-    holds slot ``s``'s floats in the columns ``CF_E_N`` .. ``CF_FACE`` of
-    :mod:`particle_erosion.engine.layout` (``CONTACT_FIELDS``: the onset constants, drag rate, onset
-    time, works, largest and current overlap, face). ``rules`` are the two-contact constants
-    and the friction cap (``RULE_*`` of :mod:`particle_erosion.engine.layout`). ``integ``: the
-    contact integrator, 0
-    ``exact``, 1 ``paper``, 2 ``verlet`` (sub-stepped, :func:`_substep`). Events go to ``ev`` from
-    event ``ev0`` on (in blocks, :func:`_end_slots`); returns the number of events, or -1 - i if
-    particle ``i`` needed more than ``max_pieces`` pieces. ``drag_k[i]`` = (``rho_f d / mu``, ``18
-    mu / (rho_p d^2)``): the factors of the flight's drag rate; ``gas_uniform``: every row of
-    ``gas_u`` is the same (only row 0 is read). ``known[ii]`` (columns ``KNOWN_FRAC`` ..
-    ``KNOWN_FACE``, as many as ``idx`` or none) is the swept test's hit :func:`settle_slots` found
-    on particle ``idx[ii]``'s flight this step (``frac < 0``: none): its first flight takes it
-    instead of testing the same chord again. ``lead`` (s): how far past the step's end a contact may
-    run (``contact.lead_steps`` times ``dt``; 0 for ``paper`` and ``verlet``; not where the gas
-    moves or gravity acts): a contact piece has ``remaining + lead``, and a particle ends the step
-    with ``remaining`` down to ``-lead``. ``wsf``, ``wsi``: the workspace,
-    from :func:`advance_workspace` (its values on entry do not matter).
+    The state and inputs are the containers of :mod:`particle_erosion.engine.state`:
+    ``parts`` (:class:`~particle_erosion.engine.state.Particles`), ``con`` (``Contacts``: the
+    contact slots, ``con.slots[i]`` active; ``con.cf[i, s]`` holds slot ``s``'s floats in the
+    columns ``CF_E_N`` .. ``CF_FACE`` of :mod:`particle_erosion.engine.layout`: the onset
+    constants, drag rate, onset time, works, largest and current overlap, face), ``gas``
+    (``Gas``; ``gas.uniform``: every row of ``gas.u`` is the same, only row 0 is read),
+    ``model`` (``Model``: the contact model, the integrator, 0 ``exact``, 1 ``paper``, 2
+    ``verlet`` (sub-stepped, :func:`_substep`), the two-contact constants and the friction
+    cap), ``walls``, ``dist`` (the distance grid) and ``cells``. ``parts.drag_k[i]`` =
+    (``rho_f d / mu``, ``18 mu / (rho_p d^2)``): the factors of the flight's drag rate.
+    Events go to ``ev`` from event ``ev0`` on (in blocks, :func:`_end_slots`); returns the
+    number of events, or -1 - i if particle ``i`` needed more than ``max_pieces`` pieces.
+    ``known[ii]`` (columns ``KNOWN_FRAC`` .. ``KNOWN_FACE``, as many as ``idx`` or none) is the
+    swept test's hit :func:`settle_slots` found on particle ``idx[ii]``'s flight this step
+    (``frac < 0``: none): its first flight takes it instead of testing the same chord again.
+    ``lead`` (s): how far past the step's end a contact may run (``contact.lead_steps`` times
+    ``dt``; 0 for ``paper`` and ``verlet``; not where the gas moves or gravity acts): a contact
+    piece has ``remaining + lead``, and a particle ends the step with ``remaining`` down to
+    ``-lead``. ``wsf``, ``wsi``: the workspace, from :func:`advance_workspace` (its values on
+    entry do not matter).
     """
-    cos_same, touch_tol = rules[RULE_COS_SAME], rules[RULE_TOUCH_TOLERANCE]
-    bisections = int(rules[RULE_BISECTIONS])
-    floor_frac = rules[RULE_ONSET_FLOOR]
-    degree = int(rules[RULE_EXPM_DEGREE])
-    norm_max = rules[RULE_EXPM_NORM]
-    max_sq = int(rules[RULE_EXPM_SQUARINGS])
-    mu_f = rules[RULE_FRICTION]
+    x, v, diam, mass, rho_p = parts.x, parts.v, parts.diam, parts.mass, parts.density
+    status, remaining, drag_k = parts.status, parts.remaining, parts.drag_k
+    in_contact, c_slots, c_element, c_wall = con.in_contact, con.slots, con.element, con.wall
+    c_normal, c_stretch, c_v_in, c_n_in = con.normal, con.stretch, con.v_in, con.n_in
+    c_x_in, c_steps, cf = con.x_in, con.steps, con.cf
+    gas_u, gas_eps, grav, rho_f, mu = gas.u, gas.eps, gas.grav, gas.density, gas.viscosity
+    drag_law, gas_uniform = gas.drag_law, gas.uniform
+    closure, rest_kind, rest_tab = model.closure, model.rest_kind, model.rest_tab
+    overlap_frac, t_col_fixed, rule = model.overlap_frac, model.t_col_fixed, model.overlap_rule
+    steps_per_contact, integ = model.steps_per_contact, model.integrator
+    a, tang, normal, length = walls.a, walls.tang, walls.normal, walls.length
+    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
+    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
+    element_of, wall_of = walls.element_of, walls.wall_of
+    dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
+    cg_lower, cg_cell, cg_nx, cg_ny = cells.lower, cells.cell, cells.nx, cells.ny
+    cg_start, cg_items = cells.start, cells.items
+    cos_same, touch_tol = model.cos_same, model.touch_tol
+    bisections = model.bisections
+    floor_frac = model.onset_floor
+    degree = model.expm_degree
+    norm_max = model.expm_norm
+    max_sq = model.expm_squarings
+    mu_f = model.friction
     n_ev = ev0
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here

@@ -27,6 +27,7 @@ import numpy as np
 
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
+from particle_erosion.engine import state as es
 from particle_erosion.engine.build import RunParts
 from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.field import Carrier, kernel_fields
@@ -134,7 +135,7 @@ class Stepper:
         self.next_inject = 0
         self.active = np.zeros(0, dtype=np.int64)
         """The particles in the domain (kept up to date by :meth:`active_indices`)."""
-        self.uniform_sampled = False
+        self._uniform_sampled = False
         self.stress: Carrier | None = None
         """Resolved-stress field ``div(tau)`` (N/m^3, Eq. 8) sampled like the gas velocity, or
         None: the force ``V_p div(tau)`` of Eq. (10) on the particles."""
@@ -152,14 +153,10 @@ class Stepper:
         r_max = float(self.p.radius.max())
         cell = max(r_max, float(np.median(walls.length)))
         self.cells = kn.CellGrid(walls, self.grid.lower, self.grid.upper, cell, r_max * 1.001)
-        m = self.model
-        self.model_args = (
-            1 if m.closure == "mp" else 0,
-            *kn.restitution_table(m.restitution),
-            float(m.max_overlap_fraction or 0.0),
-            float(m.collision_time or 0.0), 1 if m.overlap_rule == "general" else 0)
-        self.wall_of = np.asarray(self.walls.primary.wall_index, dtype=np.int64)
-        n_seg = self.tables["a"].shape[0]
+        t = self.tables
+        self.wall_of = np.array(self.walls.primary.wall_index, dtype=np.int64)  # (writable:
+        # a read-only array is another type, and the kernels another signature)
+        n_seg = t["a"].shape[0]
         # (advance's workspace is the tail of run_steps')
         self.run_ws = kn.run_workspace(self.p.n, n_seg)
         self.adv_ws = self.run_ws[-2:]
@@ -174,6 +171,8 @@ class Stepper:
         self.drag_k[:, lay.DRAG_K_STOKES] = (kn.STOKES_RATE_FACTOR * g.viscosity
                                              / (self.plan.density * d * d))
         self.act_buf = np.zeros(n, dtype=np.int64)
+        self.no_known = np.empty((0, lay.KNOWN_FIELDS))  # advance's hits: none (Stepper.step)
+        self.no_grid = (np.zeros(lay.GRID_PARAMS), np.zeros((1, 1)))  # GasGrid off
         self.log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
         self.err = np.zeros((n + 1, lay.ERROR_FIELDS), dtype=np.int64)
         self.plan_clear = (self.grid.lower_bound(self.plan.position)
@@ -189,17 +188,69 @@ class Stepper:
                  "symmetry": kn.SIDE_SYMMETRY, "periodic": kn.SIDE_PERIODIC,
                  "wall": kn.SIDE_WALL}
         self.sides = np.array([codes[getattr(dm, s)] for s in SIDES], dtype=np.int64)
-        rules = np.zeros(lay.RULES)  # the two-contact constants
-        rules[lay.RULE_COS_SAME] = COS_SAME_CONTACT
-        rules[lay.RULE_TOUCH_TOLERANCE] = TOUCH_TOLERANCE
-        rules[lay.RULE_BISECTIONS] = BISECTIONS
-        rules[lay.RULE_ONSET_FLOOR] = ONSET_NORMAL_FLOOR
-        rules[lay.RULE_EXPM_DEGREE] = EXPM_TAYLOR_DEGREE
-        rules[lay.RULE_EXPM_NORM] = EXPM_SCALED_NORM
-        rules[lay.RULE_EXPM_SQUARINGS] = EXPM_MAX_SQUARINGS
+        self._make_containers()
+
+    def _make_containers(self) -> None:
+        """The kernels' named containers (:mod:`particle_erosion.engine.state`) of the buffers
+        above and the particles' arrays, made once: the kernels change the arrays in place."""
+        kn, p, t, c, m = self.kn, self.p, self.tables, self.cells, self.model
+        self.walls_k = es.Walls(
+            a=t["a"], b=t["b"], tang=t["tang"], normal=t["normal"], length=t["length"],
+            seg_closed=t["seg_closed"], end_vertex=t["end_vertex"], vert=t["vert"],
+            v_in=t["v_in"], v_out=t["v_out"], v_closed=t["v_closed"], n_mid=t["n_mid"],
+            element_of=np.array(self.walls.element, dtype=np.int64), wall_of=self.wall_of)
+        """The walls as the kernels read them."""
+        self.dist_k = es.DistanceField(self.grid.distance, self.grid.lower,
+                                       float(self.grid.spacing))
+        """The walls' distance grid."""
+        self.cells_k = es.Cells(c.lower, c.cell, c.nx, c.ny, c.start, c.items)
+        """The cell grid of candidate segments."""
+        self.parts_k = es.Particles(
+            x=p.x, v=p.v, diam=p.diameter, mass=p.mass, density=float(self.plan.density),
+            status=p.status, remaining=self.remaining, drag_k=self.drag_k,
+            t_inject=p.t_inject, exit_side=p.exit_side)
+        """The particles' state."""
+        self.con_k = es.Contacts(
+            in_contact=p.in_contact, slots=p.c_slots, element=p.c_element, wall=p.c_wall,
+            normal=p.c_normal, stretch=p.c_stretch, v_in=p.c_v_in, n_in=p.c_n_in,
+            x_in=p.c_x_in, steps=p.c_steps, cf=p.cf)
+        """The particles' contact slots."""
+        self.gas_k = es.Gas(
+            u=p.u_gas, eps=p.eps_f, grav=self.gravity, density=float(self.gas.density),
+            viscosity=float(self.gas.viscosity),
+            drag_law=int(kn.DRAG_LAW_CODES[self.gas.drag_law]),
+            uniform=int(self._uniform_sampled))
+        """The gas at the particles (``uniform`` follows :attr:`uniform_sampled`)."""
+        rest_kind, rest_tab = kn.restitution_table(m.restitution)
         mu_f = self.cfg.contact.friction_coefficient
-        rules[lay.RULE_FRICTION] = math.inf if mu_f is None else mu_f  # (no cap: inf)
-        self.rules = rules
+        self.model_k = es.Model(
+            closure=1 if m.closure == "mp" else 0, rest_kind=int(rest_kind), rest_tab=rest_tab,
+            overlap_frac=float(m.max_overlap_fraction or 0.0),
+            t_col_fixed=float(m.collision_time or 0.0),
+            overlap_rule=1 if m.overlap_rule == "general" else 0,
+            steps_per_contact=float(self.steps_per_contact),
+            integrator=INTEGRATOR_CODES[self.integrator], cos_same=COS_SAME_CONTACT,
+            touch_tol=TOUCH_TOLERANCE, bisections=BISECTIONS, onset_floor=ONSET_NORMAL_FLOOR,
+            expm_degree=EXPM_TAYLOR_DEGREE, expm_norm=EXPM_SCALED_NORM,
+            expm_squarings=EXPM_MAX_SQUARINGS,
+            friction=math.inf if mu_f is None else float(mu_f))  # (no cap: inf)
+        """The contact model and the rules of the pieces."""
+        self.plan_k = es.Plan(self.plan.time, self.plan.position, self.plan.velocity,
+                              self.plan_clear)
+        """The injection plan."""
+        self.sides_k = es.Sides(self.bounds, self.sides, self.poly_pts, self.poly_start)
+        """The domain's sides and the closed walls' polygons."""
+
+    @property
+    def uniform_sampled(self) -> bool:
+        """Whether the uniform gas has been sampled into every particle's row (then only row
+        0 is read: ``Gas.uniform``)."""
+        return self._uniform_sampled
+
+    @uniform_sampled.setter
+    def uniform_sampled(self, value: bool) -> None:
+        self._uniform_sampled = bool(value)
+        self.gas_k = self.gas_k._replace(uniform=int(self._uniform_sampled))
 
     # -- the time step ---------------------------------------------------------------------------
     def _time_step_params(self) -> np.ndarray:
@@ -365,24 +416,11 @@ class Stepper:
     # -- one step --------------------------------------------------------------------------------
     def advance(self, idx: np.ndarray) -> None:
         """The pieces of particles ``idx`` to the end of the step (one ``advance`` call)."""
-        p, t, c = self.p, self.tables, self.cells
-        law = self.kn.DRAG_LAW_CODES[self.gas.drag_law]
+        p = self.p
         n_ev = self.kn.advance(
-            idx, self.state.time + self.dt, self.remaining, p.x, p.v, p.diameter, p.mass,
-            float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element,
-            p.c_wall, p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps,
-            p.cf, self.walls.element, self.wall_of,
-            p.u_gas, p.eps_f, self.gravity, float(self.gas.density),
-            float(self.gas.viscosity), law, self.drag_k, int(self.uniform_sampled),
-            *self.model_args,
-            float(self.steps_per_contact), INTEGRATOR_CODES[self.integrator], self.rules,
-            t["a"], t["b"], t["tang"], t["normal"], t["length"], t["seg_closed"],
-            t["end_vertex"],
-            t["vert"], t["v_in"], t["v_out"], t["v_closed"], t["n_mid"],
-            self.grid.distance, self.grid.lower, self.grid.spacing, c.lower, c.cell, c.nx,
-            c.ny, c.start, c.items, self.ev, 0, MAX_PIECES_PER_STEP,
-            np.empty((0, self.kn.KNOWN_FIELDS)), self.lead_steps * self.dt,
-            *self.adv_ws)
+            idx, self.state.time + self.dt, self.parts_k, self.con_k, self.gas_k, self.model_k,
+            self.walls_k, self.dist_k, self.cells_k, self.ev, 0, MAX_PIECES_PER_STEP,
+            self.no_known, self.lead_steps * self.dt, *self.adv_ws)
         if n_ev > self.ev.shape[0] * self.ev.shape[2]:  # (advance writes no further)
             raise RuntimeError("event buffer overflow")  # pragma: no cover
         if n_ev < 0:
@@ -457,13 +495,14 @@ class Stepper:
         return inside
 
     # -- whole steps in one call -----------------------------------------------------------------
-    def gas_grid_args(self) -> tuple:
-        """``run_steps``' gas-grid arguments: (flag, parameters, u, v, eps_f)."""
+    def gas_grid(self) -> es.GasGrid:
+        """``run_steps``' grid carrier (``GasGrid``), from the carrier's ``kernel_fields`` at
+        this call (its arrays as they are now); off for a carrier without."""
         fields = kernel_fields(self.carrier)
         if fields is None:
-            z = np.zeros((1, 1))
-            return False, np.zeros(lay.GRID_PARAMS), z, z, z
-        return True, fields.params, fields.u, fields.v, fields.eps_f
+            return es.GasGrid(0, self.no_grid[0], self.no_grid[1], self.no_grid[1],
+                              self.no_grid[1])
+        return es.GasGrid(1, fields.params, fields.u, fields.v, fields.eps_f)
 
     def run_steps(self, k_max: int, next_out: float, trajectory_ids: np.ndarray
                   ) -> tuple[int, np.ndarray]:
@@ -471,7 +510,7 @@ class Stepper:
         step must be :meth:`step`, it injects a parcel near a wall) and the positions of the
         particles ``trajectory_ids`` after each (NaN where not in the domain)."""
         kn = self.kn
-        p, t, c = self.p, self.tables, self.cells
+        p = self.p
         if self.carrier.uniform and not self.uniform_sampled:
             self.sample_gas(np.arange(min(p.n, 1)))
         act = self.active_indices()
@@ -484,33 +523,18 @@ class Stepper:
         st_i[lay.ST_NEXT_PARCEL] = self.next_inject
         st_i[lay.ST_ACTIVE] = act.size
         st_i[lay.ST_MOVING] = -1
-        run_p = np.zeros(lay.RUN_PARAMS)
-        run_p[lay.RUN_INJECTION_SPEED] = self.injection_speed
-        run_p[lay.RUN_STALL_SPEED] = self.cfg.run.stall_speed
-        run_p[lay.RUN_NEXT_OUTPUT] = next_out
-        run_p[lay.RUN_CHECK_EVERY] = INSIDE_CHECK_EVERY
-        run_p[lay.RUN_BLOCK] = kn.HOT_BLOCK
-        run_p[lay.RUN_LEAD_STEPS] = self.lead_steps
+        run_p = es.RunParams(
+            injection_speed=float(self.injection_speed),
+            stall_speed=float(self.cfg.run.stall_speed), next_output=float(next_out),
+            check_every=INSIDE_CHECK_EVERY, block=kn.HOT_BLOCK,
+            lead_steps=float(self.lead_steps), max_pieces=MAX_PIECES_PER_STEP)
         exits = np.zeros(4, dtype=np.int64)
         traj = np.empty((k_max, trajectory_ids.size, 2))
-        law = kn.DRAG_LAW_CODES[self.gas.drag_law]
+        rec = es.Record(exits, np.asarray(trajectory_ids, dtype=np.int64), traj, self.err)
         done, stop, self.ev = kn.run_steps(
-            k_max, st_f, st_i, self.act_buf, self.dt_params, run_p,
-            self.plan.time, self.plan.position, self.plan.velocity, self.plan_clear,
-            self.bounds, self.sides, exits, p.t_inject, p.exit_side, trajectory_ids,
-            traj, self.err, self.remaining, p.x, p.v, p.diameter, p.mass,
-            float(self.plan.density), p.status, p.in_contact, p.c_slots, p.c_element, p.c_wall,
-            p.c_normal, p.c_stretch, p.c_v_in, p.c_n_in, p.c_x_in, p.c_steps, p.cf,
-            self.walls.element, self.wall_of, p.u_gas, self.gravity, float(self.gas.density),
-            float(self.gas.viscosity), law, self.drag_k, int(self.uniform_sampled),
-            *self.model_args,
-            float(self.steps_per_contact),
-            INTEGRATOR_CODES[self.integrator], self.rules, t["a"], t["b"], t["tang"],
-            t["normal"], t["length"], t["seg_closed"], t["end_vertex"], t["vert"], t["v_in"],
-            t["v_out"], t["v_closed"], t["n_mid"], self.grid.distance, self.grid.lower,
-            self.grid.spacing, c.lower, c.cell, c.nx, c.ny, c.start, c.items, self.ev,
-            MAX_PIECES_PER_STEP, self.poly_pts, self.poly_start, *self.gas_grid_args(),
-            p.eps_f, self.log_re, self.run_ws)
+            k_max, st_f, st_i, self.act_buf, self.dt_params, run_p, self.plan_k, self.sides_k,
+            rec, self.parts_k, self.con_k, self.gas_k, self.model_k, self.walls_k, self.dist_k,
+            self.cells_k, self.gas_grid(), self.ev, self.log_re, self.run_ws)
         self.state.time, self.dt = float(st_f[lay.ST_TIME]), float(st_f[lay.ST_DT])
         self.state.step = int(st_i[lay.ST_STEP])
         self.state.particle_steps = int(st_i[lay.ST_PARTICLE_STEPS])
