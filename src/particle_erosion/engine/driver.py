@@ -258,8 +258,10 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
         raise ValueError("run_steps: workspace too small (run_workspace)")
     slot_of[:] = -1
     gstamp[:] = -1  # swept-test candidates (_gather), stamped by query
-    query = 0
-    m = 0
+    # counters as run-time values: a literal 0 reaching a callee before type inference has
+    # unified it with its later values compiles that callee once more
+    query = np.int64(0)
+    m = np.int64(0)
     for q in range(n_act):
         i = active[q]
         if status[i] != ACTIVE:
@@ -313,7 +315,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
             n_hot += 1
         nxt = max(nxt, i1)
         if gas_grid:  # the gas at each particle, frozen over the step
-            n_dead = 0
+            n_dead = np.int64(0)
             for q in range(n_hot):
                 i = hid[q]
                 gas_u[i, 0], gas_u[i, 1], eps_f[i] = sample_grid(hot[PX, q], hot[PY, q], gp, gu,
@@ -322,7 +324,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                 if not (math.isfinite(gas_u[i, 0]) and math.isfinite(gas_u[i, 1])
                         and math.isfinite(eps_f[i])):
                     _store_slot(hot, q, i, x, v)
-                    n_err = _flag(i, ERR_GAS, status, in_contact, c_slots, remaining, err,
+                    n_err = _flag(i, np.int64(ERR_GAS), status, in_contact, c_slots, remaining, err,
                                   n_err)
                     dead[n_dead] = q
                     n_dead += 1
@@ -333,7 +335,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
         # distance grid is read again; the others (near a wall, in contact) take ``advance``
         # the slots are taken in blocks (run_p.block, HOT_BLOCK), each through every phase
         # before the next (its rows stay in the cache); slot order, and so every result, is the same
-        n_dead = 0
+        n_dead = np.int64(0)
         s2, moving = -1.0, 0
         s2_q0 = 0  # the first block holding the largest squared speed (the fastest's search)
         for q0 in range(0, n_hot, block):
@@ -356,7 +358,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                                                  wsf, wsi)
             ok = got >= 0
             if not ok:
-                n_err = _flag(-1 - got, ERR_PIECES, status, in_contact, c_slots,
+                n_err = _flag(-1 - got, np.int64(ERR_PIECES), status, in_contact, c_slots,
                               remaining, err, n_err)
             else:
                 if got > ev.shape[0] * ev.shape[2] - n_ev:
@@ -367,8 +369,8 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                 if status[i] != ACTIVE:
                     if ok and status[i] == ERROR:  # advance's over-damped contact, or a jam
                         code = ERR_CORNER if remaining[i] == JAMMED else ERR_OVERDAMPED
-                        n_err = _flag(i, code, status, in_contact, c_slots, remaining, err,
-                                      n_err)
+                        n_err = _flag(i, np.int64(code), status, in_contact, c_slots,
+                                      remaining, err, n_err)
                     hot[CON, q] = DEAD
                     dead[n_dead] = q
                     n_dead += 1
@@ -430,7 +432,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
             if not (math.isfinite(hot[PX, q]) and math.isfinite(hot[PY, q])
                     and math.isfinite(hot[VX, q]) and math.isfinite(hot[VY, q])):
                 _store_slot(hot, q, i, x, v)
-                n_err = _flag(i, ERR_NONFINITE, status, in_contact, c_slots,
+                n_err = _flag(i, np.int64(ERR_NONFINITE), status, in_contact, c_slots,
                               remaining, err, n_err)
                 hot[CON, q] = DEAD
                 dead[n_dead] = q
@@ -481,7 +483,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                     if hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q] >= stall2:
                         moving -= 1
                     _store_slot(hot, q, i, x, v)
-                    n_err = _flag(i, ERR_INSIDE, status, in_contact, c_slots,
+                    n_err = _flag(i, np.int64(ERR_INSIDE), status, in_contact, c_slots,
                                   remaining, err, n_err)
                     if traj_ids.size:
                         for q2 in range(traj_ids.size):

@@ -167,6 +167,10 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     norm_max = model.expm_norm
     max_sq = model.expm_squarings
     mu_f = model.friction
+    # slot numbers and flags as run-time values: a literal argument would compile a callee
+    # once more for it (Numba specialises a call on its literal arguments)
+    slot0, slot1 = np.int64(0), np.int64(1)
+    no_over, need_over = np.bool_(False), np.bool_(True)
     n_ev = ev0
     # the workspace (advance_workspace), cleared as new (the candidate list needs no
     # clearing, its stamps are set to -1 below): no allocation here
@@ -304,7 +308,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 remaining[i] -= t_hit
                 hold = math.sqrt(HOLD_FACTOR * rate * overlap_frac * diam[i] * math.hypot(
                     ux - v[i, 0], uy - v[i, 1]))
-                _open_slot(i, 0, nx, ny, seg, rate, t_end_step - remaining[i], 0.0, mass, diam,
+                _open_slot(i, slot0, nx, ny, seg, rate, t_end_step - remaining[i], 0.0, mass, diam,
                            v, x, in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                            c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
                            rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
@@ -323,18 +327,18 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     roles[0], roles[1] = 1, 0
                     _match(i, ex, ey, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
                            fcont)
-                    bf = _best_new(fb, nf, fcont, r, touch_tol, False)
+                    bf = _best_new(fb, nf, fcont, r, touch_tol, no_over)
                     if bf >= 0:
                         rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i],
                                           rho_p, rho_f, mu, drag_law, gas_eps[g])
-                        _open_slot(i, 1, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
+                        _open_slot(i, slot1, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
                                    int(fb[bf, FEAT_SEGMENT]), rate,
                                    t_end_step - remaining[i], floor_frac, mass, diam, v, x,
                                    in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
                                    c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
                                    closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
                                    rule, 0.0)
-                        _set_constants(i, 0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
+                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
                                        c_n_in[i, 0, 1], floor_frac, mass, diam, cf, closure,
                                        rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
                 continue
@@ -363,7 +367,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     roles[s] = 0 if act[s] == 0 else (2 if endg[s] == 1 else 1)
                 _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
                        fcont)
-                bf = _best_new(fb, nf, fcont, r, touch_tol, True)
+                bf = _best_new(fb, nf, fcont, r, touch_tol, need_over)
                 _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                 for s in range(2):
                     ended[s] = 1 if (act[s] == 1 and (lost[s] == 1 or endg[s] == 1)) else 0
@@ -433,7 +437,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 roles[0], roles[1] = 1, 0
                 _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
                        fcont)
-                bf = -1
+                bf = np.int64(-1)
                 tau = np.inf
                 for f in range(nf):
                     if fcont[f] == 1:
@@ -491,7 +495,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     sx, sy = ux - v[i, 0], uy - v[i, 1]
                     rate = _drag_rate(math.hypot(sx, sy), diam[i], rho_p, rho_f, mu, drag_law,
                                       gas_eps[g])
-                    _open_slot(i, 1, snx, sny, t_seg, rate, t_end_step - remaining[i],
+                    _open_slot(i, slot1, snx, sny, t_seg, rate, t_end_step - remaining[i],
                                floor_frac, mass, diam, v, x, in_contact, c_slots, c_element,
                                c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf,
                                element_of, wall_of, closure, rest_kind, rest_tab,
@@ -499,7 +503,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     # touching it already where slot 0 began: a hit on two walls at once
                     if _gap(c_x_in[i, 0, 0], c_x_in[i, 0, 1], t_vertex, t_px, t_py, t_nx, t_ny,
                             r) <= touch_tol * r:
-                        _set_constants(i, 0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
+                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
                                        c_n_in[i, 0, 1], floor_frac, mass, diam, cf, closure,
                                        rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
                 ended[0], ended[1] = 0, 0
@@ -519,7 +523,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                            fbest, fcont)
                     _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                     ended[0] = lost[0]
-                _keep_energy(i, 0, y1, 0.0 if ended[0] == 1 else cf[i, 0, CF_OVERLAP], v, mass,
+                _keep_energy(i, slot0, y1, 0.0 if ended[0] == 1 else cf[i, 0, CF_OVERLAP], v, mass,
                              cf)
                 if ended[0] == 1:
                     n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact,

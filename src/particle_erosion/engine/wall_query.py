@@ -244,7 +244,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         lost[s] = 0
         if roles[s] != 1:
             continue
-        bf = -1
+        bf = np.int64(-1)  # (a literal -1 would compile _before once more)
         for f in range(nf):
             if fcont[f] == 0 or fbest[f] != s:
                 continue
