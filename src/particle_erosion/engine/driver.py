@@ -147,6 +147,33 @@ def _choose_dt(speed, dtp):
     return dt
 
 
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _heap_sort(a, n):
+    """Sort ``a[:n]`` in place (heap sort: ``n log n`` for any order, and no ``np.sort``,
+    whose implementation costs seconds of compile)."""
+    for start in range(n // 2 - 1, -1, -1):
+        _sift_down(a, start, n)
+    top = np.int64(0)  # (a literal 0 would compile _sift_down once more)
+    for end in range(n - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift_down(a, top, end)
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _sift_down(a, root, n):
+    """Move ``a[root]`` down the heap ``a[:n]`` (largest on top) to its place."""
+    while True:
+        child = 2 * root + 1
+        if child >= n:
+            return
+        if child + 1 < n and a[child + 1] > a[child]:
+            child += 1
+        if a[root] >= a[child]:
+            return
+        a[root], a[child] = a[child], a[root]
+        root = child
+
+
 @njit(cache=True, error_model="numpy")
 def run_workspace(n_particles, n_segments):
     """The workspace of :func:`run_steps` for ``n_particles`` particles (its ``active`` array's
@@ -350,7 +377,10 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
             if ev.shape[0] * ev.shape[2] < need:
                 grown = np.empty((max(2 * ev.shape[0], -(-need // ev.shape[2])), ev.shape[1],
                                   ev.shape[2]))
-                grown[:ev.shape[0]] = ev
+                for blk in range(ev.shape[0]):  # (a loop: an array slice assignment
+                    for f in range(ev.shape[1]):  # compiles Numba's shape-error messages)
+                        for k_ in range(ev.shape[2]):
+                            grown[blk, f, k_] = ev[blk, f, k_]
                 ev = grown
             # (a block with no slot for the scalar path skips advance and its workspace)
             got = 0 if n_slow == 0 else advance(slow[:n_slow], t1, parts, con, gas, model, walls,
@@ -515,7 +545,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                 active[m] = i
                 m += 1
     else:
-        active[:n_hot] = np.sort(hid[:n_hot])
+        for q in range(n_hot):
+            active[q] = hid[q]
+        _heap_sort(active, n_hot)
     st_f[ST_TIME] = time
     st_i[ST_STEP] = step
     st_i[ST_PARTICLE_STEPS] = p_steps
