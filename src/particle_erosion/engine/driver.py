@@ -96,7 +96,7 @@ def sides_scan(c, q0, nb, lo_x, hi_x, lo_y, hi_y, stall2):
         c[OX, q] = w2 if counted else -1.0
         c[TRAVEL, q] = 1.0 if flag else 0.0
         moving += 1 if counted & (w2 >= stall2) else 0
-    return _row_max(c, OX, q0, nb), moving
+    return _row_max(c, np.int64(OX), q0, nb), moving  # (not a literal: one signature)
 
 
 # -- whole steps in one call -------------------------------------------------------------------

@@ -203,9 +203,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
     return nf
 
 
-@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+@njit(cache=True, inline="always", error_model="numpy")
 def _before(fb, f, g):
-    """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment)."""
+    """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment);
+    inlined: its callers pass ``-1`` as a literal or a variable, each a compile of its own
+    were it a call."""
     return fb[f, FEAT_VERTEX] < fb[g, FEAT_VERTEX] or (
         fb[f, FEAT_VERTEX] == fb[g, FEAT_VERTEX] and fb[f, FEAT_SEGMENT] < fb[g, FEAT_SEGMENT])
 
