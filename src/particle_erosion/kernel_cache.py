@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-ENGINE_COMPILE_S = 95.0
+ENGINE_COMPILE_S = 80.0
 """Seconds the first run spends compiling the engine's kernels with a cold cache: the CPU time
 of a cold ``particle-erosion run cascade`` (fresh ``NUMBA_CACHE_DIR``) minus a warm one's,
-109.6 - 14.5 s, measured by ``benchmarks/quickstart.py`` on the development machine (2-core
-AMD EPYC, znver3; shared, so its wall times were three times longer), see
-``benchmarks/README.md``. The compile runs on one core: on an idle machine wall = CPU time."""
+88.7 - 9.4 s, measured by ``benchmarks/quickstart.py`` on the development machine (2-core
+AMD EPYC, znver3; shared, load 2.5: its wall time was 103.5 s), see ``benchmarks/README.md``.
+The compile runs on one core: on an idle machine wall = CPU time."""
 
 ENGINE_ENTRY_POINTS = ("run_workspace", "run_steps", "advance_workspace", "advance")
 """The kernels that Python calls (the others are compiled as their callees): the fused steps
