@@ -203,9 +203,11 @@ def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_ver
     return nf
 
 
-@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+@njit(cache=True, inline="always", error_model="numpy")
 def _before(fb, f, g):
-    """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment)."""
+    """Feature ``f`` comes before ``g`` in ``contact_features`` order (kind, segment);
+    inlined: its callers pass ``-1`` as a literal or a variable, each a compile of its own
+    were it a call."""
     return fb[f, FEAT_VERTEX] < fb[g, FEAT_VERTEX] or (
         fb[f, FEAT_VERTEX] == fb[g, FEAT_VERTEX] and fb[f, FEAT_SEGMENT] < fb[g, FEAT_SEGMENT])
 
@@ -244,7 +246,7 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
         lost[s] = 0
         if roles[s] != 1:
             continue
-        bf = -1
+        bf = np.int64(-1)  # (a literal -1 would compile _before once more)
         for f in range(nf):
             if fcont[f] == 0 or fbest[f] != s:
                 continue
