@@ -54,7 +54,7 @@ def axis_weights(coord, origin, step, offset, n_nodes, periodic, n_cells, extrap
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _axis(coord, origin, step, offset, n_nodes, periodic, n_cells):
     """:func:`axis_weights` of a carrier, which holds the value beyond the outermost nodes."""
-    return axis_weights(coord, origin, step, offset, n_nodes, periodic, n_cells, False)
+    return axis_weights(coord, origin, step, offset, n_nodes, periodic, n_cells, np.bool_(False))
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)

@@ -69,9 +69,9 @@ def _sampler():
                 if not pery:
                     py = min(max(py, gp[1]), gp[5])
                 i0, i1, wx = axis_weights(px, gp[0], gp[2], offset[0], nxl, perx, int(gp[6]),
-                                          True)
+                                          np.bool_(True))
                 j0, j1, wy = axis_weights(py, gp[1], gp[3], offset[1], nyl, pery, int(gp[7]),
-                                          True)
+                                          np.bool_(True))
                 out[k] = _bilinear(values, i0, i1, wx, j0, j1, wy)
 
         _SAMPLER.append(njit(error_model="numpy")(sample))
