@@ -17,6 +17,7 @@ from particle_erosion.contact import collision_time as _collision_time
 from particle_erosion.contact import face_pieces as _face_pieces
 from particle_erosion.contact import onset_law as _onset_law
 from particle_erosion.contact import propagator as _propagator
+from particle_erosion.contact import substep as _substep
 from particle_erosion.contact import tangential as _tangential
 from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR, stiffness_factor
 from particle_erosion.contact.onset_law import contact_constants
@@ -47,7 +48,8 @@ from particle_erosion.engine.numerics import NO_REFCOUNT, _interp
 from particle_erosion.engine.tables import REST_POLYNOMIAL, REST_TABLE
 
 CONTACT_LAWS_STAMP = _kernel_cache.kernels_fingerprint(
-    (_closures, _collision_time, _tangential, _onset_law, _propagator, _face_pieces))
+    (_closures, _collision_time, _tangential, _onset_law, _propagator, _face_pieces,
+     _substep))
 """Fingerprint of the :mod:`particle_erosion.contact` modules whose compiled laws the kernels
 call (a constant of this module, so that an edited law drops the cached kernels, as
 ``engine.flight.DRAG_LAWS_STAMP`` does for the drag laws)."""

@@ -2,7 +2,8 @@
 with the drag rate), the Coulomb cap of Eq. 14, the times at which a piece ends (a new touch,
 the contact's end, the face it slides off), the two-contact pieces (the coupled linear system
 by its matrix exponential) and the ``paper`` and ``verlet`` sub-steps
-(``docs/integrators.md``).
+(``docs/integrators.md``; their laws are :mod:`particle_erosion.contact.substep`'s, the
+single-impact integrators').
 """
 
 from __future__ import annotations
@@ -16,6 +17,18 @@ from particle_erosion.contact.face_pieces import end_room, face_piece_time_scala
 from particle_erosion.contact.propagator import normal_exit_phase
 from particle_erosion.contact.propagator import normal_prop as _normal_prop
 from particle_erosion.contact.propagator import tangential_prop as _tang_prop
+from particle_erosion.contact.substep import (
+    contact_force,
+    damping_matrix,
+    paper_substep,
+    paper_work,
+    spring_force,
+    total_force,
+    verlet_drift,
+    verlet_exit_time,
+    verlet_kick,
+    verlet_work,
+)
 from particle_erosion.engine.layout import (
     CF_DRAG_RATE,
     CF_ETA_N,
@@ -419,7 +432,14 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
              floor_frac):
     """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i``: moves it,
     updates its slots' works, overlaps and stretches, sets ``endg[s]`` for slots whose overlap
-    returned to zero, returns the sub-step's length. The features are found again by the caller."""
+    returned to zero, returns the sub-step's length. The features are found again by the caller.
+
+    The scheme's law is :mod:`particle_erosion.contact.substep`'s (the single-impact
+    integrators call it too); this driver's own choices: the sub-step ``t_col / N`` from the
+    exact onset, the drag rate frozen at onset (``CF_DRAG_RATE``), up to two contacts summed
+    (their forces, and for ``verlet`` their dashpots in the 2x2 velocity solve), the ``verlet``
+    contact ending at the drift's zero overlap (:func:`verlet_exit_time`), the ``paper``
+    contact's constants set at its first sub-step with ``delta_n > 0``."""
     mi = mass[i]
     ns = c_slots[i]
     for s in range(2):
@@ -460,8 +480,8 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         t_col = min(t_col, cf[i, s, CF_T_COL])
         vn0p[s] = v0x * n0 + v0y * n1
         vt0p[s] = v0x * t0 + v0y * t1
-        fn0p[s] = knp[s] * y0p[s] - enp[s] * vn0p[s]
-        ft0p[s] = -ktp[s] * w0p[s] - etp[s] * vt0p[s]
+        fn0p[s], ft0p[s] = contact_force(knp[s], enp[s], ktp[s], etp[s], y0p[s], w0p[s],
+                                         vn0p[s], vt0p[s])
         if s == 0:
             fcx0, fcy0 = fn0p[s] * n0 + ft0p[s] * t0, fn0p[s] * n1 + ft0p[s] * t1
         else:
@@ -469,26 +489,18 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
     h = min(h_left, t_col / steps_per_contact)
     rr = cf[i, 0, CF_DRAG_RATE]
     mr = mi * rr
-    f0x = (fcx0 + fcx1) + mr * (ux - v0x) + mi * gvx
-    f0y = (fcy0 + fcy1) + mr * (uy - v0y) + mi * gvy
+    f0x, f0y = total_force(fcx0 + fcx1, fcy0 + fcy1, mi, mr, ux, uy, gvx, gvy, v0x, v0y)
     if paper:
-        v1x = v0x + (h / mi) * f0x
-        v1y = v0y + (h / mi) * f0y
-        dxx = h * (0.5 * (v0x + v1x))
-        dxy = h * (0.5 * (v0y + v1y))
+        v1x, v1y, dxx, dxy = paper_substep(h, mi, f0x, f0y, v0x, v0y)
     else:
-        vhx = v0x + (0.5 * h / mi) * f0x
-        vhy = v0y + (0.5 * h / mi) * f0y
-        dxx, dxy = h * vhx, h * vhy
+        vhx, vhy, dxx, dxy = verlet_drift(h, mi, f0x, f0y, v0x, v0y)
         cut = np.inf
         for s in range(2):
             if act[s] == 0 or not y0p[s] > 0.0:
                 continue
             n0, n1 = nrm[s, 0], nrm[s, 1]
             if y0p[s] - (dxx * n0 + dxy * n1) <= 0.0:
-                aa = 0.5 * (f0x * n0 + f0y * n1) / mi
-                disc = max(vn0p[s] * vn0p[s] + 4.0 * aa * y0p[s], 0.0)
-                root = 2.0 * y0p[s] / (vn0p[s] + math.sqrt(disc))
+                root = verlet_exit_time(y0p[s], vn0p[s], f0x * n0 + f0y * n1, mi)
                 if root >= 0.0 and root < np.inf:
                     endg[s] = 1
                     y1p[s] = root
@@ -498,9 +510,7 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         for s in range(2):
             if endg[s] == 1:
                 endg[s] = 1 if y1p[s] <= h else 0
-        vhx = v0x + (0.5 * h / mi) * f0x
-        vhy = v0y + (0.5 * h / mi) * f0y
-        dxx, dxy = h * vhx, h * vhy
+        vhx, vhy, dxx, dxy = verlet_drift(h, mi, f0x, f0y, v0x, v0y)
     for s in range(2):
         if act[s] == 0:
             y1p[s] = w1p[s] = 0.0
@@ -513,31 +523,23 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
             if act[s] == 1 and y1p[s] <= 0.0:
                 endg[s] = 1
     else:
-        a = 0.5 * h / mi
         c00, c01, c11 = 0.0, 0.0, 0.0
         fsx0, fsy0, fsx1, fsy1 = 0.0, 0.0, 0.0, 0.0
         for s in range(2):
             if act[s] == 0:
                 continue
             n0, n1 = nrm[s, 0], nrm[s, 1]
-            t0, t1 = -n1, n0
-            c00 += enp[s] * n0 * n0 + etp[s] * t0 * t0
-            c01 += enp[s] * n0 * n1 + etp[s] * t0 * t1
-            c11 += enp[s] * n1 * n1 + etp[s] * t1 * t1
-            fx = (knp[s] * y1p[s]) * n0 - (ktp[s] * w1p[s]) * t0
-            fy = (knp[s] * y1p[s]) * n1 - (ktp[s] * w1p[s]) * t1
+            d00, d01, d11 = damping_matrix(enp[s], etp[s], n0, n1)
+            c00 += d00
+            c01 += d01
+            c11 += d11
+            fx, fy = spring_force(knp[s], ktp[s], y1p[s], w1p[s], n0, n1)
             if s == 0:
                 fsx0, fsy0 = fx, fy
             else:
                 fsx1, fsy1 = fx, fy
-        rhx = vhx + a * (((fsx0 + fsx1) + mr * ux) + mi * gvx)
-        rhy = vhy + a * (((fsy0 + fsy1) + mr * uy) + mi * gvy)
-        m00 = 1.0 + a * (c00 + mr)
-        m01 = a * c01
-        m11 = 1.0 + a * (c11 + mr)
-        det = m00 * m11 - m01 * m01
-        v1x = (m11 * rhx - m01 * rhy) / det
-        v1y = (m00 * rhy - m01 * rhx) / det
+        v1x, v1y = verlet_kick(h, mi, mr, ux, uy, gvx, gvy, vhx, vhy, fsx0 + fsx1,
+                               fsy0 + fsy1, c00, c01, c11)
     for s in range(2):
         if act[s] == 0:
             continue
@@ -547,14 +549,14 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         vt1 = v1x * t0 + v1y * t1
         if forced[s] == 1:
             if paper:
-                dwn = -h * fn0p[s] * (0.5 * (vn0p[s] + vn1))
-                dwt = -h * ft0p[s] * (0.5 * (vt0p[s] + vt1))
+                dwn = paper_work(h, fn0p[s], vn0p[s], vn1)
+                dwt = paper_work(h, ft0p[s], vt0p[s], vt1)
                 peak = y0p[s]
             else:
-                fn1 = knp[s] * y1p[s] - enp[s] * vn1
-                ft1 = -ktp[s] * w1p[s] - etp[s] * vt1
-                dwn = -0.5 * h * (fn0p[s] * vn0p[s] + fn1 * vn1)
-                dwt = -0.5 * h * (ft0p[s] * vt0p[s] + ft1 * vt1)
+                fn1, ft1 = contact_force(knp[s], enp[s], ktp[s], etp[s], y1p[s], w1p[s], vn1,
+                                         vt1)
+                dwn = verlet_work(h, fn0p[s], vn0p[s], fn1, vn1)
+                dwt = verlet_work(h, ft0p[s], vt0p[s], ft1, vt1)
                 peak = y1p[s]
             cf[i, s, CF_WORK_N] += dwn
             cf[i, s, CF_WORK_T] += dwt
