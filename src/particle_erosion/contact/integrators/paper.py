@@ -12,11 +12,17 @@ velocity there (``v_0``), and it ends at the first step with ``delta_n <= 0``, w
 is the rebound velocity. The tangential spring stretches with the tangential displacement since
 onset. Work is ``-sum dt F . (v^n + v^{n+1}) / 2``, exactly the kinetic energy the scheme's
 contact force removes.
+
+The step is the law of :mod:`particle_erosion.contact.substep` (:func:`paper_substep`,
+:func:`paper_work`), the one the engine's sub-step calls; this driver's own choices are the
+drag rate taken again at every step, the contact opened and closed at whole steps, and the
+steps in flight made by the same Euler step without contact force.
 """
 
 from __future__ import annotations
 
 from particle_erosion.contact.integrators.base import IntegratorBase, WallFrameState
+from particle_erosion.contact.substep import contact_force, paper_substep, paper_work, total_force
 from particle_erosion.events import ImpactEvent
 
 
@@ -36,26 +42,24 @@ class PaperIntegrator(IntegratorBase):
             events.append(self.finish_contact(st))
             c = None
         m = self.mass
-        rate = self.drag_rate(st)
+        rate = self.drag_rate(st)  # this driver takes the drag rate again at every step
         us, uz = self.gas.velocity
-        fs = m * rate * (us - st.vs)
-        fz = m * rate * (uz - st.vz)
-        fcs = fcz = 0.0
+        # the wall frame as the law's: normal (0, 1), tangent t = (-1, 0), stretch -(s - s_on)
+        fn = ft = fcs = fcz = 0.0
         if c is not None:
             k = c.constants
-            fcz = k.k_n * overlap - k.eta_n * st.vz
-            fcs = -k.k_t * (st.s - c.s_on) - k.eta_t * st.vs
-            fs += fcs
-            fz += fcz
-        vs_new = st.vs + dt * fs / m
-        vz_new = st.vz + dt * fz / m
+            fn, ft = contact_force(k.k_n, k.eta_n, k.k_t, k.eta_t, overlap, -(st.s - c.s_on),
+                                   st.vz, -st.vs)
+            fcs, fcz = -ft, fn
+        fs, fz = total_force(fcs, fcz, m, m * rate, us, uz, 0.0, 0.0, st.vs, st.vz)
+        vs_new, vz_new, ds, dz = paper_substep(dt, m, fs, fz, st.vs, st.vz)
         if c is not None:
-            c.work_n -= dt * fcz * 0.5 * (st.vz + vz_new)
-            c.work_t -= dt * fcs * 0.5 * (st.vs + vs_new)
+            c.work_n += paper_work(dt, fn, st.vz, vz_new)
+            c.work_t += paper_work(dt, ft, -st.vs, -vs_new)
             c.steps += 1
             c.max_overlap = max(c.max_overlap, overlap)
-        st.s += dt * 0.5 * (st.vs + vs_new)
-        st.z += dt * 0.5 * (st.vz + vz_new)
+        st.s += ds
+        st.z += dz
         st.vs, st.vz = vs_new, vz_new
         st.t += dt
         return events

@@ -9,6 +9,11 @@ velocity, which for a linear dashpot has a closed form, instead of the half-step
 (the cause of LAMMPS's restitution error at low ``e``, see ``shared/peers/lammps``).
 
 Work is the trapezoidal rule of ``-F . v`` over the sub-steps.
+
+The sub-step is the law of :mod:`particle_erosion.contact.substep` (:func:`verlet_drift`,
+:func:`verlet_kick`, :func:`verlet_work`), the one the engine's sub-step calls; this driver's
+own choices are the drag rate frozen at onset (as the engine's), the overlap measured from the
+position (``R - z``) and the last sub-step found by a root search on the sub-step's length.
 """
 
 from __future__ import annotations
@@ -22,6 +27,15 @@ from particle_erosion.contact.integrators.base import (
     WallFrameState,
 )
 from particle_erosion.contact.model import ContactModel
+from particle_erosion.contact.substep import (
+    contact_force,
+    damping_matrix,
+    spring_force,
+    total_force,
+    verlet_drift,
+    verlet_kick,
+    verlet_work,
+)
 from particle_erosion.errors import require_in_range
 from particle_erosion.events import ImpactEvent
 from particle_erosion.gas.carrier import Gas
@@ -48,31 +62,35 @@ class VerletIntegrator(IntegratorBase):
             high_open=True)
 
     def _contact_force(self, c: ActiveContact, s: float, z: float, vs: float, vz: float):
+        """The contact force ``(F_s, F_z)`` and its components ``(f_n, f_t)`` in the law's
+        frame (:mod:`particle_erosion.contact.substep`: normal ``(0, 1)``, tangent
+        ``(-1, 0)``, stretch ``-(s - s_on)``)."""
         k = c.constants
-        return (-k.k_t * (s - c.s_on) - k.eta_t * vs,
-                k.k_n * (self.radius - z) - k.eta_n * vz)
+        fn, ft = contact_force(k.k_n, k.eta_n, k.k_t, k.eta_t, self.radius - z, -(s - c.s_on),
+                               vz, -vs)
+        return (-ft, fn), (fn, ft)
 
     def _substep(self, c: ActiveContact, st: WallFrameState, h: float):
-        """One velocity-Verlet sub-step of length ``h`` from ``st``; returns the new state,
-        the new contact force and the work increments. Does not modify ``st``."""
+        """One velocity-Verlet sub-step of length ``h`` from ``st`` (the law of
+        :mod:`particle_erosion.contact.substep`, the engine's); returns the new state, the new
+        contact force and the work increments. Does not modify ``st``."""
         k = c.constants
         m = self.mass
-        r = c.drag_rate
+        mr = m * c.drag_rate
         us, uz = self.gas.velocity
-        fcs0, fcz0 = c.force
-        fs0 = fcs0 + m * r * (us - st.vs)
-        fz0 = fcz0 + m * r * (uz - st.vz)
-        vs_h = st.vs + 0.5 * h * fs0 / m
-        vz_h = st.vz + 0.5 * h * fz0 / m
-        s1 = st.s + h * vs_h
-        z1 = st.z + h * vz_h
-        a = 0.5 * h / m
-        vz1 = (vz_h + a * (k.k_n * (self.radius - z1) + m * r * uz)) / (1.0 + a * (k.eta_n + m * r))
-        vs1 = (vs_h + a * (-k.k_t * (s1 - c.s_on) + m * r * us)) / (1.0 + a * (k.eta_t + m * r))
-        fcs1, fcz1 = self._contact_force(c, s1, z1, vs1, vz1)
-        dwn = -0.5 * h * (fcz0 * st.vz + fcz1 * vz1)
-        dwt = -0.5 * h * (fcs0 * st.vs + fcs1 * vs1)
-        return (s1, z1, vs1, vz1), (fcs1, fcz1), dwn, dwt
+        (fcs0, fcz0), (fn0, ft0) = c.force
+        fs0, fz0 = total_force(fcs0, fcz0, m, mr, us, uz, 0.0, 0.0, st.vs, st.vz)
+        vs_h, vz_h, ds, dz = verlet_drift(h, m, fs0, fz0, st.vs, st.vz)
+        s1 = st.s + ds
+        z1 = st.z + dz
+        c00, c01, c11 = damping_matrix(k.eta_n, k.eta_t, 0.0, 1.0)
+        ss, sz = spring_force(k.k_n, k.k_t, self.radius - z1, -(s1 - c.s_on), 0.0, 1.0)
+        vs1, vz1 = verlet_kick(h, m, mr, us, uz, 0.0, 0.0, vs_h, vz_h, ss, sz, c00, c01, c11)
+        force = self._contact_force(c, s1, z1, vs1, vz1)
+        fn1, ft1 = force[1]
+        dwn = verlet_work(h, fn0, st.vz, fn1, vz1)
+        dwt = verlet_work(h, ft0, -st.vs, ft1, -vs1)
+        return (s1, z1, vs1, vz1), force, dwn, dwt
 
     def _commit(self, c: ActiveContact, st: WallFrameState, h: float, result) -> None:
         (st.s, st.z, st.vs, st.vz), c.force, dwn, dwt = result
