@@ -1,8 +1,8 @@
 """The flight phase: a particle's drag rate (the registered drag laws of
 :mod:`particle_erosion.gas.drag_laws`, Eq. 3-5 of the seed paper) and the closed-form free
 flight over a step (exponential relaxation to the gas velocity at a rate frozen over the step,
-plus gravity), in the scalar form (:func:`_drag_rate`, :func:`_phi2`) and the vectorised form
-of the hot slots (:func:`_flight`, no libm calls).
+plus gravity), in the scalar form (:func:`_drag_rate`, :func:`_phi2`, :func:`free_flight`) and
+the vectorised form of the hot slots (:func:`_flight`, no libm calls).
 """
 
 from __future__ import annotations
@@ -53,6 +53,38 @@ def _phi2(z):
     if z <= MAX_DRAG_EXPONENT:
         return phi2_series(z)
     return (z + math.expm1(-z)) / (z * z)
+
+
+@njit(cache=True, error_model="numpy")
+def free_flight(px, py, vx, vy, ux, uy, gvx, gvy, rate, h):
+    """The closed-form flight over ``h`` (s) from ``(px, py)``, ``(vx, vy)`` toward the gas
+    velocity ``(ux, uy)`` at the drag rate ``rate`` (1/s, frozen over ``h``) under gravity
+    ``(gvx, gvy)`` (m/s^2), the scalar path's law (with libm):
+
+        v(h) = u + (v - u) e^{-r h} + g (1 - e^{-r h}) / r,
+        x(h) = x + u h + (v - u) (1 - e^{-r h}) / r + g h^2 phi2(r h),
+
+    one ``expm1`` for both exponentials (``rate = 0``: ``e^{-r h} = 1``, reach ``h``).
+    Returns ``(x, y, vx, vy, reach)`` at the end, ``reach = (1 - e^{-r h}) / r`` (s)."""
+    rh = rate * h
+    if rate > 0.0:
+        em = math.expm1(-rh)
+        reach = -em / rate
+        dec = 1.0 + em
+    else:
+        reach = h
+        dec = 1.0
+    x1 = px + ux * h + (vx - ux) * reach
+    y1 = py + uy * h + (vy - uy) * reach
+    ovx = ux + (vx - ux) * dec
+    ovy = uy + (vy - uy) * dec
+    if gvx != 0.0 or gvy != 0.0:
+        p2 = h * h * _phi2(rh)
+        x1 += gvx * p2
+        y1 += gvy * p2
+        ovx += gvx * reach
+        ovy += gvy * reach
+    return x1, y1, ovx, ovy, reach
 
 
 @njit(cache=True, error_model="numpy")

@@ -78,6 +78,7 @@ from particle_erosion.engine.flight import (  # noqa: F401
     _drag_rate,
     _flight,
     _phi2,
+    free_flight,
     set_log_re,
 )
 from particle_erosion.engine.gas_sample import (  # noqa: F401

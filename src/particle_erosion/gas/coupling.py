@@ -31,6 +31,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from particle_erosion.engine.flight import free_flight
 from particle_erosion.errors import InputError, require_choice, require_positive
 from particle_erosion.gas.drag import DRAG_LAWS, drag_rate, stokes_relaxation_time
 from particle_erosion.gas.filter import DiffusionFilter, centres_to_faces
@@ -497,18 +498,26 @@ def momentum_budget(grid: StaggeredGrid, fields: GasFields, mass: np.ndarray, we
 def exponential_step(x: np.ndarray, v: np.ndarray, u: np.ndarray, rate: np.ndarray, dt: float,
                      gravity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Advance ``dv/dt = rate (u - v) + g``, ``dx/dt = v`` over ``dt`` exactly for constant
-    ``u``, ``rate`` and ``g``.
+    ``u``, ``rate`` and ``g``: the engine's free flight
+    (:func:`particle_erosion.engine.flight.free_flight`) for each particle,
 
-    With ``w = u + g / rate`` (the terminal velocity):
-    ``v(dt) = w + (v - w) e^{-rate dt}``, ``x(dt) = x + w dt + (v - w)(1 - e^{-rate dt})/rate``.
+    ``v(dt) = u + (v - u) e^{-rate dt} + g (1 - e^{-rate dt}) / rate``,
+    ``x(dt) = x + u dt + (v - u)(1 - e^{-rate dt}) / rate + g dt^2 phi2(rate dt)``.
+
+    ``x``, ``v``: ``(n, 2)``; ``u``: ``(n, 2)`` or ``(2,)``; ``rate``: ``(n,)`` (1/s).
     """
     x = np.asarray(x, dtype=float)
     v = np.asarray(v, dtype=float)
-    r = np.asarray(rate, dtype=float)[..., None]
+    u = np.broadcast_to(np.asarray(u, dtype=float), x.shape)
+    r = np.broadcast_to(np.asarray(rate, dtype=float), x.shape[:-1])
     g = np.zeros(2) if gravity is None else np.asarray(gravity, dtype=float)
-    w = u + g / r
-    e = np.exp(-r * dt)
-    return x + w * dt + (v - w) * (-np.expm1(-r * dt)) / r, w + (v - w) * e
+    x_new = np.empty_like(x)
+    v_new = np.empty_like(v)
+    for i in np.ndindex(*x.shape[:-1]):
+        x_new[i + (0,)], x_new[i + (1,)], v_new[i + (0,)], v_new[i + (1,)], _ = free_flight(
+            x[i + (0,)], x[i + (1,)], v[i + (0,)], v[i + (1,)], u[i + (0,)], u[i + (1,)],
+            g[0], g[1], float(r[i]), float(dt))
+    return x_new, v_new
 
 
 def _record(name: str, measured: float, expected: float, tolerance: float,

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from scipy.optimize import brentq
 
 from particle_erosion.contact.model import ContactConstants, ContactModel
+from particle_erosion.engine.flight import free_flight
 from particle_erosion.events import ImpactEvent
 from particle_erosion.gas.carrier import Gas
 from particle_erosion.particles import Particle
@@ -53,7 +54,7 @@ class ActiveContact:
     work_t: float = 0.0
     steps: int = 0
     max_overlap: float = 0.0
-    force: tuple[float, float] | None = field(default=None)
+    force: tuple | None = field(default=None)
 
 
 class IntegratorBase:
@@ -89,18 +90,11 @@ class IntegratorBase:
         return self.gas.rate(st.vs, st.vz, self.particle.diameter, self.particle.density)
 
     def fly(self, st: WallFrameState, h: float, rate: float) -> None:
-        """Advance ``st`` by ``h`` seconds of contact-free flight (closed form)."""
+        """Advance ``st`` by ``h`` seconds of contact-free flight (closed form: the engine's
+        law, :func:`particle_erosion.engine.flight.free_flight`)."""
         us, uz = self.gas.velocity
-        if rate == 0.0:
-            st.s += st.vs * h
-            st.z += st.vz * h
-        else:
-            decay = math.exp(-rate * h)
-            reach = -math.expm1(-rate * h) / rate
-            st.s += us * h + (st.vs - us) * reach
-            st.z += uz * h + (st.vz - uz) * reach
-            st.vs = us + (st.vs - us) * decay
-            st.vz = uz + (st.vz - uz) * decay
+        st.s, st.z, st.vs, st.vz, _ = free_flight(st.s, st.z, st.vs, st.vz, us, uz, 0.0, 0.0,
+                                                  rate, h)
         st.t += h
 
     def onset_time(self, st: WallFrameState, h: float, rate: float) -> float | None:
