@@ -14,7 +14,7 @@ from numba import njit
 
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.engine.event_buffer import _end_slots
-from particle_erosion.engine.flight import _drag_rate, _phi2
+from particle_erosion.engine.flight import _drag_rate, free_flight
 from particle_erosion.engine.layout import (
     CF_DRAG_RATE,
     CF_ETA_N,
@@ -214,7 +214,6 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     paper = integ == 1
     query = 0
     gvx, gvy = grav[0], grav[1]
-    has_g = gvx != 0.0 or gvy != 0.0
     for ii in range(idx.size):
         i = idx[ii]
         r = 0.5 * diam[i]
@@ -249,20 +248,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     rate = drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
                 else:
                     rate = 0.0
-                rh = rate * h
-                if rate > 0.0:
-                    em = math.expm1(-rh)
-                    reach = -em / rate
-                    dec = 1.0 + em
-                else:
-                    reach = h
-                    dec = 1.0
-                x1 = x[i, 0] + ux * h + (v[i, 0] - ux) * reach
-                y1 = x[i, 1] + uy * h + (v[i, 1] - uy) * reach
-                if has_g:
-                    p2 = h * h * _phi2(rh)
-                    x1 += gvx * p2
-                    y1 += gvy * p2
+                x1, y1, v1x, v1y, reach = free_flight(x[i, 0], x[i, 1], v[i, 0], v[i, 1], ux, uy,
+                                                      gvx, gvy, rate, h)
                 chx, chy = x1 - x[i, 0], y1 - x[i, 1]
                 travel = math.sqrt(chx * chx + chy * chy)
                 frac = np.inf
@@ -284,11 +271,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                                                vert, v_in, v_out, v_closed, n_mid, stamp, query)
                 if frac == np.inf:
                     x[i, 0], x[i, 1] = x1, y1
-                    v[i, 0] = ux + (v[i, 0] - ux) * dec
-                    v[i, 1] = uy + (v[i, 1] - uy) * dec
-                    if has_g:
-                        v[i, 0] += gvx * reach
-                        v[i, 1] += gvy * reach
+                    v[i, 0], v[i, 1] = v1x, v1y
                     remaining[i] = 0.0
                     continue
                 target = frac * reach
