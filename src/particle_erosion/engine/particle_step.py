@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from particle_erosion.contact.model import HOLD_FACTOR
+from particle_erosion.contact.propagator import drag_damping
 from particle_erosion.engine.event_buffer import _end_slots
 from particle_erosion.engine.flight import _drag_rate, free_flight
 from particle_erosion.engine.layout import (
@@ -381,8 +382,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 rr = cf[i, 0, CF_DRAG_RATE]
                 psi_n, omega_n = cf[i, 0, CF_PSI_N], cf[i, 0, CF_OMEGA_N]
                 psi_t = cf[i, 0, CF_PSI_T]
-                psi = psi_n + 0.5 * rr
-                w2 = omega_n * omega_n + psi_n * psi_n - psi * psi
+                psi, w2 = drag_damping(psi_n, omega_n, rr)
                 if w2 <= 0.0:
                     status[i] = ERROR  # flagged with its reason by the caller
                     in_contact[i] = False
