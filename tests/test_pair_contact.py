@@ -226,8 +226,14 @@ def test_collisions_section_defaults_and_choices():
     (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
     (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
     (["collisions.closure=hertz"], "collisions.closure"),
-    (["collisions.enabled=true"], "collisions.enabled = true: particle-particle contacts are "
-                                  "not in the ensemble engine yet"),
+    (["collisions.enabled=true"], "collisions.enabled = true with 1 [[walls]]: pair contacts "
+                                  "run only in a domain without walls"),
+    (["collisions.enabled=true", "walls=[]", "domain.top=wall", "domain.bottom=wall"],
+     "collisions.enabled = true with domain.bottom = 'wall'"),
+    (["collisions.enabled=true", "walls=[]", "domain.top=symmetry", "domain.bottom=symmetry"],
+     "domain.bottom = 'symmetry'"),
+    (["collisions.enabled=true", "walls=[]", "collisions.tangential=coulomb",
+      "collisions.friction_coefficient=0.3"], "collisions.tangential = 'coulomb'"),
     (["collisions.enabled=true", "injection.parcel_rate=1e12"], "injection: a parcel weight of"),
 ])
 def test_collisions_section_refusals(sets, needle):
@@ -236,6 +242,13 @@ def test_collisions_section_refusals(sets, needle):
     with pytest.raises(InputError) as err:
         load_run_config_from_dict(_case(), sets)
     assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_collisions_without_walls_are_accepted():
+    from particle_erosion.config import load_run_config_from_dict
+
+    cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true", "walls=[]"])
+    assert cfg.collisions.enabled and cfg.walls == []
 
 
 def test_parcel_weight_is_checked_before_the_engine_refusal(capsys):

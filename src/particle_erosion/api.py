@@ -76,6 +76,10 @@ class CaseResult:
         Wall-clock time of the run (s).
     event_units, element_units : dict of str to str
         Unit of each column (``""``: dimensionless or a count).
+    pair_events : dict of str to ndarray
+        With ``collisions.enabled``: the ended particle-particle contacts, one row per
+        contact, the columns of ``/pair_events`` in ``run.h5`` (``docs/pair_contacts.md``);
+        empty otherwise.
     """
 
     status: str
@@ -88,6 +92,7 @@ class CaseResult:
     elapsed_s: float
     event_units: dict[str, str] = field(default_factory=dict)
     element_units: dict[str, str] = field(default_factory=dict)
+    pair_events: dict[str, np.ndarray] = field(default_factory=dict)
 
     def events_frame(self):
         """The impact event table as a :class:`pandas.DataFrame` (needs pandas)."""
@@ -273,7 +278,10 @@ def run_case(case: str | os.PathLike | Mapping,
     if not quiet:
         print(outputs.summary)
     events, elements, event_units, element_units = _read_tables(outputs.files["hdf5"])
+    with h5py.File(outputs.files["hdf5"], "r") as f:
+        pair_events = ({k: v[()] for k, v in f["pair_events"].items()}
+                       if "pair_events" in f else {})
     return CaseResult(status=outputs.status, summary=outputs.summary, events=events,
                       elements=elements, files=dict(outputs.files), folder=outputs.folder,
                       config=cfg, elapsed_s=outputs.elapsed_s, event_units=event_units,
-                      element_units=element_units)
+                      element_units=element_units, pair_events=pair_events)

@@ -804,8 +804,9 @@ class CollisionsConfig(Strict):
     of Eqs. 12-13 between two particles, with the reduced mass ``m* = m_a m_b / (m_a + m_b)``
     in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
     contacts are between real particles: a case with collisions needs one particle per parcel
-    (``injection.parcel_rate`` unset). Not yet in the ensemble engine: ``enabled = true`` is
-    refused until it is."""
+    (``injection.parcel_rate`` unset). In the ensemble engine for domains without walls
+    (periodic, inlet or outlet sides; ``engine/pairs.py``): a case with walls, a side of kind
+    ``wall`` or ``symmetry``, or ``tangential = 'coulomb'`` is refused for now."""
 
     enabled: bool = False
     """Particle-particle contacts on or off."""
@@ -899,8 +900,19 @@ class CaseConfig(Strict):
                 f"{real_rate:.6g} 1/s) is not allowed with collisions.enabled = true; "
                 "soft-sphere contacts are between real particles: leave "
                 "injection.parcel_rate unset (one particle per parcel)")
-        raise ValueError("collisions.enabled = true: particle-particle contacts are not in the "
-                         "ensemble engine yet")
+        sides = [side for side in ("left", "right", "bottom", "top")
+                 if getattr(self.domain, side) in ("wall", "symmetry")]
+        if self.walls or sides:
+            what = (f"{len(self.walls)} [[walls]]" if self.walls
+                    else f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r}")
+            raise ValueError(f"collisions.enabled = true with {what}: pair contacts run only in "
+                             "a domain without walls (periodic, inlet or outlet sides) for now; "
+                             "walls with pair contacts are not in the engine yet")
+        if self.collisions.tangential == "coulomb":
+            raise ValueError("collisions.tangential = 'coulomb': the engine's pair contacts take "
+                             "the spring-dashpot (Eq. 13) for now; 'coulomb' runs in "
+                             "particle-erosion collide")
+        return self
 
     @model_validator(mode="after")
     def _gas_flow(self) -> CaseConfig:

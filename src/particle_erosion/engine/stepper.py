@@ -28,6 +28,7 @@ import numpy as np
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine.build import RunParts
+from particle_erosion.engine.pairs import PairPhase
 from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.field import Carrier, kernel_fields
 from particle_erosion.geometry.query import contact_features
@@ -143,6 +144,9 @@ class Stepper:
         self.moving: tuple[int, int] | None = None
         """(step, particles still moving after it), as the fused steps count them."""
         self._make_buffers()
+        self.pairs = (PairPhase(cfg, p.n, self.domain, self.steps_per_contact)
+                      if cfg.collisions.enabled else None)
+        """The pair phase of each step (``engine/pairs.py``), with collisions on."""
 
     def _make_buffers(self) -> None:
         """The compiled calls' inputs and workspace, kept from one call to the next."""
@@ -256,9 +260,10 @@ class Stepper:
 
     @property
     def fused(self) -> bool:
-        """Whether whole steps can run in one compiled call: no resolved stress, and a gas the
-        kernels sample themselves (uniform, or one that gives its ``kernel_fields``)."""
-        return self.stress is None and (self.carrier.uniform
+        """Whether whole steps can run in one compiled call: no resolved stress, no pair
+        contacts (their phase runs in :meth:`step`), and a gas the kernels sample themselves
+        (uniform, or one that gives its ``kernel_fields``)."""
+        return self.stress is None and self.pairs is None and (self.carrier.uniform
                                         or kernel_fields(self.carrier) is not None)
 
     # -- helpers ---------------------------------------------------------------------------------
@@ -413,6 +418,8 @@ class Stepper:
         if self.lead_steps > 0.0:
             self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
         self.state.particle_steps += int(active.size)
+        if self.pairs is not None:
+            self.pairs.step(self.p, active, t0, self.dt, self.remaining)
         live = active[self.has_time(active)]
         self.advance(live.astype(np.int64))
         self.boundaries()

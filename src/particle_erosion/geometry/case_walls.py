@@ -85,6 +85,18 @@ def _side_walls(domain: Domain) -> list[Wall]:
             for side, pts in lines.items() if getattr(domain, side) == "wall"]
 
 
+OUT_OF_REACH_WALL = "no-wall"
+"""Name of the one-segment wall a case without walls gets when its particles collide with
+each other (the engine's tables need a segment): three domain sizes beyond the domain's
+upper corner, so that neither it nor a periodic copy comes within reach of a particle."""
+
+
+def _out_of_reach_wall(domain: Domain) -> Wall:
+    lx, ly = domain.size
+    x0, y0 = domain.xmax + 3.0 * lx, domain.ymax + 3.0 * ly
+    return Wall(OUT_OF_REACH_WALL, np.array([[x0, y0], [x0 + 0.01 * lx, y0]]), False)
+
+
 def _bbox_overlaps(points: np.ndarray, domain: Domain, margin: float) -> bool:
     lo, hi = points.min(axis=0), points.max(axis=0)
     return bool(lo[0] <= domain.xmax + margin and hi[0] >= domain.xmin - margin
@@ -104,6 +116,8 @@ def build_case_walls(cfg: CaseConfig, domain: Domain, margin: float,
     base_dir = base_dir or Path.cwd()
     walls = [w for spec in cfg.walls for w in _body_walls(spec, base_dir)]
     walls += _side_walls(domain)
+    if not walls and cfg.collisions.enabled:
+        walls = [_out_of_reach_wall(domain)]
     if not walls:
         raise InputError("walls", "none", "a case needs at least one wall or a domain side "
                          "of kind 'wall' (the particles have nothing to hit)")

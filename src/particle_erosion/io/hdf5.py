@@ -126,6 +126,20 @@ def read_flow_group(f: h5py.File | h5py.Group) -> tuple[object, dict, dict]:
     return StaggeredGrid.from_attrs(g.attrs), {k: v[()] for k, v in g.items()}, dict(g.attrs)
 
 
+def write_pair_events(f: h5py.File, pairs) -> None:
+    """The ended particle-particle contacts of a run (``pairs``: its
+    :class:`~particle_erosion.engine.pairs.PairPhase`) as the group ``/pair_events``, one
+    dataset per column of ``PAIR_EVENT_COLUMNS`` (``docs/pair_contacts.md``)."""
+    from particle_erosion.engine.pairs import PAIR_EVENT_COLUMNS
+
+    g = f.create_group("pair_events")
+    g.attrs["dropped"] = pairs.dropped
+    cols = pairs.table()
+    for name, unit, meaning in PAIR_EVENT_COLUMNS:
+        d = set_units(g.create_dataset(name, data=cols[name]), unit)
+        d.attrs["description"] = meaning
+
+
 def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = None,
               element_attrs: dict | None = None, extra=None) -> Path:
     """Write the whole state of ``sim`` (a :class:`~particle_erosion.simulation.Simulation`).
@@ -166,6 +180,9 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
             if name in EVENT_DEFINITIONS:
                 d.attrs["definition"] = EVENT_DEFINITIONS[name]
                 d.attrs["normal"] = "onset"
+        pairs = getattr(getattr(sim, "stepper", None), "pairs", None)
+        if pairs is not None:
+            write_pair_events(f, pairs)
         g = f.create_group("particles")
         for name in ("x", "v", "diameter", "mass", "status", "t_inject", "impacts",
                      "exit_side"):

@@ -1,0 +1,952 @@
+"""The pair phase of a step: particle-particle contacts inside the ensemble engine.
+
+Each step, before the flight of the other particles, :class:`PairPhase` finds the candidate
+pairs of :mod:`particle_erosion.engine.neighbours` (centres within
+:func:`~particle_erosion.engine.neighbours.swept_reach`) and :func:`pair_step` moves every
+particle that is, or comes, in contact with another during the step, in the order of the
+events (the onset of a contact, the end of a binary contact, a sub-step of a cluster):
+
+* **Onset.** Between events the free bodies fly in straight lines; the onset of an
+  approaching pair is the smaller root of ``|r + w t| = R_a + R_b`` (the form free of
+  cancellation of :func:`~particle_erosion.engine.neighbours.swept_pair_times`), both bodies
+  flown to it. There the contact plane is fixed (``n`` along the line of centres, from a to
+  b, ``t`` turned by +90 deg) and the constants are closed from the relative velocity with the
+  reduced mass ``m* = m_a m_b / (m_a + m_b)`` and ``min(d_a, d_b)`` by the engine's own
+  :func:`~particle_erosion.engine.onset._onset_constants` (the wall's closures), as
+  :mod:`particle_erosion.contact.pair` does.
+* **Binary contacts** (exactly two bodies in the contact cluster) follow the closed form from
+  their exact onset, :func:`~particle_erosion.engine.pieces._normal_prop` and
+  :func:`~particle_erosion.engine.pieces._tang_prop` of the relative coordinate, with the
+  centre of mass in uniform motion and the bodies at ``x_cm -+ (m_b, m_a) / M r``: ``e_N``,
+  ``e_T`` and the momentum come out to round-off whatever the step. The contact may run over
+  several steps (its state is carried); it ends at ``pi / Omega_n`` after its onset.
+* **Clusters** (three or more bodies in contact at once: a body of a binary contact touched by
+  a third) are sub-stepped at ``min t_col / steps_per_contact`` of their contacts by velocity
+  Verlet on the pair forces of Eqs. (12)-(13) (:func:`_pair_force`; the dashpots at the
+  predicted end velocity ``v + a h``, second order), each sub-step cut at the first
+  overlap's return to zero, where that contact ends; a body touching a cluster body is found
+  at the end of a cluster's sub-step. A cluster stays sub-stepped until its last contact ends.
+
+A particle the pair phase has moved in a step (a contact during it) is done for the step (its
+time left 0); its flight in that step is straight: drag and gravity do not act on it in the
+steps of its contacts (``docs/pair_contacts.md``). The other particles go on through the
+engine's flight. Each ended contact is a row of :attr:`PairPhase.events`
+(``PAIR_EVENT_COLUMNS``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
+from particle_erosion.engine.onset import _onset_constants
+from particle_erosion.engine.pieces import _normal_prop, _tang_prop
+from particle_erosion.engine.tables import restitution_table
+
+if TYPE_CHECKING:
+    from particle_erosion.config import CaseConfig
+
+# -- contact state: floats ---------------------------------------------------------------------
+(PC_T_ON, PC_T_PREV, PC_NX, PC_NY, PC_RON_X, PC_RON_Y, PC_RPREV_X, PC_RPREV_Y, PC_VCM_X,
+ PC_VCM_Y, PC_WIN_X, PC_WIN_Y, PC_V0N, PC_V0T, PC_E_N, PC_E_T, PC_T_COL, PC_K_N, PC_ETA_N,
+ PC_K_T, PC_ETA_T, PC_PSI_N, PC_OMEGA_N, PC_PSI_T, PC_MASS, PC_REACH, PC_WORK_N, PC_WORK_T,
+ PC_MAX_OVERLAP, PC_FN, PC_FT) = range(31)
+PC_FIELDS = 31
+# -- contact state: ints ---------------------------------------------------------------------
+PI_A, PI_B, PI_MODE, PI_CLUSTER = range(4)
+PI_FIELDS = 4
+MODE_BINARY = 1
+MODE_CLUSTER = 2
+
+PAIR_EVENT_COLUMNS = (
+    ("particle_a", "1", "index of body a (its parcel id)"),
+    ("particle_b", "1", "index of body b (its parcel id)"),
+    ("t_onset", "s", "time the surfaces met"),
+    ("t_end", "s", "time the contact ended (the overlap back to zero)"),
+    ("w_in_x", "m/s", "relative velocity v_b - v_a at the onset, x"),
+    ("w_in_y", "m/s", "relative velocity v_b - v_a at the onset, y"),
+    ("w_out_x", "m/s", "relative velocity v_b - v_a at the end, x"),
+    ("w_out_y", "m/s", "relative velocity v_b - v_a at the end, y"),
+    ("normal_x", "1", "contact normal n_ab at the onset (from a to b), x"),
+    ("normal_y", "1", "contact normal n_ab at the onset (from a to b), y"),
+    ("work_normal", "J", "energy the normal contact force removed from the relative motion"),
+    ("work_tangential", "J", "energy the tangential contact force removed from the relative "
+                             "motion"),
+    ("max_overlap", "m", "largest overlap R_a + R_b - r.n"),
+    ("e_n_target", "1", "normal restitution target of the contact"),
+    ("e_t_target", "1", "tangential restitution target of the contact"),
+    ("sub_stepped", "1", "1: part of a cluster of three or more bodies, sub-stepped; "
+                         "0: binary, exact"),
+)
+"""Columns of the ``pair_events`` table (name, unit, meaning), one row per ended contact."""
+PAIR_EVENT_FIELDS = len(PAIR_EVENT_COLUMNS)
+(PE_A, PE_B, PE_T_ON, PE_T_END, PE_WIN_X, PE_WIN_Y, PE_WOUT_X, PE_WOUT_Y, PE_NX, PE_NY,
+ PE_WORK_N, PE_WORK_T, PE_MAX_OVERLAP, PE_E_N, PE_E_T, PE_SUB) = range(PAIR_EVENT_FIELDS)
+
+GAP_TOLERANCE = 1e-10
+"""Gap between the surfaces at a predicted onset, as a fraction of ``R_a + R_b``, below which
+the pair counts as touching (the onset of a body in a binary contact is predicted from its
+straight-line motion and refined at each try)."""
+
+MAX_EVENTS_PER_PARTICLE = 100_000
+"""Guard on the events of one step, per particle in the pair phase."""
+
+CONTACTS_PER_PARTICLE = 4
+"""Contact slots kept per particle (the table grows if more are open at once)."""
+
+ERR_EVENTS = 1
+ERR_CONTACTS = 2
+ERR_RECORDS = 3
+
+
+@njit(cache=True, error_model="numpy")
+def _image(d, length, periodic):
+    if periodic:
+        d -= length * math.floor(d / length + 0.5)
+    return d
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
+    """Force on body b (``-`` on a) of contact ``c`` (Eqs. 12-13 on the fixed contact plane,
+    ``delta_n = R_a + R_b - r.n``, ``delta_t = (r - r_onset).t``), with the velocities
+    ``vpred`` in the dashpots: ``(f_n, f_t, delta_n)`` along ``n``, ``t``."""
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    nx, ny = cs[c, PC_NX], cs[c, PC_NY]
+    rx = _image(x[b, 0] - x[a, 0], lx, px)
+    ry = _image(x[b, 1] - x[a, 1], ly, py)
+    wx = vpred[b, 0] - vpred[a, 0]
+    wy = vpred[b, 1] - vpred[a, 1]
+    delta = cs[c, PC_REACH] - (rx * nx + ry * ny)
+    u = (rx - cs[c, PC_RON_X]) * (-ny) + (ry - cs[c, PC_RON_Y]) * nx
+    f_n = cs[c, PC_K_N] * delta - cs[c, PC_ETA_N] * (wx * nx + wy * ny)
+    f_t = -cs[c, PC_K_T] * u - cs[c, PC_ETA_T] * (wx * (-ny) + wy * nx)
+    return f_n, f_t, delta
+
+
+@njit(cache=True, error_model="numpy")
+def _binary_state(cs, c, s):
+    """Relative position and velocity of binary contact ``c`` at ``s`` after its onset."""
+    nx, ny = cs[c, PC_NX], cs[c, PC_NY]
+    tx, ty = -ny, nx
+    d, dd = _normal_prop(s, 0.0, cs[c, PC_V0N], cs[c, PC_PSI_N], cs[c, PC_OMEGA_N])
+    u, ud = _tang_prop(s, 0.0, cs[c, PC_V0T], cs[c, PC_PSI_T], cs[c, PC_PSI_T])
+    rx = cs[c, PC_RON_X] - d * nx + u * tx
+    ry = cs[c, PC_RON_Y] - d * ny + u * ty
+    return rx, ry, -dd * nx + ud * tx, -dd * ny + ud * ty, d, dd, ud
+
+
+@njit(cache=True, error_model="numpy")
+def _place_binary(ci, cs, c, t, rx, ry, wx, wy, x, v, mass, tp):
+    """Bodies of binary contact ``c`` at time ``t`` where the relative state is ``r``, ``w``:
+    the centre of mass flown uniformly from the last placement, ``x_a -= m_b / M dr``,
+    ``x_b += m_a / M dr``, ``v = v_cm -+ (m_b, m_a) / M w``."""
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    big = mass[a] + mass[b]
+    fa, fb = mass[b] / big, mass[a] / big
+    h = t - cs[c, PC_T_PREV]
+    drx, dry = rx - cs[c, PC_RPREV_X], ry - cs[c, PC_RPREV_Y]
+    vcx, vcy = cs[c, PC_VCM_X], cs[c, PC_VCM_Y]
+    x[a, 0] += vcx * h - fa * drx
+    x[a, 1] += vcy * h - fa * dry
+    x[b, 0] += vcx * h + fb * drx
+    x[b, 1] += vcy * h + fb * dry
+    v[a, 0], v[a, 1] = vcx - fa * wx, vcy - fa * wy
+    v[b, 0], v[b, 1] = vcx + fb * wx, vcy + fb * wy
+    cs[c, PC_RPREV_X], cs[c, PC_RPREV_Y] = rx, ry
+    cs[c, PC_T_PREV] = t
+    tp[a] = t
+    tp[b] = t
+
+
+@njit(cache=True, error_model="numpy")
+def _sync_binary(ci, cs, c, t, x, v, mass, tp):
+    """Binary contact ``c``'s bodies at time ``t`` (closed form from the onset)."""
+    omega = cs[c, PC_OMEGA_N]
+    s = min(max(t - cs[c, PC_T_ON], 0.0), math.pi / omega)
+    rx, ry, wx, wy, _, _, _ = _binary_state(cs, c, s)
+    _place_binary(ci, cs, c, t, rx, ry, wx, wy, x, v, mass, tp)
+
+
+@njit(cache=True, error_model="numpy")
+def _binary_peak(cs, c, s):
+    """Largest overlap of binary contact ``c`` over ``[0, s]`` after its onset."""
+    psi, om = cs[c, PC_PSI_N], cs[c, PC_OMEGA_N]
+    t_star = math.atan2(om, psi) / om
+    d, _ = _normal_prop(min(s, t_star), 0.0, cs[c, PC_V0N], psi, om)
+    return max(d, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _record(pe, n_ev, ci, cs, c, t_end, wx, wy):
+    """Row ``n_ev`` of the pair events from contact ``c`` ended at ``t_end`` with relative
+    velocity ``w``; returns the next row (-1 when the table is full)."""
+    if n_ev >= pe.shape[0]:
+        return -1
+    pe[n_ev, PE_A] = ci[c, PI_A]
+    pe[n_ev, PE_B] = ci[c, PI_B]
+    pe[n_ev, PE_T_ON] = cs[c, PC_T_ON]
+    pe[n_ev, PE_T_END] = t_end
+    pe[n_ev, PE_WIN_X] = cs[c, PC_WIN_X]
+    pe[n_ev, PE_WIN_Y] = cs[c, PC_WIN_Y]
+    pe[n_ev, PE_WOUT_X] = wx
+    pe[n_ev, PE_WOUT_Y] = wy
+    pe[n_ev, PE_NX] = cs[c, PC_NX]
+    pe[n_ev, PE_NY] = cs[c, PC_NY]
+    pe[n_ev, PE_WORK_N] = cs[c, PC_WORK_N]
+    pe[n_ev, PE_WORK_T] = cs[c, PC_WORK_T]
+    pe[n_ev, PE_MAX_OVERLAP] = cs[c, PC_MAX_OVERLAP]
+    pe[n_ev, PE_E_N] = cs[c, PC_E_N]
+    pe[n_ev, PE_E_T] = cs[c, PC_E_T]
+    pe[n_ev, PE_SUB] = 1.0 if ci[c, PI_MODE] == MODE_CLUSTER else 0.0
+    return n_ev + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _remove(ci, cs, c, n_c, nc, bin_of):
+    """Drop contact ``c`` (the last one takes its slot); returns the new count."""
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    nc[a] -= 1
+    nc[b] -= 1
+    if ci[c, PI_MODE] == MODE_BINARY:
+        bin_of[a] = -1
+        bin_of[b] = -1
+    last = n_c - 1
+    if c != last:
+        ci[c, :] = ci[last, :]
+        cs[c, :] = cs[last, :]
+        if ci[c, PI_MODE] == MODE_BINARY:
+            bin_of[ci[c, PI_A]] = c
+            bin_of[ci[c, PI_B]] = c
+    return last
+
+
+@njit(cache=True, error_model="numpy")
+def _in_contact(ci, n_c, i, j):
+    for c in range(n_c):
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        if (a == i and b == j) or (a == j and b == i):
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diameter, closure,
+          rest_kind, rest_tab, overlap_frac, rule, at_onset):
+    """A new contact of ``i`` (a) and ``j`` (b) at ``t``, relative state ``r``, ``w`` (the
+    contact plane along ``r``); ``at_onset``: the surfaces meet there (the overlap is measured
+    from ``|r|``), else they overlap already (found late, from ``R_a + R_b``). Returns its
+    slot, -1 where the table is full."""
+    if n_c >= ci.shape[0]:
+        return -1
+    c = n_c
+    dist = math.sqrt(rx * rx + ry * ry)
+    nx, ny = rx / dist, ry / dist
+    v0n = -(wx * nx + wy * ny)
+    v0t = wx * (-ny) + wy * nx
+    m = mass[i] * mass[j] / (mass[i] + mass[j])
+    d = min(diameter[i], diameter[j])
+    e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t = _onset_constants(
+        m, d, v0n, abs(v0t), closure, rest_kind, rest_tab, overlap_frac, 0.0, rule)
+    ci[c, PI_A], ci[c, PI_B], ci[c, PI_MODE], ci[c, PI_CLUSTER] = i, j, mode, cluster
+    big = mass[i] + mass[j]
+    cs[c, PC_T_ON] = t
+    cs[c, PC_T_PREV] = t
+    cs[c, PC_NX], cs[c, PC_NY] = nx, ny
+    cs[c, PC_RON_X], cs[c, PC_RON_Y] = rx, ry
+    cs[c, PC_RPREV_X], cs[c, PC_RPREV_Y] = rx, ry
+    cs[c, PC_VCM_X] = (mass[i] * v[i, 0] + mass[j] * v[j, 0]) / big
+    cs[c, PC_VCM_Y] = (mass[i] * v[i, 1] + mass[j] * v[j, 1]) / big
+    cs[c, PC_WIN_X], cs[c, PC_WIN_Y] = wx, wy
+    cs[c, PC_V0N], cs[c, PC_V0T] = v0n, v0t
+    cs[c, PC_E_N], cs[c, PC_E_T], cs[c, PC_T_COL] = e_n, e_t, t_col
+    cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T] = k_n, eta_n, k_t, eta_t
+    cs[c, PC_PSI_N], cs[c, PC_OMEGA_N], cs[c, PC_PSI_T] = psi_n, omega_n, psi_t
+    cs[c, PC_MASS] = m
+    cs[c, PC_REACH] = dist if at_onset else 0.5 * (diameter[i] + diameter[j])
+    cs[c, PC_WORK_N] = 0.0
+    cs[c, PC_WORK_T] = 0.0
+    cs[c, PC_MAX_OVERLAP] = max(cs[c, PC_REACH] - dist, 0.0)
+    cs[c, PC_FN] = 0.0
+    cs[c, PC_FT] = 0.0
+    return c
+
+
+@njit(cache=True, error_model="numpy")
+def _to_cluster(ci, cs, c, cluster, t):
+    """Binary contact ``c`` (its bodies placed at ``t``) goes on sub-stepped in ``cluster``:
+    its works so far are the kinetic energy of the relative motion it removed."""
+    s = min(max(t - cs[c, PC_T_ON], 0.0), math.pi / cs[c, PC_OMEGA_N])
+    _, _, _, _, _, dd, ud = _binary_state(cs, c, s)
+    m = cs[c, PC_MASS]
+    v0n, v0t = cs[c, PC_V0N], cs[c, PC_V0T]
+    cs[c, PC_WORK_N] = 0.5 * m * (v0n * v0n - dd * dd)
+    cs[c, PC_WORK_T] = 0.5 * m * (v0t * v0t - ud * ud)
+    cs[c, PC_MAX_OVERLAP] = _binary_peak(cs, c, s)
+    ci[c, PI_MODE] = MODE_CLUSTER
+    ci[c, PI_CLUSTER] = cluster
+
+
+@njit(cache=True, error_model="numpy")
+def _body_at(i, t, x, v, tp, bin_of, nc, ci, cs, mass):
+    """Position of body ``i`` at ``t``: a free body's straight line (not committed), a binary
+    contact's bodies placed there; a cluster body where it is."""
+    if nc[i] == 0:
+        h = t - tp[i]
+        return x[i, 0] + v[i, 0] * h, x[i, 1] + v[i, 1] * h
+    if bin_of[i] >= 0:
+        _sync_binary(ci, cs, bin_of[i], t, x, v, mass, tp)
+    return x[i, 0], x[i, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _commit(i, t, x, v, tp, bin_of, nc, ci, cs, mass):
+    """Body ``i``'s state at ``t`` (straight flight of a free body, closed form of a binary
+    one)."""
+    if nc[i] == 0:
+        h = t - tp[i]
+        x[i, 0] += v[i, 0] * h
+        x[i, 1] += v[i, 1] * h
+        tp[i] = t
+    elif bin_of[i] >= 0:
+        _sync_binary(ci, cs, bin_of[i], t, x, v, mass, tp)
+
+
+@njit(cache=True, error_model="numpy")
+def _position_at(i, t, x, v, tp, bin_of, ci, cs, mass):
+    """Position of free or binary body ``i`` at ``t`` (not committed): the straight line, or
+    the closed form of its binary contact."""
+    c = bin_of[i]
+    if c < 0:
+        h = t - tp[i]
+        return x[i, 0] + v[i, 0] * h, x[i, 1] + v[i, 1] * h
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    s = min(max(t - cs[c, PC_T_ON], 0.0), math.pi / cs[c, PC_OMEGA_N])
+    rx, ry, _, _, _, _, _ = _binary_state(cs, c, s)
+    big = mass[a] + mass[b]
+    f = -mass[b] / big if i == a else mass[a] / big
+    h = t - cs[c, PC_T_PREV]
+    return (x[i, 0] + cs[c, PC_VCM_X] * h + f * (rx - cs[c, PC_RPREV_X]),
+            x[i, 1] + cs[c, PC_VCM_Y] * h + f * (ry - cs[c, PC_RPREV_Y]))
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_at(i, j, t, x, v, radius, tp, bin_of, ci, cs, mass, lx, ly, px, py):
+    """Gap between the surfaces of free or binary bodies ``i``, ``j`` at ``t`` (m)."""
+    xi, yi = _position_at(i, t, x, v, tp, bin_of, ci, cs, mass)
+    xj, yj = _position_at(j, t, x, v, tp, bin_of, ci, cs, mass)
+    rx = _image(xj - xi, lx, px)
+    ry = _image(yj - yi, ly, py)
+    return math.sqrt(rx * rx + ry * ry) - radius[i] - radius[j]
+
+
+ONSET_SAMPLES = 16
+"""Points at which the gap of a pair with a body in a binary contact is sampled over that
+contact's rest before the first touch is bisected."""
+
+ONSET_BISECTIONS = 60
+"""Halvings of the bracket of such a pair's onset."""
+
+
+@njit(cache=True, error_model="numpy")
+def _predict_curved(i, j, x, v, radius, tp, bin_of, ci, cs, mass, now, t1, lx, ly, px, py):
+    """Onset of a pair with a body in a binary contact: the gap on the closed form, sampled
+    to that contact's end (:data:`ONSET_SAMPLES`) and bisected; inf if it stays open (the pair
+    is predicted again when the contact ends)."""
+    tw = t1
+    for body in (i, j):
+        c = bin_of[body]
+        if c >= 0:
+            tw = min(tw, cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N])
+    if tw <= now:
+        return math.inf
+    lo = now
+    if _gap_at(i, j, lo, x, v, radius, tp, bin_of, ci, cs, mass, lx, ly, px, py) <= 0.0:
+        return math.inf  # (overlapping without a contact: the pair separates)
+    for q in range(1, ONSET_SAMPLES + 1):
+        hi = now + (tw - now) * q / ONSET_SAMPLES
+        if _gap_at(i, j, hi, x, v, radius, tp, bin_of, ci, cs, mass, lx, ly, px, py) <= 0.0:
+            for _ in range(ONSET_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                if _gap_at(i, j, mid, x, v, radius, tp, bin_of, ci, cs, mass, lx, ly, px,
+                           py) <= 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+            return hi
+        lo = hi
+    return math.inf
+
+
+@njit(cache=True, error_model="numpy")
+def _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass, now, t1, lx,
+             ly, px, py):
+    """Predicted onset (s, absolute) of candidate pair ``k``: from straight-line motion, or
+    on the closed form of a body's binary contact (:func:`_predict_curved`); inf where they
+    separate, miss, meet after ``t1``, are in contact with each other, or one is a cluster
+    body (found at the cluster's sub-steps)."""
+    i, j = first[k], second[k]
+    if cl_of[i] >= 0 or cl_of[j] >= 0:
+        return math.inf
+    if bin_of[i] >= 0 or bin_of[j] >= 0:
+        if bin_of[i] == bin_of[j]:
+            return math.inf
+        return _predict_curved(i, j, x, v, radius, tp, bin_of, ci, cs, mass, now, t1, lx, ly,
+                               px, py)
+    t0 = max(tp[i], tp[j])
+    hi_, hj = t0 - tp[i], t0 - tp[j]
+    rx = _image(x[j, 0] + v[j, 0] * hj - x[i, 0] - v[i, 0] * hi_, lx, px)
+    ry = _image(x[j, 1] + v[j, 1] * hj - x[i, 1] - v[i, 1] * hi_, ly, py)
+    wx = v[j, 0] - v[i, 0]
+    wy = v[j, 1] - v[i, 1]
+    reach = radius[i] + radius[j]
+    b = rx * wx + ry * wy
+    if b >= 0.0:
+        return math.inf
+    c = rx * rx + ry * ry - reach * reach
+    if c <= 0.0:
+        return max(t0, now)
+    a = wx * wx + wy * wy
+    disc = b * b - a * c
+    if disc < 0.0:
+        return math.inf
+    t = t0 + c / (-b + math.sqrt(disc))
+    if t >= t1:
+        return math.inf
+    return max(t, now)
+
+
+@njit(cache=True, error_model="numpy")
+def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store):
+    """Accelerations of the bodies of cluster ``cl`` from its contacts (``acc`` zeroed for them
+    first); with ``store``, each contact's ``(f_n, f_t)`` kept in ``PC_FN``, ``PC_FT``."""
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+            for body in (ci[c, PI_A], ci[c, PI_B]):
+                acc[body, 0] = 0.0
+                acc[body, 1] = 0.0
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
+            continue
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        f_n, f_t, _ = _pair_force(ci, cs, c, x, vpred, vpred, lx, ly, px, py)
+        nx, ny = cs[c, PC_NX], cs[c, PC_NY]
+        fx = f_n * nx - f_t * ny
+        fy = f_n * ny + f_t * nx
+        acc[a, 0] -= fx / mass[a]
+        acc[a, 1] -= fy / mass[a]
+        acc[b, 0] += fx / mass[b]
+        acc[b, 1] += fy / mass[b]
+        if store:
+            cs[c, PC_FN], cs[c, PC_FT] = f_n, f_t
+
+
+@njit(cache=True, error_model="numpy")
+def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py):
+    """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``), the
+    dashpots at ``v + a h``; the contacts' works by the trapezoidal rule, their largest
+    overlap."""
+    _cluster_forces(ci, cs, n_c, cl, x, v, mass, acc, lx, ly, px, py, True)
+    for q in range(nb):
+        i = bodies[q]
+        for k in range(2):
+            vpred[i, k] = v[i, k] + acc[i, k] * h
+            v[i, k] += 0.5 * acc[i, k] * h
+    for c in range(n_c):  # relative position before the move (for the works)
+        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+            a, b = ci[c, PI_A], ci[c, PI_B]
+            cs[c, PC_RPREV_X] = _image(x[b, 0] - x[a, 0], lx, px)
+            cs[c, PC_RPREV_Y] = _image(x[b, 1] - x[a, 1], ly, py)
+    for q in range(nb):
+        i = bodies[q]
+        x[i, 0] += v[i, 0] * h
+        x[i, 1] += v[i, 1] * h
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
+            continue
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        nx, ny = cs[c, PC_NX], cs[c, PC_NY]
+        fn_old, ft_old = cs[c, PC_FN], cs[c, PC_FT]
+        f_n, f_t, delta = _pair_force(ci, cs, c, x, vpred, vpred, lx, ly, px, py)
+        rx = _image(x[b, 0] - x[a, 0], lx, px)
+        ry = _image(x[b, 1] - x[a, 1], ly, py)
+        dx, dy = rx - cs[c, PC_RPREV_X], ry - cs[c, PC_RPREV_Y]
+        cs[c, PC_WORK_N] -= 0.5 * (fn_old + f_n) * (dx * nx + dy * ny)
+        cs[c, PC_WORK_T] -= 0.5 * (ft_old + f_t) * (-dx * ny + dy * nx)
+        cs[c, PC_MAX_OVERLAP] = max(cs[c, PC_MAX_OVERLAP], delta)
+    _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, False)
+    for q in range(nb):
+        i = bodies[q]
+        v[i, 0] += 0.5 * acc[i, 0] * h
+        v[i, 1] += 0.5 * acc[i, 1] * h
+
+
+@njit(cache=True, error_model="numpy")
+def _cluster_bodies(ci, n_c, cl, bodies, mark, stamp):
+    nb = 0
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+            for body in (ci[c, PI_A], ci[c, PI_B]):
+                if mark[body] != stamp:
+                    mark[body] = stamp
+                    bodies[nb] = body
+                    nb += 1
+    return nb
+
+
+@njit(cache=True, error_model="numpy")
+def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
+              ci, cs, n_c, cl_t, cl_h, n_cl, closure, rest_kind, rest_tab, overlap_frac, rule,
+              steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
+              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save):
+    """The pair phase of the step ``[t0, t1]`` (module docstring).
+
+    ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
+    indices), ``nb_start``/``nb_pair``: the candidate pairs of each particle (CSR); ``ci``,
+    ``cs``: the open contacts (``n_c``), ``cl_t``, ``cl_h``: the clusters' times and
+    sub-steps (``n_cl`` slots, ``cl_h <= 0``: free slot); ``pe``: the event rows. The
+    per-particle work arrays (``tp`` ... ``vs``) are the caller's, of length ``n``
+    (``wn_save``, ``wt_save`` of the contact table's). Returns ``(n_c, n_cl, events, error)``;
+    ``touched[i]`` is 1 for the particles moved (their state at ``t1``).
+    """
+    lx, ly = box[1] - box[0], box[3] - box[2]
+    px, py = periodic[0], periodic[1]
+    for q in range(act.shape[0]):
+        i = act[q]
+        tp[i] = t0
+        nc[i] = 0
+        bin_of[i] = -1
+        cl_of[i] = -1
+        touched[i] = 0
+        mark[i] = -1
+    for c in range(n_c):
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        nc[a] += 1
+        nc[b] += 1
+        touched[a] = 1
+        touched[b] = 1
+        if ci[c, PI_MODE] == MODE_BINARY:
+            bin_of[a] = c
+            bin_of[b] = c
+        else:
+            cl_of[a] = ci[c, PI_CLUSTER]
+            cl_of[b] = ci[c, PI_CLUSTER]
+    for cl in range(n_cl):
+        if cl_h[cl] > 0.0:
+            cl_t[cl] = t0
+    n_pairs = first.shape[0]
+    for k in range(n_pairs):
+        pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass, t0,
+                         t1, lx, ly, px, py)
+    n_ev = 0
+    stamp = 0
+    guard = MAX_EVENTS_PER_PARTICLE * (act.shape[0] + 1)
+    for _ in range(guard):
+        # the next event: 0 onset of pair kk, 1 end of binary contact cc, 2 sub-step of cl
+        t_next = math.inf
+        kind = -1
+        sel = -1
+        for k in range(n_pairs):
+            if pk[k] < t_next:
+                t_next, kind, sel = pk[k], 0, k
+        for c in range(n_c):
+            if ci[c, PI_MODE] == MODE_BINARY:
+                te = cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N]
+                if te < t_next:
+                    t_next, kind, sel = te, 1, c
+        for cl in range(n_cl):
+            if cl_h[cl] > 0.0 and cl_t[cl] < t1:
+                tn = min(cl_t[cl] + cl_h[cl], t1)
+                if tn < t_next:
+                    t_next, kind, sel = tn, 2, cl
+        if kind < 0 or t_next > t1 or (kind == 0 and t_next >= t1):
+            break
+        changed_a = -1
+        changed_b = -1
+        if kind == 0:
+            k = sel
+            i, j = first[k], second[k]
+            _commit(i, t_next, x, v, tp, bin_of, nc, ci, cs, mass)
+            _commit(j, t_next, x, v, tp, bin_of, nc, ci, cs, mass)
+            rx = _image(x[j, 0] - x[i, 0], lx, px)
+            ry = _image(x[j, 1] - x[i, 1], ly, py)
+            wx, wy = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1]
+            reach = radius[i] + radius[j]
+            gap = math.sqrt(rx * rx + ry * ry) - reach
+            if rx * wx + ry * wy >= 0.0:
+                pk[k] = math.inf
+                continue
+            if gap > GAP_TOLERANCE * reach:  # a body of a binary contact: try again
+                pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci,
+                                 cs, mass, t_next, t1, lx, ly, px, py)
+                continue
+            pk[k] = math.inf
+            if nc[i] == 0 and nc[j] == 0:
+                c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_BINARY, -1, x, v,
+                          mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule, True)
+                if c < 0:
+                    return n_c, n_cl, n_ev, ERR_CONTACTS
+                n_c += 1
+                bin_of[i] = c
+                bin_of[j] = c
+            else:  # a third body: a cluster from here on
+                cl = -1
+                for body in (i, j):
+                    if cl_of[body] >= 0:
+                        cl = cl_of[body]
+                if cl < 0:
+                    for q in range(cl_h.shape[0]):
+                        if cl_h[q] <= 0.0:
+                            cl = q
+                            break
+                    if cl < 0:
+                        return n_c, n_cl, n_ev, ERR_CONTACTS
+                    n_cl = max(n_cl, cl + 1)
+                    cl_t[cl] = t_next
+                    cl_h[cl] = math.inf
+                for body in (i, j):
+                    cb = bin_of[body]
+                    if cb >= 0:
+                        _to_cluster(ci, cs, cb, cl, t_next)
+                        bin_of[ci[cb, PI_A]] = -1
+                        bin_of[ci[cb, PI_B]] = -1
+                        cl_of[ci[cb, PI_A]] = cl
+                        cl_of[ci[cb, PI_B]] = cl
+                        cl_h[cl] = min(cl_h[cl], cs[cb, PC_T_COL] / steps_per_contact)
+                c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
+                          mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule,
+                          True)
+                if c < 0:
+                    return n_c, n_cl, n_ev, ERR_CONTACTS
+                n_c += 1
+                cl_of[i] = cl
+                cl_of[j] = cl
+                cl_h[cl] = min(cl_h[cl], cs[c, PC_T_COL] / steps_per_contact)
+                cl_t[cl] = t_next
+            nc[i] += 1
+            nc[j] += 1
+            touched[i] = 1
+            touched[j] = 1
+            changed_a, changed_b = i, j
+        elif kind == 1:
+            c = sel
+            a, b = ci[c, PI_A], ci[c, PI_B]
+            duration = math.pi / cs[c, PC_OMEGA_N]
+            rx, ry, _, _, _, _, ud = _binary_state(cs, c, duration)
+            nx, ny = cs[c, PC_NX], cs[c, PC_NY]
+            v0n, v0t = cs[c, PC_V0N], cs[c, PC_V0T]
+            wn = cs[c, PC_E_N] * v0n   # delta' = -e_N v0n at the end (closed form)
+            wx, wy = wn * nx - ud * ny, wn * ny + ud * nx
+            _place_binary(ci, cs, c, t_next, rx, ry, wx, wy, x, v, mass, tp)
+            m = cs[c, PC_MASS]
+            cs[c, PC_WORK_N] = 0.5 * m * (v0n * v0n - wn * wn)
+            cs[c, PC_WORK_T] = 0.5 * m * (v0t * v0t - ud * ud)
+            cs[c, PC_MAX_OVERLAP] = _binary_peak(cs, c, duration)
+            n_ev = _record(pe, n_ev, ci, cs, c, t_next, wx, wy)
+            if n_ev < 0:
+                return n_c, n_cl, 0, ERR_RECORDS
+            n_c = _remove(ci, cs, c, n_c, nc, bin_of)
+            changed_a, changed_b = a, b
+        else:
+            cl = sel
+            stamp += 1
+            nb = _cluster_bodies(ci, n_c, cl, bodies, mark, stamp)
+            h = t_next - cl_t[cl]
+            for q in range(nb):
+                i = bodies[q]
+                xs[i, 0], xs[i, 1], vs[i, 0], vs[i, 1] = x[i, 0], x[i, 1], v[i, 0], v[i, 1]
+            for c in range(n_c):  # the works, kept for a cut sub-step
+                wn_save[c] = cs[c, PC_WORK_N]
+                wt_save[c] = cs[c, PC_WORK_T]
+            frac = 1.0
+            ending = -1
+            ti = -1
+            tj = -1
+            for attempt in range(2):
+                _verlet(ci, cs, n_c, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx, ly,
+                        px, py)
+                if attempt == 1:
+                    break
+                low = 1.0
+                for c in range(n_c):
+                    if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
+                        continue
+                    a, b = ci[c, PI_A], ci[c, PI_B]
+                    rx = _image(x[b, 0] - x[a, 0], lx, px)
+                    ry = _image(x[b, 1] - x[a, 1], ly, py)
+                    d1 = cs[c, PC_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
+                    if d1 < 0.0:
+                        ra = _image(xs[b, 0] - xs[a, 0], lx, px)
+                        rb = _image(xs[b, 1] - xs[a, 1], ly, py)
+                        d0 = cs[c, PC_REACH] - (ra * cs[c, PC_NX] + rb * cs[c, PC_NY])
+                        f = d0 / (d0 - d1) if d0 > 0.0 else 0.0
+                        if f < low:
+                            low, ending = f, c
+                for q in range(nb):  # a body the cluster's bodies meet within the sub-step
+                    i = bodies[q]
+                    for m_ in range(nb_start[i], nb_start[i + 1]):
+                        k = nb_pair[m_]
+                        j = second[k] if first[k] == i else first[k]
+                        if (cl_of[j] >= 0 and mark[j] != stamp) or _in_contact(ci, n_c, i, j):
+                            continue
+                        reach = radius[i] + radius[j]
+                        if mark[j] == stamp:
+                            xj0, yj0, xj1, yj1 = xs[j, 0], xs[j, 1], x[j, 0], x[j, 1]
+                        else:
+                            xj0, yj0 = _position_at(j, cl_t[cl], x, v, tp, bin_of, ci, cs,
+                                                    mass)
+                            xj1, yj1 = _position_at(j, t_next, x, v, tp, bin_of, ci, cs, mass)
+                        ra = _image(xj0 - xs[i, 0], lx, px)
+                        rb = _image(yj0 - xs[i, 1], ly, py)
+                        g0 = math.sqrt(ra * ra + rb * rb) - reach
+                        ra = _image(xj1 - x[i, 0], lx, px)
+                        rb = _image(yj1 - x[i, 1], ly, py)
+                        g1 = math.sqrt(ra * ra + rb * rb) - reach
+                        if g0 > 0.0 and g1 <= 0.0:
+                            f = g0 / (g0 - g1)
+                            if f < low:
+                                low, ending, ti, tj = f, -1, i, j
+                if low >= 1.0:
+                    break
+                frac = low
+                for q in range(nb):  # back to the sub-step's start, cut at the crossing
+                    i = bodies[q]
+                    x[i, 0], x[i, 1], v[i, 0], v[i, 1] = xs[i, 0], xs[i, 1], vs[i, 0], vs[i, 1]
+                for c in range(n_c):
+                    if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+                        cs[c, PC_WORK_N] = wn_save[c]
+                        cs[c, PC_WORK_T] = wt_save[c]
+            t_now = cl_t[cl] + h * frac if frac < 1.0 else t_next
+            cl_t[cl] = t_now
+            for q in range(nb):
+                tp[bodies[q]] = t_now
+            # contacts that ended: the one the sub-step was cut at, and any overlap back to 0
+            c = 0
+            while c < n_c:
+                if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+                    a, b = ci[c, PI_A], ci[c, PI_B]
+                    rx = _image(x[b, 0] - x[a, 0], lx, px)
+                    ry = _image(x[b, 1] - x[a, 1], ly, py)
+                    d1 = cs[c, PC_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
+                    if c == ending or d1 <= 0.0:
+                        wx, wy = v[b, 0] - v[a, 0], v[b, 1] - v[a, 1]
+                        n_ev = _record(pe, n_ev, ci, cs, c, t_now, wx, wy)
+                        if n_ev < 0:
+                            return n_c, n_cl, 0, ERR_RECORDS
+                        if ending == c:
+                            ending = -1
+                        elif ending == n_c - 1:
+                            ending = c
+                        n_c = _remove(ci, cs, c, n_c, nc, bin_of)
+                        continue
+                c += 1
+            alive = False
+            for q in range(nb):
+                i = bodies[q]
+                if nc[i] == 0:
+                    cl_of[i] = -1
+                else:
+                    alive = True
+            if not alive:
+                cl_h[cl] = 0.0
+            # bodies touching the cluster's bodies at its new time
+            for q in range(nb):
+                i = bodies[q]
+                if cl_of[i] != cl:
+                    continue
+                for m_ in range(nb_start[i], nb_start[i + 1]):
+                    k = nb_pair[m_]
+                    j = second[k] if first[k] == i else first[k]
+                    if _in_contact(ci, n_c, i, j):
+                        continue
+                    xj, yj = _body_at(j, t_now, x, v, tp, bin_of, nc, ci, cs, mass)
+                    rx = _image(xj - x[i, 0], lx, px)
+                    ry = _image(yj - x[i, 1], ly, py)
+                    wx, wy = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1]
+                    reach = radius[i] + radius[j]
+                    onset = (i == ti and j == tj) or (i == tj and j == ti)
+                    if rx * wx + ry * wy >= 0.0 or not (onset
+                                                         or rx * rx + ry * ry < reach * reach):
+                        continue
+                    _commit(j, t_now, x, v, tp, bin_of, nc, ci, cs, mass)
+                    cb = bin_of[j]
+                    if cb >= 0:
+                        _to_cluster(ci, cs, cb, cl, t_now)
+                        bin_of[ci[cb, PI_A]] = -1
+                        bin_of[ci[cb, PI_B]] = -1
+                        cl_of[ci[cb, PI_A]] = cl
+                        cl_of[ci[cb, PI_B]] = cl
+                        cl_h[cl] = min(cl_h[cl], cs[cb, PC_T_COL] / steps_per_contact)
+                    elif cl_of[j] >= 0 and cl_of[j] != cl:  # two clusters become one
+                        other = cl_of[j]
+                        for c2 in range(n_c):
+                            if ci[c2, PI_CLUSTER] == other:
+                                ci[c2, PI_CLUSTER] = cl
+                                cl_of[ci[c2, PI_A]] = cl
+                                cl_of[ci[c2, PI_B]] = cl
+                        cl_h[cl] = min(cl_h[cl], cl_h[other])
+                        cl_h[other] = 0.0
+                    c = _open(ci, cs, n_c, i, j, t_now, rx, ry, wx, wy, MODE_CLUSTER, cl, x,
+                              v, mass, diameter, closure, rest_kind, rest_tab, overlap_frac,
+                              rule, onset)
+                    if c < 0:
+                        return n_c, n_cl, n_ev, ERR_CONTACTS
+                    n_c += 1
+                    nc[i] += 1
+                    nc[j] += 1
+                    cl_of[j] = cl
+                    touched[j] = 1
+                    cl_h[cl] = min(cl_h[cl], cs[c, PC_T_COL] / steps_per_contact)
+            for q in range(nb):  # their pairs with bodies outside: predicted again
+                i = bodies[q]
+                for m_ in range(nb_start[i], nb_start[i + 1]):
+                    k = nb_pair[m_]
+                    pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
+                                     ci, cs, mass, t_now, t1, lx, ly, px, py)
+            continue
+        for body in (changed_a, changed_b):
+            if body < 0:
+                continue
+            for m_ in range(nb_start[body], nb_start[body + 1]):
+                k = nb_pair[m_]
+                pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci,
+                                 cs, mass, t_next, t1, lx, ly, px, py)
+    else:
+        return n_c, n_cl, n_ev, ERR_EVENTS
+    # every moved body at the step's end
+    for c in range(n_c):
+        if ci[c, PI_MODE] == MODE_BINARY:
+            _sync_binary(ci, cs, c, t1, x, v, mass, tp)
+    for q in range(act.shape[0]):
+        i = act[q]
+        if touched[i] and nc[i] == 0 and tp[i] < t1:
+            h = t1 - tp[i]
+            x[i, 0] += v[i, 0] * h
+            x[i, 1] += v[i, 1] * h
+            tp[i] = t1
+    return n_c, n_cl, n_ev, 0
+
+
+ERROR_MESSAGES = {
+    ERR_EVENTS: f"more than {MAX_EVENTS_PER_PARTICLE} pair events per particle in one step",
+    ERR_CONTACTS: "more open pair contacts than the table holds",
+    ERR_RECORDS: "more ended pair contacts in one step than the record buffer holds",
+}
+
+
+class PairPhase:
+    """The pair phase of a run's steps (module docstring): its contact table, carried from
+    step to step, its work arrays, made once, and the ended contacts (:attr:`events`).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        ``[collisions]`` gives the law (closure, targets, overlap limit); ``contact``'s
+        ``steps_per_contact`` the clusters' sub-step.
+    n : int
+        Particles of the run.
+    domain : Domain
+        Its box and periodic sides.
+    steps_per_contact : float
+        ``t_col / h`` of a cluster's sub-steps.
+    """
+
+    def __init__(self, cfg: CaseConfig, n: int, domain, steps_per_contact: float) -> None:
+        from particle_erosion.restitution import parse_restitution
+
+        col = cfg.collisions
+        self.closure = 1 if col.closure == "mp" else 0
+        self.rest_kind, self.rest_tab = restitution_table(
+            parse_restitution(col.restitution, "collisions.restitution"))
+        self.overlap_frac = float(col.max_overlap_fraction)
+        self.rule = 0
+        self.steps_per_contact = float(steps_per_contact)
+        self.box = np.array([domain.xmin, domain.xmax, domain.ymin, domain.ymax])
+        self.periodic = np.array([domain.left == "periodic", domain.bottom == "periodic"])
+        cap = CONTACTS_PER_PARTICLE * n + 16
+        self.ci = np.zeros((cap, PI_FIELDS), dtype=np.int64)
+        self.cs = np.zeros((cap, PC_FIELDS))
+        self.n_c = 0
+        self.cl_t = np.zeros(cap)
+        self.cl_h = np.zeros(cap)
+        self.n_cl = 0
+        self.pe = np.zeros((cap, PAIR_EVENT_FIELDS))
+        self.work = (np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
+                     np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+        self.acc, self.vpred = np.zeros((n, 2)), np.zeros((n, 2))
+        self.bodies = np.zeros(n, dtype=np.int64)
+        self.mark = np.full(n, -1, dtype=np.int64)
+        self.xs, self.vs = np.zeros((n, 2)), np.zeros((n, 2))
+        self.wn_save, self.wt_save = np.zeros(cap), np.zeros(cap)
+        self.events: list[np.ndarray] = []
+        """Blocks of ended contacts, rows of ``PAIR_EVENT_COLUMNS``."""
+        self.dropped = 0
+        """Open contacts dropped because a body left the domain."""
+
+    @property
+    def touched(self) -> np.ndarray:
+        """1 for the particles the last step's pair phase moved."""
+        return self.work[4]
+
+    def table(self) -> dict[str, np.ndarray]:
+        """The ended contacts as columns (``PAIR_EVENT_COLUMNS``; the particles as int64)."""
+        rows = (np.concatenate(self.events) if self.events
+                else np.zeros((0, PAIR_EVENT_FIELDS)))
+        out = {name: rows[:, k].copy() for k, (name, _, _) in enumerate(PAIR_EVENT_COLUMNS)}
+        for name in ("particle_a", "particle_b", "sub_stepped"):
+            out[name] = out[name].astype(np.int64)
+        return out
+
+    def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray) -> None:
+        """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
+        domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place);
+        the particles it moved get no time left in ``remaining``."""
+        from particle_erosion.particles import ACTIVE
+
+        if self.n_c:  # a body left the domain: its contacts go, unrecorded
+            keep = ((p.status[self.ci[:self.n_c, PI_A]] == ACTIVE)
+                    & (p.status[self.ci[:self.n_c, PI_B]] == ACTIVE))
+            if not keep.all():
+                self.dropped += int((~keep).sum())
+                self.ci[:keep.sum()] = self.ci[:self.n_c][keep]
+                self.cs[:keep.sum()] = self.cs[:self.n_c][keep]
+                self.n_c = int(keep.sum())
+        if act.size < 2:
+            return
+        act = np.ascontiguousarray(act, dtype=np.int64)
+        xa = np.ascontiguousarray(p.x[act])
+        speed = float(np.sqrt((p.v[act] ** 2).sum(axis=1)).max())
+        reach = swept_reach(float(p.radius[act].max()), speed, dt)
+        size = self.box[1::2] - self.box[::2]
+        if np.any(self.periodic & (size <= 2.0 * reach)):
+            raise RuntimeError(f"pair contacts: a periodic side of the domain ({size.min():g} "
+                               f"m) is less than twice the pairs' reach ({reach:g} m) in a "
+                               "step; lower run.diameter_fraction_per_step")
+        f, s = candidate_pairs(xa, reach, self.box[::2].copy(), self.box[1::2].copy(),
+                               self.periodic)
+        first, second = act[f], act[s]
+        m = first.size
+        ends = np.concatenate([first, second])
+        order = np.argsort(ends, kind="stable")
+        nb_pair = (order % max(m, 1)).astype(np.int64)
+        nb_start = np.zeros(p.n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(ends, minlength=p.n), out=nb_start[1:])
+        pk = np.empty(m)
+        tp, nc, bin_of, cl_of, touched = self.work
+        self.n_c, self.n_cl, n_ev, err = pair_step(
+            act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
+            nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl,
+            self.closure, self.rest_kind, self.rest_tab, self.overlap_frac, self.rule,
+            self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
+            touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
+            self.wn_save, self.wt_save)
+        if err:
+            raise RuntimeError(f"pair contacts: {ERROR_MESSAGES[err]}")
+        if n_ev:
+            self.events.append(self.pe[:n_ev].copy())
+        moved = act[touched[act] == 1]
+        remaining[moved] = 0.0
