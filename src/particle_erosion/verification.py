@@ -615,3 +615,193 @@ def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]
                     "0 (to the reference's tolerance; pass <= 1e-10)",
                     note=f"{int(w['references'])} reference integrations of both bodies"),
     ]
+
+
+# -- particle-particle contacts inside the engine (engine/pairs.py) --------------------------
+@register("engine-binary-collisions", "binary collisions inside the ensemble engine: e_N, "
+          "e_T and momentum to round-off at any step, against contact/pair.py's closed form "
+          "and solve_ivp")
+def _check_engine_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]:
+    from particle_erosion.granular import engine_binary_sweep
+
+    offsets = (0.0, 0.45, 0.9) if quick else (0.0, 0.2, 0.45, 0.7, 0.9, 0.97)
+    fractions = (0.02, 3.0) if quick else (0.01, 0.05, 0.3, 1.0, 3.0)
+    worst = dict.fromkeys(("e_n", "e_t", "closed", "momentum", "reference", "pairs"), 0.0)
+    for closure in ("cd", "mp"):
+        for e_n, e_t in PAIR_TARGETS:
+            for k, fraction in enumerate(fractions):
+                w = engine_binary_sweep(closure, e_n, e_t, PAIR_BODIES, offsets, fraction,
+                                        PAIR_SPEED, reference=(k == 0))
+                for key in worst:
+                    worst[key] = worst[key] + w[key] if key == "pairs" else max(worst[key],
+                                                                                w[key])
+    name = "engine-binary-collisions"
+    note = (f"{int(worst['pairs'])} collisions in the engine: CD and MP, 3 target pairs, "
+            f"3 pairs of bodies, offsets {list(offsets)}, run.diameter_fraction_per_step "
+            f"{list(fractions)} (steps from ~t_col / 100 to ~10 t_col)")
+    return [
+        CheckResult(name, "largest |e_N - target|", worst["e_n"], 0.0, 1e-13,
+                    "0 (round-off; pass <= 1e-13)", note=note),
+        CheckResult(name, "largest |e_T - target|", worst["e_t"], 0.0, 1e-13,
+                    "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest relative change of the momentum", worst["momentum"], 0.0,
+                    1e-15, "0 (round-off; pass <= 1e-15)"),
+        CheckResult(name, "largest |v - v of contact/pair.py's closed form| / speed",
+                    worst["closed"], 0.0, 1e-13, "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest |e - e_ref| against solve_ivp (DOP853, rtol 1e-12)",
+                    worst["reference"], 0.0, 1e-10,
+                    "0 (to the reference's tolerance; pass <= 1e-10)"),
+    ]
+
+
+CRADLE_RESTITUTION = 0.9
+"""``e_N`` of the Newton's cradle check (1)."""
+
+
+@register("newtons-cradle", "a head-on chain of equal particles in the engine: the momentum "
+          "passed along against the soft-sphere chain's closed form ((1 + e) / 2)^(n - 1)")
+def _check_newtons_cradle(quick: bool, out: Path | None) -> list[CheckResult]:
+    from particle_erosion.granular import cradle_closed_form, pair_simulation
+
+    e, d = CRADLE_RESTITUTION, 20e-6
+    n = 5 if quick else 12
+    gap = 0.5 * d
+    x = np.stack([1e-4 + np.arange(n) * (d + gap), np.full(n, 0.5e-3)], axis=1)
+    v = np.zeros((n, 2))
+    v[0, 0] = 1.0
+    sim = pair_simulation("granular_gas", x, v, [
+        "domain.left=outlet", "domain.right=outlet", "domain.bottom=outlet",
+        "domain.top=outlet", f"collisions.restitution={e}",
+        "collisions.max_overlap_fraction=0.01"])
+    pairs = sim.stepper.pairs
+    while not (pairs.events and pairs.table()["particle_b"].max() == n - 1):
+        sim.step()
+    t = pairs.table()
+    passed = -t["w_in_x"] / ((1.0 + e) / 2.0) ** np.arange(t["w_in_x"].size)
+    name = "newtons-cradle"
+    return [
+        CheckResult(name, "velocity of the last particle / closed form - 1",
+                    float(sim.p.v[-1, 0] / cradle_closed_form(n, e) - 1.0), -1e-14, 1e-14,
+                    "0 (round-off; pass within 1e-14)",
+                    note=f"{n} particles of {d:g} m, gaps {gap:g} m, e_N = {e}, the first "
+                         "particle at 1 m/s"),
+        CheckResult(name, "largest |approach speed of collision k / ((1 + e) / 2)^k - 1|",
+                    float(np.abs(passed - 1.0).max()), 0.0, 1e-14,
+                    "0 (round-off; pass <= 1e-14)"),
+        CheckResult(name, "collisions of the first pass, binary (exact)",
+                    float(t["sub_stepped"].size - t["sub_stepped"].sum()), n - 1, n - 1,
+                    f"{n - 1}"),
+        CheckResult(name, "relative change of the momentum", abs(float(sim.p.v[:, 0].sum())
+                                                                 - 1.0), 0.0, 1e-14,
+                    "0 (round-off; pass <= 1e-14)"),
+    ]
+
+
+HAFF_RESTITUTION = 0.9
+"""``e_N`` of the Haff's-law check (1; ``e_T = 1``, the case's)."""
+
+
+def haff_cooling(n: int, box: float, periods: float, seed: int = 3) -> dict:
+    """A granular gas of ``n`` disks (the ``granular_gas`` case, its diameter) in a periodic
+    box of side ``box`` (m), run for ``periods`` Haff times: the temperatures against Haff's
+    law, and the collision frequency and loss per collision against their kinetic-theory
+    values (:mod:`particle_erosion.granular`). Returns ``t`` (in Haff times), ``ratio``
+    (``T / T_Haff``), ``frequency`` (collisions counted / predicted from the measured ``T``),
+    ``loss`` (energy lost per collision / ``(1 - e^2) T``), ``phi``, ``chi``, ``tau``,
+    ``collisions``, ``sub_stepped``, ``errors``."""
+    from particle_erosion import granular as gr
+
+    cfg_d = 20e-6
+    x, v = gr.granular_gas_state(n, box, cfg_d, 1.0, seed=seed)
+    sim = gr.pair_simulation("granular_gas", x, v, [f"domain.x=[0.0, {box!r}]",
+                                                    f"domain.y=[0.0, {box!r}]",
+                                                    f"injection.position=[{box / 2!r}, "
+                                                    f"{box / 2!r}]",
+                                                    f"injection.width={box / 5!r}"])
+    m = sim.p.mass
+    d = float(sim.p.diameter[0])
+    phi = n * math.pi * d * d / 4.0 / box**2
+    t0 = gr.granular_temperature(sim.p.v, m)
+    tau = gr.haff_time_2d(HAFF_RESTITUTION, n / box**2, d, t0, float(m[0]), phi)
+    recs = gr.run_to(sim, periods * tau, tau / 8.0,
+                     lambda s: (s.state.time, gr.granular_temperature(s.p.v, m)))
+    ts = np.array([r[0] for r in recs])
+    temps = np.array([r[1] for r in recs])
+    tab = sim.stepper.pairs.table()
+    grid = np.linspace(0.0, ts[-1], 400)
+    omega = np.array([gr.collision_frequency_2d(n / box**2, d, tt, float(m[0]), phi)
+                      for tt in np.interp(grid, ts, temps)])
+    ended = tab["t_end"] <= ts[-1]
+    predicted = float(np.trapezoid(0.5 * n * omega, grid))
+    t_onset = np.interp(tab["t_onset"][ended], ts, temps)
+    loss = float(np.mean(tab["work_normal"][ended] / ((1.0 - HAFF_RESTITUTION**2) * t_onset)))
+    return {"t": ts / tau, "ratio": temps / gr.haff_temperature(ts, t0, tau),
+            "frequency": float(ended.sum()) / predicted, "loss": loss, "phi": phi,
+            "chi": gr.enskog_factor_2d(phi), "tau": tau, "collisions": int(ended.sum()),
+            "sub_stepped": int(tab["sub_stepped"].sum()), "errors": len(sim.state.errors)}
+
+
+@register("haff-cooling", "a granular gas cooling in a periodic box (engine pair contacts, no "
+          "gas, no walls) against Haff's law T0 / (1 + t / tau)^2")
+def _check_haff_cooling(quick: bool, out: Path | None) -> list[CheckResult]:
+    n, box, periods = (400, 1e-3, 1.0) if quick else (1600, 2e-3, 4.0)
+    h = haff_cooling(n, box, periods)
+    name = "haff-cooling"
+    at_tau = float(np.interp(1.0, h["t"], h["ratio"]))
+    note = (f"{n} disks of 20 um, area fraction {h['phi']:.3f}, Enskog factor {h['chi']:.3f} "
+            f"(Henderson), e_N = {HAFF_RESTITUTION}, e_T = 1, tau = {h['tau']:.3g} s; "
+            f"{h['collisions']} collisions, {h['sub_stepped']} sub-stepped")
+    res = [
+        CheckResult(name, "T / T_Haff at t = tau", at_tau, 0.9, 1.1,
+                    "1 (pass within 10 %: finite N, the velocity distribution's departure "
+                    "from Maxwell's, correlations; docs/pair_contacts.md)", note=note),
+        CheckResult(name, "collisions / Enskog's count (measured T)", h["frequency"], 0.9,
+                    1.1, "1 (pass within 10 %)"),
+        CheckResult(name, "energy lost per collision / ((1 - e^2) T)", h["loss"], 0.9, 1.1,
+                    "1 (pass within 10 %)"),
+        CheckResult(name, "particles in error", float(h["errors"]), 0.0, 0.0, "0"),
+    ]
+    if periods > 1.0:
+        res.append(CheckResult(
+            name, f"T / T_Haff at t = {periods:g} tau", float(h["ratio"][-1]), 0.8, 1.25,
+            "1; departs upward as the gas clusters and shears at late times (pass within "
+            "0.8 to 1.25)"))
+    return res
+
+
+@register("cluster-order", "three bodies in contact at once in the engine (sub-stepped): "
+          "velocity error against solve_ivp and its order in the sub-step")
+def _check_cluster_order(quick: bool, out: Path | None) -> list[CheckResult]:
+    from particle_erosion.contact.pair import PairContactLaw
+    from particle_erosion.granular import pair_simulation, run_to, three_body_reference
+    from particle_erosion.restitution import ConstantRestitution
+
+    e, d = 0.8, 20e-6
+    centre = np.array([0.5e-3, 0.5e-3])
+    x = np.array([[0.0, 0.0], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.0]]) + centre
+    v = np.array([[2.0, 0.0], [0.0, 0.0], [-1.0, 0.0]])
+    t_end = 30e-6
+    steps = (15.0, 30.0, 60.0) if quick else (15.0, 30.0, 60.0, 120.0, 240.0)
+    errs = []
+    ref = None
+    for spc in steps:
+        sim = pair_simulation("granular_gas", x, v, [
+            "domain.left=outlet", "domain.right=outlet", "domain.bottom=outlet",
+            "domain.top=outlet", f"collisions.restitution={e}",
+            "collisions.max_overlap_fraction=0.1", f"contact.steps_per_contact={spc}"])
+        run_to(sim, t_end, t_end)
+        if ref is None:
+            law = PairContactLaw(restitution=ConstantRestitution(e, e))
+            ref = three_body_reference(x[:, 0] - centre[0], v[:, 0], d, float(sim.p.mass[0]),
+                                       law, t_end)
+        errs.append(float(np.abs(sim.p.v[:, 0] - ref).max() / np.abs(v).max()))
+    order = observed_order([1.0 / s for s in steps], errs)
+    name = "cluster-order"
+    return [
+        CheckResult(name, "observed order of the velocity error in h = t_col / N", order,
+                    1.8, 2.2, "2 (velocity Verlet; pass 1.8 to 2.2)",
+                    note=f"A at 2 m/s -> B at rest <- C at -1 m/s, e_N = {e}; N = "
+                         f"{list(steps)}: errors {[f'{x:.2e}' for x in errs]}"),
+        CheckResult(name, f"velocity error at N = {steps[-1]:g} / speed", errs[-1], 0.0,
+                    1e-4, "0 (pass <= 1e-4)"),
+    ]

@@ -28,7 +28,6 @@ import numpy as np
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine.build import RunParts
-from particle_erosion.engine.pairs import PairPhase
 from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.field import Carrier, kernel_fields
 from particle_erosion.geometry.query import contact_features
@@ -144,8 +143,11 @@ class Stepper:
         self.moving: tuple[int, int] | None = None
         """(step, particles still moving after it), as the fused steps count them."""
         self._make_buffers()
-        self.pairs = (PairPhase(cfg, p.n, self.domain, self.steps_per_contact)
-                      if cfg.collisions.enabled else None)
+        self.pairs = None
+        if cfg.collisions.enabled:  # (imported here: collisions off load none of it)
+            from particle_erosion.engine.pairs import PairPhase
+
+            self.pairs = PairPhase(cfg, p.n, self.domain, self.steps_per_contact)
         """The pair phase of each step (``engine/pairs.py``), with collisions on."""
 
     def _make_buffers(self) -> None:

@@ -1,0 +1,210 @@
+"""Particle-particle contacts inside the ensemble engine (engine/pairs.py, docs/pair_contacts.md):
+binary collisions to round-off at any step, against contact/pair.py's closed form and
+contact/pair_reference.py's solve_ivp; a three-body contact's order against solve_ivp;
+Newton's cradle; Haff's law; the records; collisions off unchanged."""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from particle_erosion import granular as gr
+from particle_erosion.contact.pair import PairContactLaw, binary_collision, head_on_setup
+from particle_erosion.contact.pair_reference import reference_collision
+from particle_erosion.particles import ACTIVE
+from particle_erosion.restitution import ConstantRestitution
+from particle_erosion.verification import observed_order
+
+OPEN = ["domain.left=outlet", "domain.right=outlet", "domain.bottom=outlet",
+        "domain.top=outlet"]
+CENTRE = np.array([0.5e-3, 0.5e-3])
+RHO = 2650.0
+
+
+def _table_row(sim, k=0):
+    t = sim.stepper.pairs.table()
+    n = np.array([t["normal_x"][k], t["normal_y"][k]])
+    w_in = np.array([t["w_in_x"][k], t["w_in_y"][k]])
+    w_out = np.array([t["w_out_x"][k], t["w_out_y"][k]])
+    tang = np.array([-n[1], n[0]])
+    e_t = (w_out @ tang) / (w_in @ tang) if abs(w_in @ tang) > 0 else math.nan
+    return t, (w_out @ n) / -(w_in @ n), e_t
+
+
+def _binary_in_engine(fraction, da, db, rho_b, offset, en, et, closure="mp"):
+    xa, va, xb, vb = head_on_setup(da, db, 10.0, offset)
+    ma, mb = RHO * math.pi / 6 * da**3, rho_b * math.pi / 6 * db**3
+    sets = [*OPEN, f"collisions.restitution={en},{et}", f"collisions.closure={closure}",
+            "collisions.max_overlap_fraction=0.1", f"run.diameter_fraction_per_step={fraction}"]
+    sim = gr.pair_simulation("granular_gas", np.array([xa, xb]) + CENTRE,
+                             np.array([va, vb]), sets, diameter=np.array([da, db]),
+                             mass=np.array([ma, mb]))
+    p0 = ma * sim.p.v[0] + mb * sim.p.v[1]
+    while not sim.stepper.pairs.events or sim.stepper.pairs.n_c:
+        sim.step()
+    law = PairContactLaw(closure=closure, restitution=ConstantRestitution(en, et))
+    ref = binary_collision(xa, va, xb, vb, da, db, ma, mb, law)
+    return sim, ref, p0, ma * sim.p.v[0] + mb * sim.p.v[1]
+
+
+@pytest.mark.parametrize(("da", "db", "rho_b", "offset", "en", "et", "closure"), [
+    (20e-6, 20e-6, RHO, 0.0, 0.9, 0.9, "mp"),
+    (10e-6, 14e-6, 1.7 * RHO, 0.5, 0.9, 0.7, "mp"),
+    (14e-6, 10e-6, 0.5 * RHO, 0.8, 0.5, 0.3, "cd"),
+])
+def test_a_binary_collision_in_the_engine_is_exact_at_any_step(da, db, rho_b, offset, en, et,
+                                                              closure):
+    outs = []
+    for fraction in (0.02, 0.25, 2.0):  # steps from ~t_col / 10 to ~10 t_col
+        sim, ref, p0, p1 = _binary_in_engine(fraction, da, db, rho_b, offset, en, et, closure)
+        t, e_n, e_t = _table_row(sim)
+        assert t["sub_stepped"][0] == 0 and len(t["t_onset"]) == 1
+        assert abs(e_n - en) <= 1e-13 and abs(e_n - ref.e_n) <= 1e-13
+        if offset > 0.0:
+            assert abs(e_t - et) <= 1e-13 and abs(e_t - ref.e_t) <= 1e-13
+        assert np.abs(p1 - p0).max() <= 1e-15 * np.abs(p0).max()
+        assert t["t_onset"][0] == pytest.approx(ref.t_onset, rel=1e-12, abs=1e-20)
+        assert t["t_end"][0] == pytest.approx(ref.t_end, rel=1e-12)
+        assert t["work_normal"][0] == pytest.approx(ref.work_normal, rel=1e-12)
+        assert t["max_overlap"][0] == pytest.approx(ref.max_overlap, rel=1e-12)
+        assert (t["e_n_target"][0], t["e_t_target"][0]) == pytest.approx((en, et), rel=1e-15)
+        outs.append(sim.p.v.copy())
+    # after the contact the velocities do not depend on the step
+    for o in outs[1:]:
+        assert np.abs(o - outs[0]).max() <= 1e-13 * 10.0
+
+
+def test_binary_in_the_engine_against_solve_ivp():
+    da, db = 10e-6, 14e-6
+    sim, _, _, _ = _binary_in_engine(0.25, da, db, 1.7 * RHO, 0.5, 0.9, 0.7)
+    _, e_n, e_t = _table_row(sim)
+    xa, va, xb, vb = head_on_setup(da, db, 10.0, 0.5)
+    law = PairContactLaw(restitution=ConstantRestitution(0.9, 0.7))
+    ref = reference_collision(xa, va, xb, vb, da, db, RHO * math.pi / 6 * da**3,
+                              1.7 * RHO * math.pi / 6 * db**3, law)
+    assert abs(e_n - ref.e_n) <= 1e-10 and abs(e_t - ref.e_t) <= 1e-10
+
+
+def _three_body(spc, e=0.8):
+    d = 20e-6
+    x = np.array([[0.0, 0.0], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.0]]) + CENTRE
+    v = np.array([[2.0, 0.0], [0.0, 0.0], [-1.0, 0.0]])
+    t_end = 30e-6
+    sets = [*OPEN, f"collisions.restitution={e}", "collisions.max_overlap_fraction=0.1",
+            f"contact.steps_per_contact={spc}"]
+    sim = gr.pair_simulation("granular_gas", x, v, sets)
+    gr.run_to(sim, t_end, t_end)
+    return sim, x, v, d, t_end
+
+
+def test_a_three_body_contact_is_second_order_against_solve_ivp():
+    errs = []
+    ref = None
+    steps = (15.0, 30.0, 60.0)
+    for spc in steps:
+        sim, x, v, d, t_end = _three_body(spc)
+        if ref is None:
+            law = PairContactLaw(restitution=ConstantRestitution(0.8, 0.8))
+            ref = gr.three_body_reference(x[:, 0] - CENTRE[0], v[:, 0], d, sim.p.mass[0],
+                                          law, t_end)
+        t = sim.stepper.pairs.table()
+        assert t["sub_stepped"].sum() >= 2   # the cluster's contacts
+        m = sim.p.mass
+        assert abs((m * sim.p.v[:, 0]).sum() / (m[0] * 1.0) - 1.0) <= 1e-14
+        errs.append(np.abs(sim.p.v[:, 0] - ref).max() / 2.0)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.8 <= order <= 2.2, (errs, order)
+    assert errs[-1] <= 1e-4
+
+
+def test_newtons_cradle_passes_the_momentum_along():
+    e, n, d = 0.9, 5, 20e-6
+    gap = 0.5 * d
+    x = np.stack([CENTRE[0] + np.arange(n) * (d + gap) - 2.5 * d, np.full(n, CENTRE[1])],
+                 axis=1)
+    v = np.zeros((n, 2))
+    v[0, 0] = 1.0
+    sim = gr.pair_simulation("granular_gas", x, v, [*OPEN, f"collisions.restitution={e}",
+                                                    "collisions.max_overlap_fraction=0.01"])
+    pairs = sim.stepper.pairs
+    while not (pairs.events and pairs.table()["particle_b"].max() == n - 1):
+        sim.step()
+    t = pairs.table()
+    # the first pass: each collision a binary one with a body at rest, (1 + e) / 2 passed on
+    assert t["sub_stepped"].sum() == 0
+    assert list(t["particle_a"]) == list(range(n - 1))
+    assert list(t["particle_b"]) == list(range(1, n))
+    passed = (1.0 + e) / 2.0
+    np.testing.assert_allclose(-t["w_in_x"], passed ** np.arange(n - 1), rtol=1e-14)
+    np.testing.assert_allclose(t["w_out_x"] / t["w_in_x"], -e, rtol=1e-14)
+    assert sim.p.v[-1, 0] == pytest.approx(gr.cradle_closed_form(n, e), rel=1e-14)
+    assert abs(sim.p.v[:, 0].sum() - 1.0) <= 1e-14
+    assert np.all(sim.p.v[:, 1] == 0.0)
+
+
+def test_haff_cooling_in_a_periodic_box():
+    box, d, n = 1e-3, 20e-6, 400
+    x, v = gr.granular_gas_state(n, box, d, 1.0, seed=3)
+    sim = gr.pair_simulation("granular_gas", x, v)
+    m = sim.p.mass
+    phi = n * math.pi * d * d / 4 / box**2
+    t0 = gr.granular_temperature(sim.p.v, m)
+    tau = gr.haff_time_2d(0.9, n / box**2, d, t0, m[0], phi)
+    recs = gr.run_to(sim, tau, tau / 4, lambda s: (s.state.time,
+                                                  gr.granular_temperature(s.p.v, m)))
+    ratio = [T / float(gr.haff_temperature(t, t0, tau)) for t, T in recs]
+    assert abs(ratio[-1] - 1.0) <= 0.1
+    assert ratio[2] < 1.05
+    assert not sim.state.errors
+    p = (m[:, None] * sim.p.v).sum(axis=0)
+    assert np.abs(p).max() <= 1e-12 * m[0] * 1.0 * n
+
+
+def test_pair_events_in_run_h5_and_run_case(tmp_path):
+    from particle_erosion.api import run_case
+    from particle_erosion.engine.pairs import PAIR_EVENT_COLUMNS
+    from particle_erosion.io.hdf5 import write_run
+
+    sim, _, _, _ = _binary_in_engine(0.25, 20e-6, 20e-6, RHO, 0.3, 0.9, 0.9)
+    write_run(tmp_path / "run.h5", sim, {}, "complete")
+    with h5py.File(tmp_path / "run.h5", "r") as f:
+        g = f["pair_events"]
+        assert [name for name, *_ in PAIR_EVENT_COLUMNS] == sorted(g, key=[
+            name for name, *_ in PAIR_EVENT_COLUMNS].index)
+        assert g["t_onset"].shape == (1,) and g["t_end"].attrs["units"] == "s"
+        assert tuple(g["particle_a"][()]), tuple(g["particle_b"][()]) == ((0,), (1,))
+    res = run_case("granular_gas", ["injection.parcels=20", "run.end_time=1e-5"])
+    assert set(res.pair_events) == {name for name, *_ in PAIR_EVENT_COLUMNS}
+    res = run_case("periodic_box", ["injection.parcels=20", "run.end_time=1e-5"])
+    assert res.pair_events == {}
+
+
+def test_collisions_off_builds_no_pair_phase():
+    from particle_erosion.config import load_run_config
+    from particle_erosion.simulation import Simulation
+
+    cfg, _ = load_run_config("periodic_box", ["injection.parcels=10"])
+    sim = Simulation(cfg)
+    assert sim.stepper.pairs is None and sim.stepper.fused
+    cfg, _ = load_run_config("granular_gas", ["injection.parcels=10"])
+    sim = Simulation(cfg)
+    assert sim.stepper.pairs is not None and not sim.stepper.fused
+
+
+def test_a_body_leaving_by_an_open_side_ends_its_contact_unrecorded():
+    d = 20e-6
+    x = np.array([[1e-3 - 1.07 * d, 0.5e-3], [1e-3 - 0.05 * d, 0.5e-3]])
+    v = np.array([[5.0, 0.0], [0.0, 0.0]])
+    sim = gr.pair_simulation("granular_gas", x, v, [*OPEN, "collisions.max_overlap_fraction=0.3"])
+    pairs = sim.stepper.pairs
+    for _ in range(100):
+        sim.step()
+        if sim.state.exits["right"]:
+            break
+    assert pairs.n_c == 1   # the contact is open when b leaves
+    sim.step()
+    assert sim.p.status[0] == ACTIVE and sim.state.exits["right"] == 1
+    assert pairs.n_c == 0 and pairs.dropped == 1 and not pairs.events
