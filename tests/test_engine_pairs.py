@@ -208,3 +208,57 @@ def test_a_body_leaving_by_an_open_side_ends_its_contact_unrecorded():
     sim.step()
     assert sim.p.status[0] == ACTIVE and sim.state.exits["right"] == 1
     assert pairs.n_c == 0 and pairs.dropped == 1 and not pairs.events
+
+
+def _two_bodies_in_stokes_drag(v0, fraction, e=0.9, d=20e-6):
+    """The engine and a solve_ivp of both bodies (Stokes drag always on, the contact's
+    constants from its onset): velocities at the end, the drag rate, dt, contact time."""
+    from scipy.integrate import solve_ivp
+
+    mu, rho = 1.8e-5, 2650.0
+    rate = 18.0 * mu / (rho * d * d)
+    x = np.array([[0.5e-3, 0.5e-3], [0.5e-3 + 1.5 * d, 0.5e-3]])
+    v = np.array([[v0, 0.0], [0.0, 0.0]])
+    t_end = 3.0 * d / v0
+    sim = gr.pair_simulation("granular_gas", x, v, [
+        *OPEN, "gas.model=stagnant", "gas.drag_law=stokes", "gas.density=1.2",
+        f"gas.viscosity={mu}", f"collisions.restitution={e}",
+        "collisions.max_overlap_fraction=0.1", f"run.diameter_fraction_per_step={fraction}"])
+    gr.run_to(sim, t_end, t_end)
+    m = sim.p.mass[0]
+    law = PairContactLaw(restitution=ConstantRestitution(e, e))
+    c = None
+
+    def rhs(_t, y):
+        a = -rate * y[2:]
+        if c is not None:
+            f = c["k_n"] * (d - (y[1] - y[0])) - c["eta_n"] * (y[3] - y[2])
+            a = a + np.array([-f / m, f / m])
+        return np.concatenate([y[2:], a])
+
+    def touch(_t, y):
+        return (y[1] - y[0]) - d
+
+    touch.terminal = True
+    y, t = np.array([x[0, 0], x[1, 0], v0, 0.0]), 0.0
+    for _ in range(3):
+        touch.direction = -1.0 if c is None else 1.0
+        sol = solve_ivp(rhs, (t, t_end), y, method="DOP853", rtol=1e-12, atol=1e-20,
+                        events=touch)
+        y, t = sol.y[:, -1], sol.t[-1]
+        if sol.status == 0:
+            break
+        c = None if c is not None else {
+            k: float(np.asarray(val)) for k, val in
+            law.constants(m, m, d, d, y[2] - y[3], 0.0).items()}
+    tab = sim.stepper.pairs.table()
+    return sim.p.v[:, 0], y[2:], rate, sim.stepper.dt, float(tab["t_end"][0]
+                                                             - tab["t_onset"][0])
+
+
+@pytest.mark.parametrize(("v0", "fraction"), [(10.0, 0.05), (1.0, 0.5)])
+def test_drag_is_left_out_only_while_the_pair_phase_moves_the_bodies(v0, fraction):
+    v, ref, rate, dt, contact = _two_bodies_in_stokes_drag(v0, fraction)
+    err = np.abs(v - ref).max() / v0
+    # the straight flight of the steps of the contact: at most the drag over them
+    assert err <= rate * (contact + 2.0 * dt)
