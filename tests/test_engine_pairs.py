@@ -262,3 +262,34 @@ def test_drag_is_left_out_only_while_the_pair_phase_moves_the_bodies(v0, fractio
     err = np.abs(v - ref).max() / v0
     # the straight flight of the steps of the contact: at most the drag over them
     assert err <= rate * (contact + 2.0 * dt)
+
+
+def test_two_way_coupled_gas_with_pair_contacts_keeps_the_momentum():
+    from particle_erosion.gas import boundaries as gb
+    from particle_erosion.gas.coupled_run import CoupledRun
+    from particle_erosion.gas.coupling import gas_momentum
+    from particle_erosion.gas.grid import StaggeredGrid
+    from particle_erosion.gas.solver import FlowSolver, FluidProperties
+
+    box, rho = 1e-3, 1.2
+    x, v = gr.granular_gas_state(300, box, 20e-6, 1.0, seed=5)
+    v[:, 0] += 2.0
+    sim = gr.pair_simulation("granular_gas", x, v, ["gas.model=stagnant", f"gas.density={rho}",
+                                                    "gas.viscosity=1.8e-5"])
+    grid = StaggeredGrid(16, 16, 0.0, 0.0, box, box)
+    solver = FlowSolver(grid, FluidProperties(rho, 1.8e-5), gb.periodic_box())
+    run = CoupledRun(sim, solver, "two-way")
+
+    def total():
+        parts = float((sim.plan.weight * sim.p.mass * sim.p.v[:, 0])[sim.p.status == ACTIVE]
+                      .sum())
+        return parts, float(gas_momentum(grid, solver.u, solver.v, rho, solver.eps)[0])
+
+    run.step()
+    p0, g0 = total()
+    for _ in range(10):
+        run.step()
+    p1, g1 = total()
+    assert sum(len(e) for e in sim.stepper.pairs.events) > 100
+    assert p1 < 0.95 * p0   # the gas took momentum from the particles
+    assert abs((p1 + g1) - (p0 + g0)) <= 1e-13 * abs(p0)
