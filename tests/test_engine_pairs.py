@@ -293,3 +293,29 @@ def test_two_way_coupled_gas_with_pair_contacts_keeps_the_momentum():
     assert sum(len(e) for e in sim.stepper.pairs.events) > 100
     assert p1 < 0.95 * p0   # the gas took momentum from the particles
     assert abs((p1 + g1) - (p0 + g0)) <= 1e-13 * abs(p0)
+
+
+def test_a_checkpoint_carries_the_open_pair_contacts(tmp_path):
+    from particle_erosion.io import checkpoint as ckpt
+
+    x, v = gr.granular_gas_state(200, 1e-3, 20e-6, 1.0, seed=7)
+
+    def fresh():
+        return gr.pair_simulation("granular_gas", x, v, ["collisions.max_overlap_fraction=0.1"])
+
+    whole = fresh()
+    for _ in range(60):
+        whole.step()
+    assert whole.stepper.pairs.n_c > 0   # contacts open at the checkpoint
+    with h5py.File(tmp_path / "c.h5", "w") as f:
+        ckpt.write_group(f, whole.snapshot())
+    for _ in range(60):
+        whole.step()
+    resumed = fresh()
+    with h5py.File(tmp_path / "c.h5", "r") as f:
+        resumed.restore(ckpt.read_group(f))
+    for _ in range(60):
+        resumed.step()
+    assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
+    a, b = whole.stepper.pairs.table(), resumed.stepper.pairs.table()
+    assert all(np.array_equal(a[k], b[k]) for k in a) and a["t_onset"].size > 10

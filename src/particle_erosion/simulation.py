@@ -426,7 +426,8 @@ class Simulation:
         (the particle arrays of :data:`PARTICLE_STATE`, the time left in the step and the
         contacts' lead, the particles in the domain in their order, the compiled path's
         carried ``ln Re``, the sample trajectories); ``events`` (every column), ``ledgers``,
-        ``errors`` (particle ids and reasons) and ``tracks``. The injection plan (its random
+        ``errors`` (particle ids and reasons) and ``tracks``; with collisions on, ``pairs``
+        (:meth:`~particle_erosion.engine.pairs.PairPhase.snapshot`). The injection plan (its random
         draws included) and the walls are rebuilt from the configuration; a frozen gas flow is
         set again by the caller.
         """
@@ -447,8 +448,9 @@ class Simulation:
             trajectories=(np.array(self.trajectories, dtype=float) if self.trajectories
                           else np.zeros((0, self.trajectory_ids.size, 2))))
         led = st.ledgers[:self.output_ledgers]
+        pairs = {"pairs": stp.pairs.snapshot()} if stp.pairs is not None else {}
         return {
-            "scalars": scalars, "arrays": arrays,
+            **pairs, "scalars": scalars, "arrays": arrays,
             "events": {k: v.copy() for k, v in self.events.columns().items()},
             "ledgers": {f: np.array([getattr(x, f) for x in led],
                                     dtype=float if f == "time" else np.int64)
@@ -491,6 +493,8 @@ class Simulation:
             exits={side: int(sc[f"exits_{side}"]) for side in SIDES},
             out_of_range=int(sc["out_of_range"]), particle_steps=int(sc["particle_steps"]))
         self.tracks.load(snap["tracks"])
+        if stp.pairs is not None and "pairs" in snap:
+            stp.pairs.load(snap["pairs"])
 
     @property
     def finished(self) -> bool:

@@ -901,6 +901,29 @@ class PairPhase:
             out[name] = out[name].astype(np.int64)
         return out
 
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """The open contacts, the clusters and the ended contacts as arrays (copies), for a
+        checkpoint (:meth:`load`)."""
+        rows = (np.concatenate(self.events) if self.events
+                else np.zeros((0, PAIR_EVENT_FIELDS)))
+        return {"ci": self.ci[:self.n_c].copy(), "cs": self.cs[:self.n_c].copy(),
+                "cl_t": self.cl_t[:self.n_cl].copy(), "cl_h": self.cl_h[:self.n_cl].copy(),
+                "events": rows, "dropped": np.array(self.dropped, dtype=np.int64)}
+
+    def load(self, snap: dict) -> None:
+        """Go on from a :meth:`snapshot`."""
+        self.n_c = int(np.asarray(snap["ci"]).shape[0])
+        self.ci[:self.n_c] = snap["ci"]
+        self.cs[:self.n_c] = snap["cs"]
+        self.n_cl = int(np.asarray(snap["cl_t"]).shape[0])
+        self.cl_t[:] = 0.0
+        self.cl_h[:] = 0.0
+        self.cl_t[:self.n_cl] = snap["cl_t"]
+        self.cl_h[:self.n_cl] = snap["cl_h"]
+        rows = np.asarray(snap["events"], dtype=float).reshape(-1, PAIR_EVENT_FIELDS)
+        self.events = [rows.copy()] if rows.shape[0] else []
+        self.dropped = int(snap["dropped"])
+
     def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray) -> None:
         """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
         domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place);
