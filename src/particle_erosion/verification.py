@@ -638,7 +638,7 @@ def _check_engine_binary_collisions(quick: bool, out: Path | None) -> list[Check
     name = "engine-binary-collisions"
     note = (f"{int(worst['pairs'])} collisions in the engine: CD and MP, 3 target pairs, "
             f"3 pairs of bodies, offsets {list(offsets)}, run.diameter_fraction_per_step "
-            f"{list(fractions)} (steps from ~t_col / 100 to ~10 t_col)")
+            f"{list(fractions)} (dt from t_col / 30 to 10 t_col of a head-on contact)")
     return [
         CheckResult(name, "largest |e_N - target|", worst["e_n"], 0.0, 1e-13,
                     "0 (round-off; pass <= 1e-13)", note=note),
