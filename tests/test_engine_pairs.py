@@ -319,3 +319,12 @@ def test_a_checkpoint_carries_the_open_pair_contacts(tmp_path):
     assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
     a, b = whole.stepper.pairs.table(), resumed.stepper.pairs.table()
     assert all(np.array_equal(a[k], b[k]) for k in a) and a["t_onset"].size > 10
+
+
+def test_the_pair_checks_of_verify_pass_quick():
+    from particle_erosion.verification import verify
+
+    lines = []
+    assert verify(quick=True, names=["engine-binary-collisions", "newtons-cradle",
+                                     "haff-cooling", "cluster-order"], echo=lines.append) == 0
+    assert lines[-1].startswith("15 of 15 passed")
