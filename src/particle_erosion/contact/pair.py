@@ -59,6 +59,7 @@ from particle_erosion.contact.integrators import INTEGRATORS
 from particle_erosion.contact.integrators.base import ROOT_RTOL, WallFrameState
 from particle_erosion.contact.integrators.exact import ExactIntegrator
 from particle_erosion.contact.model import OVERLAP_RULES, ContactModel
+from particle_erosion.contact.substep import contact_force
 from particle_erosion.contact.tangential import SOLVERS
 from particle_erosion.errors import (
     InputError,
@@ -262,7 +263,8 @@ def pair_force(c: dict, r: ArrayLike, w: ArrayLike, r_onset: ArrayLike,
             1.0, vt)
     else:
         d_t = float((r - np.asarray(r_onset, dtype=float)) @ t)
-        f_t = -float(c["k_t"]) * d_t - float(c["eta_t"]) * float(w @ t)
+        f_n, f_t = contact_force(float(c["k_n"]), float(c["eta_n"]), float(c["k_t"]),
+                                 float(c["eta_t"]), delta, d_t, float(w @ n), float(w @ t))
     return f_n * n + f_t * t
 
 

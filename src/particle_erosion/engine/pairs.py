@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
+from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
@@ -123,8 +124,8 @@ def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     wy = vpred[b, 1] - vpred[a, 1]
     delta = cs[c, PC_REACH] - (rx * nx + ry * ny)
     u = (rx - cs[c, PC_RON_X]) * (-ny) + (ry - cs[c, PC_RON_Y]) * nx
-    f_n = cs[c, PC_K_N] * delta - cs[c, PC_ETA_N] * (wx * nx + wy * ny)
-    f_t = -cs[c, PC_K_T] * u - cs[c, PC_ETA_T] * (wx * (-ny) + wy * nx)
+    f_n, f_t = contact_force(cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T],
+                             delta, u, wx * nx + wy * ny, wx * (-ny) + wy * nx)
     return f_n, f_t, delta
 
 
