@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-ENGINE_COMPILE_S = 80.0
-"""Seconds the first run spends compiling the engine's kernels with a cold cache: the CPU time
-of a cold ``particle-erosion run cascade`` (fresh ``NUMBA_CACHE_DIR``) minus a warm one's,
-88.7 - 9.4 s, measured by ``benchmarks/quickstart.py`` on the development machine (2-core
-AMD EPYC, znver3; shared, load 2.5: its wall time was 103.5 s), see ``benchmarks/README.md``.
-The compile runs on one core: on an idle machine wall = CPU time."""
+ENGINE_COMPILE_S = 60.0
+"""Seconds the first run spends compiling the engine's kernels with a cold cache: a cold
+``particle-erosion run cascade`` (fresh ``NUMBA_CACHE_DIR``) minus a warm one, 64.7 - 6.1 s of
+CPU (64.5 - 5.9 s wall, the machine near idle), measured by ``benchmarks/quickstart.py`` on the
+development machine (2-core AMD EPYC, znver3), see ``benchmarks/README.md``. The compile runs
+on one core: on an idle machine wall = CPU time."""
 
 ENGINE_ENTRY_POINTS = ("run_workspace", "run_steps", "advance_workspace", "advance")
 """The kernels that Python calls (the others are compiled as their callees): the fused steps
