@@ -116,7 +116,7 @@ def _own_kernels(module) -> list:
             and getattr(getattr(v, "py_func", None), "__module__", None) == module.__name__]
 
 
-def drop_stale_kernels(modules) -> bool:
+def drop_stale_kernels(modules, depends_on=()) -> bool:
     """Empty the on-disk cache of the kernels of ``modules`` (a module, or a tuple of modules
     whose kernels call each other) if they were compiled from other sources or other values of
     their global constants; True if it did.
@@ -124,7 +124,9 @@ def drop_stale_kernels(modules) -> bool:
     Numba keys a module's cache on that module's source stamp only, but compiles a callee of
     another module into its caller and freezes the globals a kernel reads, imported ones
     included (``engine.layout``'s indices, ``gas.drag_laws``' constants): an edit of those
-    alone would leave the cached kernels stale. The fingerprint (:func:`kernels_fingerprint`)
+    alone would leave the cached kernels stale. ``depends_on``: modules whose kernels those of
+    ``modules`` compile into themselves, fingerprinted with them but whose own caches are left
+    alone. The fingerprint (:func:`kernels_fingerprint`)
     is kept beside the first module's cache index; where it cannot be written (a read-only
     cache), nothing is dropped, so that a run never compiles twice for it.
     """
@@ -136,7 +138,7 @@ def drop_stale_kernels(modules) -> bool:
     first = modules[0]
     stamp = (Path(_own_kernels(first)[0]._cache._cache_path)
              / (Path(first.__file__).stem + CONSTANTS_STAMP_SUFFIX))
-    fingerprint = kernels_fingerprint(modules)
+    fingerprint = kernels_fingerprint(tuple(modules) + tuple(depends_on))
     try:
         if stamp.read_text() == fingerprint:
             return False

@@ -983,28 +983,12 @@ def _drop_stale_pair_kernels() -> bool:
     (:func:`~particle_erosion.kernel_cache.drop_stale_kernels` does the same for the engine's
     own modules; their caches are left alone here). True if it did."""
     import sys
-    from pathlib import Path
 
     from particle_erosion import kernel_cache as kc
     from particle_erosion.engine import layout, neighbours, numerics, onset, pieces, tables
 
-    own = sys.modules[__name__]
-    kernels = kc._own_kernels(own)
-    stamp = Path(kernels[0]._cache._cache_path) / ("pairs" + kc.CONSTANTS_STAMP_SUFFIX)
-    fingerprint = kc.kernels_fingerprint((own, onset, pieces, numerics, layout, tables,
-                                          neighbours))
-    try:
-        if stamp.read_text() == fingerprint:
-            return False
-    except OSError:
-        pass
-    try:
-        stamp.write_text(fingerprint)
-    except OSError:
-        return False
-    for kernel in kernels:
-        kernel._cache.flush()
-    return True
+    return kc.drop_stale_kernels((sys.modules[__name__],),
+                                 depends_on=(onset, pieces, numerics, layout, tables, neighbours))
 
 
 _drop_stale_pair_kernels()
