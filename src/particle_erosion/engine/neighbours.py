@@ -1,8 +1,8 @@
 """Neighbour search for particle-particle contacts: a sorted cell list and a swept pair test.
 
-Not wired into the ensemble engine yet (the engine's pair contacts come in a later slice,
-``docs/pair_contacts.md``); nothing in :mod:`particle_erosion.engine.kernels` imports it, so
-its kernels are compiled and cached on their own.
+The pair phase of a step (:mod:`particle_erosion.engine.pairs`, ``docs/pair_contacts.md``)
+calls it; nothing in :mod:`particle_erosion.engine.kernels` imports it, so its kernels are
+compiled and cached on their own, and only in runs with collisions on.
 
 * :func:`candidate_pairs`: every pair of particles whose centres lie closer than ``reach``,
   in O(N): the particles are sorted by the cell of a uniform grid of cells at least ``reach``
