@@ -56,13 +56,14 @@ def measure(parcels: int, profile: bool = False, blades: bool = True,
     warm = time.perf_counter() - warm
     ps0, ev0 = sim.state.particle_steps, len(sim.events)
     prof = cProfile.Profile() if profile else None
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if prof is not None:
         prof.enable()
     st = sim.run()
     if prof is not None:
         prof.disable()
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     if prof is not None:
         out = io.StringIO()
         pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(8)
@@ -72,8 +73,10 @@ def measure(parcels: int, profile: bool = False, blades: bool = True,
     impacts = len(sim.events) - ev0
     pieces = sim.events.columns()["steps"][ev0:]
     return {"backend": "numba", "parcels": parcels, "setup_s": setup, "warmup_s": warm,
-            "wall_s": wall, "steps": st.step, "particle_steps": psteps, "impacts": impacts,
+            "wall_s": wall, "cpu_s": cpu, "steps": st.step, "particle_steps": psteps,
+            "impacts": impacts,
             "particle_steps_per_s": psteps / wall, "impacts_per_s": impacts / wall,
+            "particle_steps_per_cpu_s": psteps / max(cpu, 1e-12),
             "particle_steps_per_impact": psteps / max(impacts, 1),
             "contact_pieces_per_impact": float(pieces.mean()) if impacts else 0.0,
             "ledger_balanced": sim.ledger().balanced, "errors": len(st.errors)}
@@ -109,13 +112,14 @@ def main() -> None:
     rows = [measure(args.parcels, args.profile, blades, tuple(args.set))]
     print(f"{'backend':<8}{'parcels':>9}{'wall s':>9}{'steps':>8}{'particle-steps':>16}"
           f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}"
-          f"{'pieces/impact':>15}")
+          f"{'pieces/impact':>15}{'Mpsteps/cpu-s':>15}")
     for r in rows:
         print(f"{r['backend']:<8}{r['parcels']:>9}{r['wall_s']:>9.2f}{r['steps']:>8}"
               f"{r['particle_steps']:>16}{r['impacts']:>9}"
               f"{r['particle_steps_per_s'] / 1e6:>11.3f}{r['impacts_per_s']:>11.0f}"
               f"{r['particle_steps_per_impact']:>15.1f}"
-              f"{r['contact_pieces_per_impact']:>15.2f}")
+              f"{r['contact_pieces_per_impact']:>15.2f}"
+              f"{r['particle_steps_per_cpu_s'] / 1e6:>15.3f}")
     peer_row = None if args.no_peer else peer(args.parcels)
     if peer_row is None:
         print("# LAMMPS peer skipped (set up ../shared/peers/lammps/setup_venv.sh, or --no-peer)")
