@@ -278,9 +278,10 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
 
 
 @njit(cache=True, error_model="numpy")
-def _to_cluster(ci, cs, c, cluster, t):
+def _to_cluster(ci, cs, c, cluster, t, bin_of, cl_of, cl_h, steps_per_contact):
     """Binary contact ``c`` (its bodies placed at ``t``) goes on sub-stepped in ``cluster``:
-    its works so far are the kinetic energy of the relative motion it removed."""
+    its works so far are the kinetic energy of the relative motion it removed; its bodies
+    join the cluster, whose sub-step becomes no longer than ``c``'s."""
     s = min(max(t - cs[c, PC_T_ON], 0.0), math.pi / cs[c, PC_OMEGA_N])
     _, _, _, _, _, dd, ud = _binary_state(cs, c, s)
     m = cs[c, PC_MASS]
@@ -290,6 +291,11 @@ def _to_cluster(ci, cs, c, cluster, t):
     cs[c, PC_MAX_OVERLAP] = _binary_peak(cs, c, s)
     ci[c, PI_MODE] = MODE_CLUSTER
     ci[c, PI_CLUSTER] = cluster
+    bin_of[ci[c, PI_A]] = -1
+    bin_of[ci[c, PI_B]] = -1
+    cl_of[ci[c, PI_A]] = cluster
+    cl_of[ci[c, PI_B]] = cluster
+    cl_h[cluster] = min(cl_h[cluster], cs[c, PC_T_COL] / steps_per_contact)
 
 
 @njit(cache=True, error_model="numpy")
@@ -612,12 +618,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 for body in (i, j):
                     cb = bin_of[body]
                     if cb >= 0:
-                        _to_cluster(ci, cs, cb, cl, t_next)
-                        bin_of[ci[cb, PI_A]] = -1
-                        bin_of[ci[cb, PI_B]] = -1
-                        cl_of[ci[cb, PI_A]] = cl
-                        cl_of[ci[cb, PI_B]] = cl
-                        cl_h[cl] = min(cl_h[cl], cs[cb, PC_T_COL] / steps_per_contact)
+                        _to_cluster(ci, cs, cb, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
                           mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule,
                           True)
@@ -776,12 +777,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     _commit(j, t_now, x, v, tp, bin_of, nc, ci, cs, mass)
                     cb = bin_of[j]
                     if cb >= 0:
-                        _to_cluster(ci, cs, cb, cl, t_now)
-                        bin_of[ci[cb, PI_A]] = -1
-                        bin_of[ci[cb, PI_B]] = -1
-                        cl_of[ci[cb, PI_A]] = cl
-                        cl_of[ci[cb, PI_B]] = cl
-                        cl_h[cl] = min(cl_h[cl], cs[cb, PC_T_COL] / steps_per_contact)
+                        _to_cluster(ci, cs, cb, cl, t_now, bin_of, cl_of, cl_h, steps_per_contact)
                     elif cl_of[j] >= 0 and cl_of[j] != cl:  # two clusters become one
                         other = cl_of[j]
                         for c2 in range(n_c):
