@@ -8,14 +8,23 @@ the package's closed forms, so that the package is checked against the physics.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import settings
 from scipy.integrate import solve_ivp
 
 from particle_erosion.config import CaseConfig
 from particle_erosion.particles import Particle
+
+settings.register_profile("ci", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+"""The property tests draw the same examples on every run (``ci``, the default: a CI run
+passes or fails the same way each time, and writes no example database into the clone);
+``HYPOTHESIS_PROFILE=explore`` draws new ones, to look for failures by hand."""
 
 PAPER_DIAMETER = 10e-6
 """The paper's particle: 10 um quartz (m)."""
