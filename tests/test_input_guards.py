@@ -247,7 +247,7 @@ INTERRUPT_ON_IMPORT = textwrap.dedent("""
 
     class Interrupt:
         def find_spec(self, name, path=None, target=None):
-            if name == "numpy":
+            if name == MODULE:
                 os.kill(os.getpid(), signal.SIGINT)
             return None
 
@@ -258,9 +258,12 @@ INTERRUPT_ON_IMPORT = textwrap.dedent("""
 """)
 
 
-def test_ctrl_c_while_the_command_line_loads():
-    """SIGINT while the CLI's modules load: one line, exit 130, no traceback."""
-    p = subprocess.run([sys.executable, "-c", INTERRUPT_ON_IMPORT], capture_output=True,
+@pytest.mark.parametrize("module", ["numpy", "importlib.metadata"])
+def test_ctrl_c_while_the_command_line_loads(module):
+    """SIGINT while the CLI's modules load (NumPy; the package's version lookup): one line,
+    exit 130, no traceback."""
+    script = f"MODULE = {module!r}\n" + INTERRUPT_ON_IMPORT
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True,
                        text=True, timeout=120,
                        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                        env={**os.environ, "PYTHONWARNINGS": "ignore"})

@@ -16,13 +16,6 @@ validation    the paper's validation suite (Tables 1-6)
 api           run_case: a case run from Python, its events and elements as arrays
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("particle-erosion")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
-
 __all__ = ["CaseResult", "__version__", "run_case"]
 
 _API = {"run_case", "CaseResult"}
@@ -30,7 +23,23 @@ _API = {"run_case", "CaseResult"}
 ``import particle_erosion`` and the command line's start stay light)."""
 
 
+def _installed_version() -> str:
+    """The installed distribution's version (``importlib.metadata``: it reads the
+    environment's package records, a fraction of a second on a cold machine, so it is looked up
+    on first use, after the command line's Ctrl-C guard, ``startup_guard``, is in place)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("particle-erosion")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str):
+    if name == "__version__":
+        value = _installed_version()
+        globals()["__version__"] = value
+        return value
     if name in _API:
         from particle_erosion import api
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import click
 
-from particle_erosion import __version__, startup_guard  # the guard first: Ctrl-C on loading
+from particle_erosion import startup_guard  # the guard first: Ctrl-C on loading
 from particle_erosion.config import (
     MAX_OVERLAP_FRACTION,
     check_steps_per_contact,
@@ -71,7 +71,7 @@ def _restitution(field, v):
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name=PROG)
+@click.version_option(package_name="particle-erosion", prog_name=PROG)
 def cli() -> None:
     """Erosion from airborne particles with a soft-sphere wall-contact model.
 
