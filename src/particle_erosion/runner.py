@@ -40,6 +40,7 @@ from particle_erosion.gas.flow_case import (
 )
 from particle_erosion.gas.grid import centre_velocity
 from particle_erosion.gas.solver import SolverDivergedError
+from particle_erosion.geometry.case_walls import OUT_OF_REACH_WALL
 from particle_erosion.io import checkpoint as ckpt
 from particle_erosion.io import vtk
 from particle_erosion.io.hdf5 import flow_fields, read_flow_group, write_run
@@ -181,8 +182,9 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
     ``status``, ``steps``, ``time_s``, ``ledger_parcels``, ``exposure`` (``particles_kg``,
     ``mass_flow_rate_kg_s``, ``time_s``), ``impacts``, ``materials``, ``headline`` (the model
     of :func:`headline_of` and its totals and largest rates), ``models`` (the same for every
-    applicable model), ``not_applicable``, ``walls`` (per wall family and side), ``warnings``
-    and ``errors``.
+    applicable model), ``not_applicable``, ``walls`` (per wall family and side; not the
+    stand-in wall of a case without walls), ``pair_contacts`` (``None`` with collisions off),
+    ``warnings`` and ``errors``.
 
     ``el``: the run's element table (:func:`elements_of`), computed if not given.
     """
@@ -208,6 +210,8 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
     groups = _wall_groups(sim)
     walls = []
     for (wall, side), ks in groups.items():
+        if wall == OUT_OF_REACH_WALL:  # the engine's stand-in for a case without walls
+            continue
         walls.append({"wall": wall, "side": side, "elements": int(ks.size),
                       "impacts": int(el["impacts"][ks].sum()),
                       "erosion_kg": float(el["erosion_kg"][ks].sum()),
@@ -260,9 +264,22 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
         "not_applicable": {n: why for n, why in applicability(target, particle).items()
                            if why is not None},
         "walls": walls,
+        "pair_contacts": _pair_contacts(sim),
         "warnings": warnings,
         "errors": errors,
     }
+
+
+def _pair_contacts(sim: Simulation) -> dict | None:
+    """The run's particle-particle contacts (``/pair_events``): ``contacts`` ended,
+    ``sub_stepped`` of them in clusters of three or more bodies, ``dropped`` (open when a body
+    left the domain); ``None`` with collisions off."""
+    pairs = sim.stepper.pairs
+    if pairs is None:
+        return None
+    sub = pairs.table()["sub_stepped"]
+    return {"contacts": int(sub.size), "sub_stepped": int(sub.sum()),
+            "dropped": int(pairs.dropped)}
 
 
 def _mg(kg: float) -> str:
@@ -303,8 +320,15 @@ def format_summary(data: dict) -> str:
              f"impacts: {data['impacts']['parcels']}" + (
                  f"; on the same impacts: {others}" if others else "")
              + "; every model: particle-erosion compare RUN_DIR",
-             f"{'wall':<14}{'side':<15}{'impacts':>9}{'erosion (mg)':>15}{'max depth (um)':>16}"
-             f"{'max mm/year':>13}"]
+             ]
+    pc = data.get("pair_contacts")
+    if pc is not None:
+        lines.append(f"pair contacts: {pc['contacts']} ({pc['sub_stepped']} sub-stepped in "
+                     f"clusters of three or more bodies, {pc['dropped']} open when a body left "
+                     "the domain); table /pair_events of run.h5")
+    if data["walls"]:
+        lines.append(f"{'wall':<14}{'side':<15}{'impacts':>9}{'erosion (mg)':>15}"
+                     f"{'max depth (um)':>16}{'max mm/year':>13}")
     for r in data["walls"]:
         lines.append(f"{r['wall']:<14}{r['side']:<15}{r['impacts']:>9}"
                      f"{r['erosion_kg'] * KG_TO_MG:>15.4e}{r['max_depth_m'] * 1e6:>16.4e}"
