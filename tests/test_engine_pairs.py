@@ -88,6 +88,157 @@ def test_binary_in_the_engine_against_solve_ivp():
     assert abs(e_n - ref.e_n) <= 1e-10 and abs(e_t - ref.e_t) <= 1e-10
 
 
+# -- Eq. 14 (collisions.tangential = 'coulomb') and tabled targets in the engine ---------------
+TABLE = {"angle_deg": [0.0, 30.0, 60.0, 90.0], "e_n": [0.95, 0.8, 0.6, 0.5],
+         "e_t": [0.9, 0.85, 0.7, 0.4]}
+TABLE_SET = "collisions.restitution={{angle_deg={}, e_n={}, e_t={}}}".format(
+    TABLE["angle_deg"], TABLE["e_n"], TABLE["e_t"])
+
+
+def _engine_collision(fraction, da, db, rho_b, offset, sets, law):
+    """One binary collision in the engine with the ``[collisions]`` settings ``sets``, and
+    contact/pair.py's closed form of it under ``law``."""
+    xa, va, xb, vb = head_on_setup(da, db, 10.0, offset)
+    ma, mb = RHO * math.pi / 6 * da**3, rho_b * math.pi / 6 * db**3
+    sim = gr.pair_simulation("granular_gas", np.array([xa, xb]) + CENTRE,
+                             np.array([va, vb]),
+                             [*OPEN, *sets, f"collisions.closure={law.closure}",
+                              f"run.diameter_fraction_per_step={fraction}"],
+                             diameter=np.array([da, db]), mass=np.array([ma, mb]))
+    p0 = ma * sim.p.v[0] + mb * sim.p.v[1]
+    while not sim.stepper.pairs.events or sim.stepper.pairs.n_c:
+        sim.step()
+    ref = binary_collision(xa, va, xb, vb, da, db, ma, mb, law)
+    p1 = ma * sim.p.v[0] + mb * sim.p.v[1]
+    return sim, ref, np.abs(p1 - p0).max() / np.abs(p0).max(), (xa, va, xb, vb, ma, mb)
+
+
+@pytest.mark.parametrize(("da", "db", "rho_b", "offset", "en", "mu", "closure"), [
+    (20e-6, 20e-6, RHO, 0.3, 0.9, 0.05, "mp"),    # slides through
+    (10e-6, 14e-6, 1.7 * RHO, 0.5, 0.9, 0.3, "mp"),   # nearly stops
+    (14e-6, 10e-6, 0.5 * RHO, 0.85, 0.5, 0.1, "cd"),
+    (10e-6, 14e-6, 1.7 * RHO, 0.0, 0.7, 0.3, "mp"),   # head-on: no friction
+])
+def test_eq14_binary_collision_in_the_engine_is_exact_at_any_step(da, db, rho_b, offset, en,
+                                                                  mu, closure):
+    law = PairContactLaw(closure=closure, restitution=ConstantRestitution(en, en),
+                         tangential="coulomb", friction=mu)
+    sets = [f"collisions.restitution={en}", "collisions.tangential=coulomb",
+            f"collisions.friction_coefficient={mu}"]
+    outs = []
+    for fraction in (0.02, 0.25, 2.0):
+        sim, ref, dp, _ = _engine_collision(fraction, da, db, rho_b, offset, sets, law)
+        t, e_n, e_t = _table_row(sim)
+        assert t["sub_stepped"][0] == 0 and len(t["t_onset"]) == 1
+        assert abs(e_n - en) <= 1e-13 and dp <= 1e-15
+        assert abs(t["e_t_target"][0] - ref.e_t_target) <= 1e-13
+        if offset > 0.0:
+            assert abs(e_t - ref.e_t_target) <= 1e-13 and abs(e_t - ref.e_t) <= 1e-13
+        for k, body in ((0, ref.v_a), (1, ref.v_b)):
+            assert np.abs(sim.p.v[k] - body).max() <= 1e-13 * 10.0
+        assert t["work_normal"][0] == pytest.approx(ref.work_normal, rel=1e-12)
+        assert t["work_tangential"][0] == pytest.approx(ref.work_tangential, rel=1e-12,
+                                                        abs=1e-30)
+        outs.append(sim.p.v.copy())
+    for o in outs[1:]:
+        assert np.abs(o - outs[0]).max() <= 1e-13 * 10.0
+
+
+@pytest.mark.parametrize(("offset", "mu"), [(0.2, 0.05), (0.6, 0.1), (0.9, 0.02)])
+def test_eq14_without_damping_gives_the_closed_form_e_t(offset, mu):
+    # e_N = 1: |F_n| integrates to 2 m* v0n, so e_T = 1 - 2 mu_f v0n / v0t while it slides
+    law = PairContactLaw(restitution=ConstantRestitution(1.0, 1.0), tangential="coulomb",
+                         friction=mu)
+    sets = ["collisions.restitution=1", "collisions.tangential=coulomb",
+            f"collisions.friction_coefficient={mu}"]
+    sim, ref, dp, _ = _engine_collision(0.25, 20e-6, 20e-6, RHO, offset, sets, law)
+    t, e_n, e_t = _table_row(sim)
+    n = np.array([t["normal_x"][0], t["normal_y"][0]])
+    w_in = np.array([t["w_in_x"][0], t["w_in_y"][0]])
+    v0n, v0t = -(w_in @ n), w_in @ np.array([-n[1], n[0]])
+    closed = 1.0 - 2.0 * mu * v0n / abs(v0t)
+    assert closed > 0.0   # slides through: the case the formula is for
+    assert abs(e_n - 1.0) <= 1e-13 and abs(e_t - closed) <= 1e-13 and dp <= 1e-15
+
+
+def test_eq14_binary_in_the_engine_against_solve_ivp():
+    law = PairContactLaw(restitution=ConstantRestitution(0.8, 0.8), tangential="coulomb",
+                         friction=0.15)
+    sets = ["collisions.restitution=0.8", "collisions.tangential=coulomb",
+            "collisions.friction_coefficient=0.15"]
+    for offset in (0.4, 0.8):   # sticks, slides
+        sim, _, _, (xa, va, xb, vb, ma, mb) = _engine_collision(0.25, 10e-6, 14e-6, 1.7 * RHO,
+                                                                offset, sets, law)
+        _, e_n, e_t = _table_row(sim)
+        ref = reference_collision(xa, va, xb, vb, 10e-6, 14e-6, ma, mb, law)
+        assert abs(e_n - ref.e_n) <= 1e-10 and abs(e_t - ref.e_t) <= 1e-10
+
+
+def _table_targets(beta_deg):
+    return (float(np.interp(beta_deg, TABLE["angle_deg"], TABLE["e_n"])),
+            float(np.interp(beta_deg, TABLE["angle_deg"], TABLE["e_t"])))
+
+
+@pytest.mark.parametrize("tangential", ["spring-dashpot", "coulomb"])
+def test_a_tabled_pair_target_is_met_at_the_impact_angle(tangential):
+    from particle_erosion.restitution import TableRestitution
+
+    model = TableRestitution(tuple(TABLE["angle_deg"]), tuple(TABLE["e_n"]),
+                             tuple(TABLE["e_t"]))
+    extra = (["collisions.tangential=coulomb", "collisions.friction_coefficient=0.05"]
+             if tangential == "coulomb" else [])
+    law = PairContactLaw(restitution=model, tangential=tangential,
+                         friction=0.05 if extra else 0.0)
+    angles = []
+    for offset in (0.0, 0.3, 0.6, 0.9):
+        for fraction in (0.02, 2.0):
+            sim, ref, dp, _ = _engine_collision(fraction, 10e-6, 14e-6, 1.7 * RHO, offset,
+                                                [TABLE_SET, *extra], law)
+            t, e_n, e_t = _table_row(sim)
+            n = np.array([t["normal_x"][0], t["normal_y"][0]])
+            w_in = np.array([t["w_in_x"][0], t["w_in_y"][0]])
+            # the impact angle: between w and the contact plane at the onset, 90 deg head-on
+            beta = math.degrees(math.atan2(-(w_in @ n), abs(w_in @ np.array([-n[1], n[0]]))))
+            angles.append(beta)
+            en_tab, et_tab = _table_targets(beta)
+            assert abs(e_n - en_tab) <= 1e-13 and abs(t["e_n_target"][0] - en_tab) <= 1e-13
+            assert abs(e_n - ref.e_n) <= 1e-13 and dp <= 1e-15
+            if offset > 0.0:
+                assert abs(e_t - ref.e_t) <= 1e-13
+                if tangential == "spring-dashpot":
+                    assert abs(e_t - et_tab) <= 1e-13
+    assert min(angles) < 30.0 < 60.0 < max(angles) == pytest.approx(90.0)
+
+
+def _oblique_cluster(spc, mu):
+    d = 20e-6
+    x = np.array([[0.0, -0.2 * d], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.25 * d]]) + CENTRE
+    v = np.array([[2.0, 0.3], [0.0, 0.0], [-1.0, -0.2]])
+    sets = [*OPEN, "collisions.restitution=0.8", "collisions.max_overlap_fraction=0.1",
+            "collisions.tangential=coulomb", f"collisions.friction_coefficient={mu}",
+            f"contact.steps_per_contact={spc}"]
+    sim = gr.pair_simulation("granular_gas", x, v, sets)
+    gr.run_to(sim, 30e-6, 30e-6)
+    m = sim.p.mass
+    dp = np.abs((m[:, None] * (sim.p.v - v)).sum(axis=0)).max() / (m[0] * 2.0)
+    return sim, dp
+
+
+def test_an_eq14_cluster_is_second_order_and_keeps_the_momentum():
+    # A onto B obliquely, C onto B during A-B's contact; with mu_f = 0.2 the B-C contact
+    # sticks inside a sub-step at every step size (Eq. 14's stick rule, _stick_test)
+    steps = (30.0, 60.0, 120.0, 240.0)
+    vs = []
+    for spc in steps:
+        sim, dp = _oblique_cluster(spc, 0.2)
+        assert sim.stepper.pairs.table()["sub_stepped"].tolist() == [1, 1]
+        assert dp <= 1e-14
+        vs.append(sim.p.v.copy())
+    diffs = [np.abs(vs[k] - vs[k + 1]).max() / 2.0 for k in range(len(vs) - 1)]
+    order = observed_order([1.0 / s for s in steps[:-1]], diffs)
+    assert 1.8 <= order <= 2.2, (diffs, order)
+
+
 def _three_body(spc, e=0.8):
     d = 20e-6
     x = np.array([[0.0, 0.0], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.0]]) + CENTRE

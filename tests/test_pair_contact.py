@@ -221,7 +221,9 @@ def test_collisions_section_defaults_and_choices():
 
 @pytest.mark.parametrize(("sets", "needle"), [
     (["collisions.restitution=1.5"], "collisions.restitution: 1.5"),
-    (["collisions.restitution=grant-tabakoff"], "constant"),
+    (["collisions.restitution=grant-tabakof"], "collisions.restitution: 'grant-tabakof'"),
+    (["collisions.restitution={angle_deg=[0, 90], e_n=[0.5, 1.2], e_t=[0.9, 0.9]}"],
+     "collisions.restitution"),
     (["collisions.tangential=coulomb"], "friction_coefficient: needed"),
     (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
     (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
@@ -232,8 +234,6 @@ def test_collisions_section_defaults_and_choices():
      "collisions.enabled = true with domain.bottom = 'wall'"),
     (["collisions.enabled=true", "walls=[]", "domain.top=symmetry", "domain.bottom=symmetry"],
      "domain.bottom = 'symmetry'"),
-    (["collisions.enabled=true", "walls=[]", "collisions.tangential=coulomb",
-      "collisions.friction_coefficient=0.3"], "collisions.tangential = 'coulomb'"),
     (["collisions.enabled=true", "injection.parcel_rate=1e12"], "injection: a parcel weight of"),
 ])
 def test_collisions_section_refusals(sets, needle):
@@ -249,6 +249,27 @@ def test_collisions_without_walls_are_accepted():
 
     cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true", "walls=[]"])
     assert cfg.collisions.enabled and cfg.walls == []
+
+
+def test_pair_targets_take_what_the_wall_targets_take_and_coulomb_runs_in_the_engine(tmp_path):
+    from particle_erosion.config import RestitutionTableConfig, load_run_config_from_dict
+    from particle_erosion.restitution import TableRestitution, parse_restitution
+
+    on = ["collisions.enabled=true", "walls=[]"]
+    cfg = load_run_config_from_dict(_case(), [*on, "collisions.tangential=coulomb",
+                                              "collisions.friction_coefficient=0.3"])
+    assert cfg.collisions.tangential == "coulomb"
+    cfg = load_run_config_from_dict(_case(), [*on, "collisions.restitution=grant-tabakoff"])
+    assert cfg.collisions.restitution == "grant-tabakoff"
+    inline = "{angle_deg=[0, 45, 90], e_n=[0.9, 0.7, 0.5], e_t=[0.95, 0.8, 0.6]}"
+    cfg = load_run_config_from_dict(_case(), [*on, f"collisions.restitution={inline}"])
+    assert isinstance(cfg.collisions.restitution, RestitutionTableConfig)
+    (tmp_path / "pairs.csv").write_text("angle_deg,e_n,e_t\n0,0.9,0.95\n90,0.5,0.6\n")
+    cfg = load_run_config_from_dict(_case(), [*on, "collisions.restitution=table:pairs.csv"],
+                                    base_dir=tmp_path)
+    model = parse_restitution(cfg.collisions.restitution, "collisions.restitution")
+    assert isinstance(model, TableRestitution)
+    assert model.targets(np.radians(90.0)) == pytest.approx((0.5, 0.6), rel=1e-15)
 
 
 def test_parcel_weight_is_checked_before_the_engine_refusal(capsys):

@@ -408,9 +408,11 @@ def _inline(model: type[BaseModel], value):
         raise ValueError(f"inline table, {where}: {msg}" if where else msg) from None
 
 
-def _restitution_text(value: str, info: ValidationInfo) -> str | RestitutionTableConfig:
-    """Check a restitution string now (not when the run starts); a ``table:FILE`` (relative to
-    the case file) is read into the inline form, so the run's stored configuration holds it."""
+def _restitution_text(value: str, info: ValidationInfo, field: str = "contact.restitution"
+                      ) -> str | RestitutionTableConfig:
+    """Check a restitution string of ``field`` now (not when the run starts); a ``table:FILE``
+    (relative to the case file) is read into the inline form, so the run's stored configuration
+    holds it."""
     from particle_erosion.restitution import TableRestitution, parse_restitution
 
     text = value.strip()
@@ -421,9 +423,9 @@ def _restitution_text(value: str, info: ValidationInfo) -> str | RestitutionTabl
             path = Path(base) / path
         text = f"table:{path}"
     try:
-        model = parse_restitution(text, "contact.restitution")
+        model = parse_restitution(text, field)
     except InputError as err:
-        if err.field == "contact.restitution":
+        if err.field == field:
             raise ValueError(err.allowed) from None
         raise ValueError(_message(err)) from None
     if isinstance(model, TableRestitution):
@@ -805,20 +807,26 @@ class CollisionsConfig(Strict):
     in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
     contacts are between real particles: a case with collisions needs one particle per parcel
     (``injection.parcel_rate`` unset). In the ensemble engine for domains without walls
-    (periodic, inlet or outlet sides; ``engine/pairs.py``): a case with walls, a side of kind
-    ``wall`` or ``symmetry``, or ``tangential = 'coulomb'`` is refused for now."""
+    (periodic, inlet or outlet sides; ``engine/pairs.py``): a case with walls or a side of
+    kind ``wall`` or ``symmetry`` is refused for now."""
 
     enabled: bool = False
     """Particle-particle contacts on or off."""
     closure: Literal["mp", "cd"] = "mp"
     """Normal closure of a pair contact, with ``m = m*``: ``mp`` (Eq. 24) or ``cd``
     (Eq. 16)."""
-    restitution: str = "0.9"
-    """Constant targets of a pair contact, ``'EN[,ET]'`` in (0, 1] (``e_T = e_N`` when one is
-    given); separate from the wall's ``contact.restitution``."""
+    restitution: str | RestitutionTableConfig = "0.9"
+    """Targets of a pair contact, separate from the wall's ``contact.restitution`` and given as
+    it is: constant ``'EN[,ET]'`` in (0, 1] (``e_T = e_N`` when one is given), ``'grant-tabakoff'``,
+    ``'forder'``, ``'table:FILE.csv'`` (relative to the case file) or an inline table
+    ``{angle_deg = [...], e_n = [...], e_t = [...]}``. A pair's impact angle is that between the
+    relative velocity ``v_b - v_a`` and the contact plane at the onset (90 deg head-on)."""
     tangential: Literal["spring-dashpot", "coulomb"] = "spring-dashpot"
     """Tangential force of a pair contact: ``spring-dashpot`` (Eq. 13, closed from ``e_T``) or
-    ``coulomb`` (Eq. 14, ``F_t = -mu_f |F_n| t`` with ``friction_coefficient``)."""
+    ``coulomb`` (Eq. 14, ``F_t = -mu_f |F_n| t`` with ``friction_coefficient``: friction
+    against the tangential relative velocity until it vanishes, then none; ``e_T`` is then
+    Eq. 14's, the target's ``e_T`` is not used). Binary contacts in closed form from the onset;
+    clusters sub-stepped (``docs/pair_contacts.md``)."""
     friction_coefficient: Annotated[float, Field(ge=0)] | None = Field(
         None, json_schema_extra={"unit": "1"})
     """``mu_f`` of Eq. 14; needed with ``tangential = 'coulomb'``, not allowed otherwise."""
@@ -833,19 +841,13 @@ class CollisionsConfig(Strict):
     def _number_as_text(cls, value):
         if isinstance(value, int | float) and not isinstance(value, bool):
             return str(value)
-        return value
+        return _inline(RestitutionTableConfig, value)
 
     @field_validator("restitution")
     @classmethod
-    def _constant_restitution(cls, value: str) -> str:
-        from particle_erosion.restitution import ConstantRestitution, parse_restitution
-
-        try:
-            model = parse_restitution(value, "collisions.restitution")
-        except InputError as err:
-            raise ValueError(err.allowed) from None
-        if not isinstance(model, ConstantRestitution):
-            raise ValueError("pair contacts take constant targets 'EN[,ET]' in (0, 1] for now")
+    def _restitution(cls, value, info: ValidationInfo):
+        if isinstance(value, str):
+            return _restitution_text(value, info, "collisions.restitution")
         return value
 
     @model_validator(mode="after")
@@ -908,10 +910,6 @@ class CaseConfig(Strict):
             raise ValueError(f"collisions.enabled = true with {what}: pair contacts run only in "
                              "a domain without walls (periodic, inlet or outlet sides) for now; "
                              "walls with pair contacts are not in the engine yet")
-        if self.collisions.tangential == "coulomb":
-            raise ValueError("collisions.tangential = 'coulomb': the engine's pair contacts take "
-                             "the spring-dashpot (Eq. 13) for now; 'coulomb' runs in "
-                             "particle-erosion collide")
         return self
 
     @model_validator(mode="after")

@@ -37,7 +37,7 @@ engine's flight. Each ended contact is a row of :attr:`PairPhase.events`
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -55,8 +55,9 @@ if TYPE_CHECKING:
 (PC_T_ON, PC_T_PREV, PC_NX, PC_NY, PC_RON_X, PC_RON_Y, PC_RPREV_X, PC_RPREV_Y, PC_VCM_X,
  PC_VCM_Y, PC_WIN_X, PC_WIN_Y, PC_V0N, PC_V0T, PC_E_N, PC_E_T, PC_T_COL, PC_K_N, PC_ETA_N,
  PC_K_T, PC_ETA_T, PC_PSI_N, PC_OMEGA_N, PC_PSI_T, PC_MASS, PC_REACH, PC_WORK_N, PC_WORK_T,
- PC_MAX_OVERLAP, PC_FN, PC_FT) = range(31)
-PC_FIELDS = 31
+ PC_MAX_OVERLAP, PC_FN, PC_FT, PC_COULOMB, PC_MU, PC_T_STICK, PC_SLIP,
+ PC_SLIP_SAVE, PC_WT0) = range(37)
+PC_FIELDS = 37
 # -- contact state: ints ---------------------------------------------------------------------
 PI_A, PI_B, PI_MODE, PI_CLUSTER = range(4)
 PI_FIELDS = 4
@@ -99,6 +100,34 @@ MAX_EVENTS_PER_PARTICLE = 100_000
 CONTACTS_PER_PARTICLE = 4
 """Contact slots kept per particle (the table grows if more are open at once)."""
 
+TANGENTIAL_KINDS = {"spring-dashpot": 0, "coulomb": 1}
+"""``PairLaw.tangential`` of ``[collisions].tangential``: Eq. (13) or Eq. (14)."""
+
+STICK_BISECTIONS = 200
+"""Cap on the halvings of the bracket of an Eq. (14) contact's stick time (it stops at the
+double's resolution, about 60)."""
+
+
+class PairLaw(NamedTuple):
+    """The pair contact law as the kernels take it (:class:`PairPhase` makes it from
+    ``[collisions]``; ``engine/state.py``'s style: a named tuple of scalars and arrays)."""
+
+    closure: int
+    """1 for the ``mp`` closure, 0 for ``cd``."""
+    rest_kind: int
+    """Kind of restitution model of the pair targets (``engine.tables.REST_*``)."""
+    rest_tab: np.ndarray
+    """Its constants (``engine.tables.restitution_table``), at the pair's impact angle."""
+    overlap_frac: float
+    """Largest overlap as a fraction of ``min(d_a, d_b)`` (1)."""
+    rule: int
+    """1 for the ``general`` overlap rule (Eq. 53), 0 for ``elastic`` (Eq. 54)."""
+    tangential: int
+    """0: Eq. (13), the spring-dashpot closed from ``e_T``; 1: Eq. (14), static friction."""
+    friction: float
+    """``mu_f`` of Eq. (14) (1; 0 with the spring-dashpot)."""
+
+
 ERR_EVENTS = 1
 ERR_CONTACTS = 2
 ERR_RECORDS = 3
@@ -115,7 +144,9 @@ def _image(d, length, periodic):
 def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     """Force on body b (``-`` on a) of contact ``c`` (Eqs. 12-13 on the fixed contact plane,
     ``delta_n = R_a + R_b - r.n``, ``delta_t = (r - r_onset).t``), with the velocities
-    ``vpred`` in the dashpots: ``(f_n, f_t, delta_n)`` along ``n``, ``t``."""
+    ``vpred`` in the dashpots: ``(f_n, f_t, delta_n)`` along ``n``, ``t``. With Eq. (14),
+    ``f_t = -mu_f |f_n| slip``, ``slip`` the sign of the tangential relative velocity at the
+    onset until the contact sticks, then 0 (:func:`_stick_test`)."""
     a, b = ci[c, PI_A], ci[c, PI_B]
     nx, ny = cs[c, PC_NX], cs[c, PC_NY]
     rx = _image(x[b, 0] - x[a, 0], lx, px)
@@ -126,16 +157,80 @@ def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     u = (rx - cs[c, PC_RON_X]) * (-ny) + (ry - cs[c, PC_RON_Y]) * nx
     f_n, f_t = contact_force(cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T],
                              delta, u, wx * nx + wy * ny, wx * (-ny) + wy * nx)
+    if cs[c, PC_COULOMB] > 0.0:
+        f_t = -cs[c, PC_MU] * abs(f_n) * cs[c, PC_SLIP]
     return f_n, f_t, delta
 
 
 @njit(cache=True, error_model="numpy")
+def _sign_change_time(psi, om):
+    """Time (s) after the onset at which the normal force ``k_n delta + eta_n delta'`` changes
+    sign, ``(pi - 2 atan(psi / Omega)) / Omega`` (``contact.pair._sign_change``)."""
+    return (math.pi - 2.0 * math.atan2(psi, om)) / om
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_impulse(s, v0n, psi, om):
+    """``int_0^s |F_n| dt / m*`` (m/s) from the onset and its integral over ``[0, s]`` (m), in
+    closed form (``contact.pair.normal_impulse``, ``_normal_impulse_integral``):
+    ``|F_n| / m* = |delta''|`` changes sign once, at :func:`_sign_change_time`."""
+    t_s = _sign_change_time(psi, om)
+    d, dd = _normal_prop(s, 0.0, v0n, psi, om)
+    if s <= t_s:
+        return v0n - dd, v0n * s - d
+    d_s, dd_s = _normal_prop(t_s, 0.0, v0n, psi, om)
+    return v0n - 2.0 * dd_s + dd, v0n * s - 2.0 * dd_s * (s - t_s) + d - 2.0 * d_s
+
+
+@njit(cache=True, error_model="numpy")
+def _stick_time(speed, v0n, psi, om, mu):
+    """Time (s) after the onset at which Eq. (14) brings the tangential relative speed
+    ``speed`` to rest, ``mu_f _normal_impulse = speed`` (bisection to the double's
+    resolution; the impulse grows monotonically); inf where it slides through the contact."""
+    duration = math.pi / om
+    if mu * _normal_impulse(duration, v0n, psi, om)[0] <= speed:
+        return math.inf
+    lo, hi = 0.0, duration
+    for _ in range(STICK_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if mu * _normal_impulse(mid, v0n, psi, om)[0] < speed:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb_tangential(cs, c, s):
+    """Tangential displacement (m) and relative velocity (m/s) of Eq. (14) contact ``c`` at
+    ``s`` after its onset: ``v0t - sign(v0t) mu_f _normal_impulse(s)`` until its stick time,
+    0 after (``contact.pair.CoulombExactIntegrator``)."""
+    v0t = cs[c, PC_V0T]
+    speed = abs(v0t)
+    sign = 1.0 if v0t >= 0.0 else -1.0
+    mu = cs[c, PC_MU]
+    t_stick = cs[c, PC_T_STICK]
+    s_eff = min(s, t_stick)
+    imp, disp = _normal_impulse(s_eff, cs[c, PC_V0N], cs[c, PC_PSI_N], cs[c, PC_OMEGA_N])
+    u = sign * (speed * s_eff - mu * disp)
+    if s >= t_stick:
+        return u, 0.0
+    return u, sign * (speed - mu * imp)
+
+
+@njit(cache=True, error_model="numpy")
 def _binary_state(cs, c, s):
-    """Relative position and velocity of binary contact ``c`` at ``s`` after its onset."""
+    """Relative position and velocity of binary contact ``c`` at ``s`` after its onset (closed
+    form: Eqs. 12-13, or Eq. 12 with Eq. 14)."""
     nx, ny = cs[c, PC_NX], cs[c, PC_NY]
     tx, ty = -ny, nx
     d, dd = _normal_prop(s, 0.0, cs[c, PC_V0N], cs[c, PC_PSI_N], cs[c, PC_OMEGA_N])
-    u, ud = _tang_prop(s, 0.0, cs[c, PC_V0T], cs[c, PC_PSI_T], cs[c, PC_PSI_T])
+    if cs[c, PC_COULOMB] > 0.0:
+        u, ud = _coulomb_tangential(cs, c, s)
+    else:
+        u, ud = _tang_prop(s, 0.0, cs[c, PC_V0T], cs[c, PC_PSI_T], cs[c, PC_PSI_T])
     rx = cs[c, PC_RON_X] - d * nx + u * tx
     ry = cs[c, PC_RON_Y] - d * ny + u * ty
     return rx, ry, -dd * nx + ud * tx, -dd * ny + ud * ty, d, dd, ud
@@ -236,12 +331,17 @@ def _in_contact(ci, n_c, i, j):
 
 
 @njit(cache=True, error_model="numpy")
-def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diameter, closure,
-          rest_kind, rest_tab, overlap_frac, rule, at_onset):
+def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diameter, law,
+          at_onset):
     """A new contact of ``i`` (a) and ``j`` (b) at ``t``, relative state ``r``, ``w`` (the
-    contact plane along ``r``); ``at_onset``: the surfaces meet there (the overlap is measured
-    from ``|r|``), else they overlap already (found late, from ``R_a + R_b``). Returns its
-    slot, -1 where the table is full."""
+    contact plane along ``r``) under ``law`` (:class:`PairLaw`; the targets at the impact
+    angle ``atan2(v0n, |v0t|)`` between ``w`` and the contact plane); ``at_onset``: the
+    surfaces meet there (the overlap is measured from ``|r|``), else they overlap already
+    (found late, from ``R_a + R_b``). With Eq. (14) the tangential spring is off and the
+    ``e_T`` target is Eq. (14)'s closed form over the contact,
+    ``max(0, 1 - mu_f _normal_impulse(pi / Omega_n) / |v0t|)`` (1 head-on), as
+    ``contact.pair.PairContactLaw.constants`` has it. Returns its slot, -1 where the table is
+    full."""
     if n_c >= ci.shape[0]:
         return -1
     c = n_c
@@ -252,7 +352,17 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     m = mass[i] * mass[j] / (mass[i] + mass[j])
     d = min(diameter[i], diameter[j])
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t = _onset_constants(
-        m, d, v0n, abs(v0t), closure, rest_kind, rest_tab, overlap_frac, 0.0, rule)
+        m, d, v0n, abs(v0t), law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
+        law.rule)
+    coulomb = law.tangential == 1
+    t_stick = math.inf
+    if coulomb:
+        k_t, eta_t, psi_t = 0.0, 0.0, 0.0
+        t_stick = _stick_time(abs(v0t), v0n, psi_n, omega_n, law.friction)
+        e_t = 1.0
+        if v0t != 0.0:
+            e_t = max(0.0, 1.0 - law.friction * _normal_impulse(
+                math.pi / omega_n, v0n, psi_n, omega_n)[0] / abs(v0t))
     ci[c, PI_A], ci[c, PI_B], ci[c, PI_MODE], ci[c, PI_CLUSTER] = i, j, mode, cluster
     big = mass[i] + mass[j]
     cs[c, PC_T_ON] = t
@@ -274,14 +384,19 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     cs[c, PC_MAX_OVERLAP] = max(cs[c, PC_REACH] - dist, 0.0)
     cs[c, PC_FN] = 0.0
     cs[c, PC_FT] = 0.0
+    cs[c, PC_COULOMB] = 1.0 if coulomb else 0.0
+    cs[c, PC_MU] = law.friction if coulomb else 0.0
+    cs[c, PC_T_STICK] = t_stick
+    cs[c, PC_SLIP] = 0.0 if (not coulomb or v0t == 0.0) else (1.0 if v0t > 0.0 else -1.0)
     return c
 
 
 @njit(cache=True, error_model="numpy")
 def _to_cluster(ci, cs, c, cluster, t, bin_of, cl_of, cl_h, steps_per_contact):
     """Binary contact ``c`` (its bodies placed at ``t``) goes on sub-stepped in ``cluster``:
-    its works so far are the kinetic energy of the relative motion it removed; its bodies
-    join the cluster, whose sub-step becomes no longer than ``c``'s."""
+    its works so far are the kinetic energy of the relative motion it removed (an Eq. 14
+    contact past its stick time stays stuck); its bodies join the cluster, whose sub-step
+    becomes no longer than ``c``'s."""
     s = min(max(t - cs[c, PC_T_ON], 0.0), math.pi / cs[c, PC_OMEGA_N])
     _, _, _, _, _, dd, ud = _binary_state(cs, c, s)
     m = cs[c, PC_MASS]
@@ -289,6 +404,8 @@ def _to_cluster(ci, cs, c, cluster, t, bin_of, cl_of, cl_h, steps_per_contact):
     cs[c, PC_WORK_N] = 0.5 * m * (v0n * v0n - dd * dd)
     cs[c, PC_WORK_T] = 0.5 * m * (v0t * v0t - ud * ud)
     cs[c, PC_MAX_OVERLAP] = _binary_peak(cs, c, s)
+    if s >= cs[c, PC_T_STICK]:
+        cs[c, PC_SLIP] = 0.0   # Eq. (14): stuck already
     ci[c, PI_MODE] = MODE_CLUSTER
     ci[c, PI_CLUSTER] = cluster
     bin_of[ci[c, PI_A]] = -1
@@ -456,7 +573,8 @@ def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store)
 def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py):
     """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``), the
     dashpots at ``v + a h``; the contacts' works by the trapezoidal rule, their largest
-    overlap."""
+    overlap; Eq. (14)'s stick rule at its end (:func:`_stick_test`)."""
+    _slip_at_start(ci, cs, n_c, cl, v)
     _cluster_forces(ci, cs, n_c, cl, x, v, mass, acc, lx, ly, px, py, True)
     for q in range(nb):
         i = bodies[q]
@@ -490,6 +608,56 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
         i = bodies[q]
         v[i, 0] += 0.5 * acc[i, 0] * h
         v[i, 1] += 0.5 * acc[i, 1] * h
+    _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py)
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_at_start(ci, cs, n_c, cl, v):
+    """Tangential relative velocity of cluster ``cl``'s sliding Eq. (14) contacts at the start
+    of a sub-step (``PC_WT0``, for :func:`_stick_test`)."""
+    for c in range(n_c):
+        if (ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER
+                and cs[c, PC_SLIP] != 0.0):
+            a, b = ci[c, PI_A], ci[c, PI_B]
+            cs[c, PC_WT0] = ((v[b, 0] - v[a, 0]) * -cs[c, PC_NY]
+                             + (v[b, 1] - v[a, 1]) * cs[c, PC_NX])
+
+
+@njit(cache=True, error_model="numpy")
+def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
+    """Eq. (14)'s stick rule at the end of a sub-step ``h`` of cluster ``cl``: a sliding contact
+    whose tangential relative velocity ``w_t`` has lost the sign of its slip sticks where it
+    vanished, at ``f h`` into the sub-step with ``f = w_t0 / (w_t0 - w_t1)`` (linear between
+    the sub-step's start and end). The friction it had after that is taken back, a pair
+    impulse ``-+ J t`` on a and b of ``(1 - f)`` times the sub-step's friction impulse
+    ``h mu_f (|F_n(start)| + |F_n(end)|) / 2`` (momentum unchanged), its work in proportion,
+    and the contact's friction is off (``slip = 0``) until it ends, as in a binary contact.
+    The stick time is second-order, the rest of the sub-step's motion after it free of the
+    contact's friction to the same order."""
+    for c in range(n_c):
+        if (ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER
+                or cs[c, PC_SLIP] == 0.0):
+            continue
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        tx, ty = -cs[c, PC_NY], cs[c, PC_NX]
+        slip = cs[c, PC_SLIP]
+        wt1 = ((v[b, 0] - v[a, 0]) * tx + (v[b, 1] - v[a, 1]) * ty) * slip
+        if wt1 > 0.0:
+            continue
+        wt0 = cs[c, PC_WT0] * slip
+        f = wt0 / (wt0 - wt1) if wt0 > 0.0 else 0.0
+        ft_old = cs[c, PC_FT]
+        _, ft_new, _ = _pair_force(ci, cs, c, x, vpred, vpred, lx, ly, px, py)
+        back = (1.0 - f) * 0.5 * h * (ft_old + ft_new)   # the friction after the stick
+        v[a, 0] += back / mass[a] * tx
+        v[a, 1] += back / mass[a] * ty
+        v[b, 0] -= back / mass[b] * tx
+        v[b, 1] -= back / mass[b] * ty
+        rx = _image(x[b, 0] - x[a, 0], lx, px)
+        ry = _image(x[b, 1] - x[a, 1], ly, py)
+        du = (rx - cs[c, PC_RPREV_X]) * tx + (ry - cs[c, PC_RPREV_Y]) * ty
+        cs[c, PC_WORK_T] += 0.5 * (ft_old + ft_new) * du * (1.0 - f)
+        cs[c, PC_SLIP] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -507,7 +675,7 @@ def _cluster_bodies(ci, n_c, cl, bodies, mark, stamp):
 
 @njit(cache=True, error_model="numpy")
 def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
-              ci, cs, n_c, cl_t, cl_h, n_cl, closure, rest_kind, rest_tab, overlap_frac, rule,
+              ci, cs, n_c, cl_t, cl_h, n_cl, law,
               steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
               acc, vpred, bodies, mark, xs, vs, wn_save, wt_save):
     """The pair phase of the step ``[t0, t1]`` (module docstring).
@@ -515,7 +683,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
     indices), ``nb_start``/``nb_pair``: the candidate pairs of each particle (CSR); ``ci``,
     ``cs``: the open contacts (``n_c``), ``cl_t``, ``cl_h``: the clusters' times and
-    sub-steps (``n_cl`` slots, ``cl_h <= 0``: free slot); ``pe``: the event rows. The
+    sub-steps (``n_cl`` slots, ``cl_h <= 0``: free slot); ``law``: the contact law
+    (:class:`PairLaw`); ``pe``: the event rows. The
     per-particle work arrays (``tp`` ... ``vs``) are the caller's, of length ``n``
     (``wn_save``, ``wt_save`` of the contact table's). Returns ``(n_c, n_cl, events, error)``;
     ``touched[i]`` is 1 for the particles moved (their state at ``t1``).
@@ -594,7 +763,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             pk[k] = math.inf
             if nc[i] == 0 and nc[j] == 0:
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_BINARY, -1, x, v,
-                          mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule, True)
+                          mass, diameter, law, True)
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
@@ -620,8 +789,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if cb >= 0:
                         _to_cluster(ci, cs, cb, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
-                          mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule,
-                          True)
+                          mass, diameter, law, True)
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
@@ -664,6 +832,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             for c in range(n_c):  # the works, kept for a cut sub-step
                 wn_save[c] = cs[c, PC_WORK_N]
                 wt_save[c] = cs[c, PC_WORK_T]
+                cs[c, PC_SLIP_SAVE] = cs[c, PC_SLIP]
             frac = 1.0
             ending = -1
             ti = -1
@@ -722,6 +891,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
                         cs[c, PC_WORK_N] = wn_save[c]
                         cs[c, PC_WORK_T] = wt_save[c]
+                        cs[c, PC_SLIP] = cs[c, PC_SLIP_SAVE]
             t_now = cl_t[cl] + h * frac if frac < 1.0 else t_next
             cl_t[cl] = t_now
             for q in range(nb):
@@ -788,8 +958,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         cl_h[cl] = min(cl_h[cl], cl_h[other])
                         cl_h[other] = 0.0
                     c = _open(ci, cs, n_c, i, j, t_now, rx, ry, wx, wy, MODE_CLUSTER, cl, x,
-                              v, mass, diameter, closure, rest_kind, rest_tab, overlap_frac,
-                              rule, onset)
+                              v, mass, diameter, law, onset)
                     if c < 0:
                         return n_c, n_cl, n_ev, ERR_CONTACTS
                     n_c += 1
@@ -842,7 +1011,8 @@ class PairPhase:
     Parameters
     ----------
     cfg : CaseConfig
-        ``[collisions]`` gives the law (closure, targets, overlap limit); ``contact``'s
+        ``[collisions]`` gives the law (closure, targets, tangential law and ``mu_f``, overlap
+        limit: :attr:`law`); ``contact``'s
         ``steps_per_contact`` the clusters' sub-step.
     n : int
         Particles of the run.
@@ -856,11 +1026,14 @@ class PairPhase:
         from particle_erosion.restitution import parse_restitution
 
         col = cfg.collisions
-        self.closure = 1 if col.closure == "mp" else 0
-        self.rest_kind, self.rest_tab = restitution_table(
+        rest_kind, rest_tab = restitution_table(
             parse_restitution(col.restitution, "collisions.restitution"))
-        self.overlap_frac = float(col.max_overlap_fraction)
-        self.rule = 0
+        self.law = PairLaw(closure=1 if col.closure == "mp" else 0, rest_kind=int(rest_kind),
+                           rest_tab=np.ascontiguousarray(rest_tab, dtype=float),
+                           overlap_frac=float(col.max_overlap_fraction), rule=0,
+                           tangential=TANGENTIAL_KINDS[col.tangential],
+                           friction=float(col.friction_coefficient or 0.0))
+        """The contact law the kernels take (:class:`PairLaw`)."""
         self.steps_per_contact = float(steps_per_contact)
         self.box = np.array([domain.xmin, domain.xmax, domain.ymin, domain.ymax])
         self.periodic = np.array([domain.left == "periodic", domain.bottom == "periodic"])
@@ -959,8 +1132,7 @@ class PairPhase:
         tp, nc, bin_of, cl_of, touched = self.work
         self.n_c, self.n_cl, n_ev, err = pair_step(
             act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
-            nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl,
-            self.closure, self.rest_kind, self.rest_tab, self.overlap_frac, self.rule,
+            nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl, self.law,
             self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
             touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
             self.wn_save, self.wt_save)
