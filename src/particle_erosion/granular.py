@@ -245,12 +245,17 @@ BINARY_SPACING = 12.0
 
 def engine_binary_sweep(closure: str, e_n: float, e_t: float, bodies, offsets: Sequence[float],
                         fraction: float, speed: float = 10.0,
-                        reference: bool = False) -> dict[str, float]:
+                        reference: bool = False, table: dict | None = None,
+                        friction: float | None = None) -> dict[str, float]:
     """Binary collisions inside the engine, all pairs of ``bodies`` (``((d_a, d_b), (rho_a,
     rho_b))``) at all ``offsets`` in one run far apart (:data:`BINARY_SPACING`), with the step
-    ``run.diameter_fraction_per_step = fraction``, against the targets, the closed form of
-    :func:`~particle_erosion.contact.pair.binary_collision` and (``reference``)
+    ``run.diameter_fraction_per_step = fraction``, against the targets (those
+    :func:`~particle_erosion.contact.pair.binary_collision` gives at the impact angle), its
+    closed form and (``reference``)
     :func:`~particle_erosion.contact.pair_reference.reference_collision`.
+
+    The targets are the constant ``(e_n, e_t)``, or ``table`` (``angle_deg``, ``e_n``,
+    ``e_t`` lists) where given; ``friction``: Eq. (14) with that ``mu_f`` instead of Eq. (13).
 
     Returns
     -------
@@ -261,9 +266,17 @@ def engine_binary_sweep(closure: str, e_n: float, e_t: float, bodies, offsets: S
     """
     from particle_erosion.contact.pair import PairContactLaw, binary_collision, head_on_setup
     from particle_erosion.contact.pair_reference import reference_collision
-    from particle_erosion.restitution import ConstantRestitution
+    from particle_erosion.restitution import ConstantRestitution, table_from_mapping
 
-    law = PairContactLaw(closure=closure, restitution=ConstantRestitution(e_n, e_t))
+    model = (ConstantRestitution(e_n, e_t) if table is None
+             else table_from_mapping(table, "table"))
+    law = PairContactLaw(closure=closure, restitution=model,
+                         tangential="spring-dashpot" if friction is None else "coulomb",
+                         friction=0.0 if friction is None else friction)
+    rest = (f"{e_n!r},{e_t!r}" if table is None else "{{angle_deg={}, e_n={}, e_t={}}}".format(
+        *(list(map(float, table[k])) for k in ("angle_deg", "e_n", "e_t"))))
+    coulomb = ([] if friction is None else ["collisions.tangential=coulomb",
+                                            f"collisions.friction_coefficient={friction!r}"])
     setups = []
     d_max = max(max(d) for d, _ in bodies)
     pitch = BINARY_SPACING * d_max
@@ -287,7 +300,7 @@ def engine_binary_sweep(closure: str, e_n: float, e_t: float, bodies, offsets: S
             "domain.top=outlet", f"domain.x=[0.0, {pitch * (k + 2)!r}]",
             f"domain.y=[0.0, {2.0 * pitch!r}]", f"injection.position=[{pitch!r}, {pitch!r}]",
             f"injection.width={0.5 * pitch!r}",
-            f"collisions.closure={closure}", f"collisions.restitution={e_n!r},{e_t!r}",
+            f"collisions.closure={closure}", f"collisions.restitution={rest}", *coulomb,
             "collisions.max_overlap_fraction=0.1",
             f"run.diameter_fraction_per_step={fraction!r}"]
     sim = pair_simulation("granular_gas", x, v, sets, diameter=diam, mass=mass)
@@ -304,15 +317,15 @@ def engine_binary_sweep(closure: str, e_n: float, e_t: float, bodies, offsets: S
         tang = np.array([-n[1], n[0]])
         w_in = np.array([t["w_in_x"][row], t["w_in_y"][row]])
         w_out = np.array([t["w_out_x"][row], t["w_out_y"][row]])
-        en_rec = float(w_out @ n) / -float(w_in @ n)
-        worst["e_n"] = max(worst["e_n"], abs(en_rec - e_n))
-        et_rec = math.nan
-        if abs(float(w_in @ tang)) > 0.0:
-            et_rec = float(w_out @ tang) / float(w_in @ tang)
-            worst["e_t"] = max(worst["e_t"], abs(et_rec - e_t))
         (d_a, d_b), (m_a, m_b), off = setups[q]
         xa, va, xb, vb = head_on_setup(d_a, d_b, speed, off)
         ref = binary_collision(xa, va, xb, vb, d_a, d_b, m_a, m_b, law)
+        en_rec = float(w_out @ n) / -float(w_in @ n)
+        worst["e_n"] = max(worst["e_n"], abs(en_rec - ref.e_n_target))
+        et_rec = math.nan
+        if abs(float(w_in @ tang)) > 0.0:
+            et_rec = float(w_out @ tang) / float(w_in @ tang)
+            worst["e_t"] = max(worst["e_t"], abs(et_rec - ref.e_t_target))
         dv = max(np.abs(sim.p.v[2 * q] - ref.v_a).max(), np.abs(sim.p.v[2 * q + 1]
                                                                 - ref.v_b).max())
         worst["closed"] = max(worst["closed"], float(dv) / speed)

@@ -618,6 +618,16 @@ def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]
 
 
 # -- particle-particle contacts inside the engine (engine/pairs.py) --------------------------
+PAIR_TABLE = {"angle_deg": [0.0, 20.0, 45.0, 70.0, 90.0], "e_n": [0.95, 0.9, 0.7, 0.5, 0.4],
+              "e_t": [0.95, 0.85, 0.8, 0.6, 0.5]}
+"""A tabled pair target against the impact angle (deg; the angle between the relative velocity
+and the contact plane at the onset) of the engine-binary-collisions check (1)."""
+
+PAIR_FRICTIONS = (0.05, 0.3)
+"""``mu_f`` of Eq. (14) in the engine-binary-collisions check (1): most contacts slide
+through at the first, most stick at the second."""
+
+
 @register("engine-binary-collisions", "binary collisions inside the ensemble engine: e_N, "
           "e_T and momentum to round-off at any step, against contact/pair.py's closed form "
           "and solve_ivp")
@@ -627,18 +637,24 @@ def _check_engine_binary_collisions(quick: bool, out: Path | None) -> list[Check
     offsets = (0.0, 0.45, 0.9) if quick else (0.0, 0.2, 0.45, 0.7, 0.9, 0.97)
     fractions = (0.02, 3.0) if quick else (0.01, 0.05, 0.3, 1.0, 3.0)
     worst = dict.fromkeys(("e_n", "e_t", "closed", "momentum", "reference", "pairs"), 0.0)
+    laws = [(e_n, e_t, None, None) for e_n, e_t in PAIR_TARGETS]
+    laws += [(0.5, 0.5, None, mu) for mu in PAIR_FRICTIONS]
+    laws += [(0.0, 0.0, PAIR_TABLE, None), (0.0, 0.0, PAIR_TABLE, PAIR_FRICTIONS[0])]
     for closure in ("cd", "mp"):
-        for e_n, e_t in PAIR_TARGETS:
+        for e_n, e_t, table, mu in laws:
             for k, fraction in enumerate(fractions):
                 w = engine_binary_sweep(closure, e_n, e_t, PAIR_BODIES, offsets, fraction,
-                                        PAIR_SPEED, reference=(k == 0))
+                                        PAIR_SPEED, reference=(k == 0), table=table,
+                                        friction=mu)
                 for key in worst:
                     worst[key] = worst[key] + w[key] if key == "pairs" else max(worst[key],
                                                                                 w[key])
     name = "engine-binary-collisions"
     note = (f"{int(worst['pairs'])} collisions in the engine: CD and MP, 3 target pairs, "
-            f"3 pairs of bodies, offsets {list(offsets)}, run.diameter_fraction_per_step "
-            f"{list(fractions)} (dt from t_col / 30 to 10 t_col of a head-on contact)")
+            f"Eq. 14 at mu_f {list(PAIR_FRICTIONS)} (e = 0.5), a tabled target (Eq. 13 and "
+            f"Eq. 14 at mu_f {PAIR_FRICTIONS[0]}), 3 pairs of bodies, offsets "
+            f"{list(offsets)}, run.diameter_fraction_per_step {list(fractions)} (dt from "
+            "t_col / 30 to 10 t_col of a head-on contact)")
     return [
         CheckResult(name, "largest |e_N - target|", worst["e_n"], 0.0, 1e-13,
                     "0 (round-off; pass <= 1e-13)", note=note),
