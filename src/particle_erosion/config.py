@@ -365,8 +365,8 @@ class RestitutionTableConfig(Strict):
     """Inline restitution table: targets against the impact angle, interpolated linearly."""
 
     angle_deg: list[float] = Field(json_schema_extra={"unit": "deg"})
-    """Impact angles between the velocity and the wall: at least two, strictly increasing,
-    in [0, 90]."""
+    """Impact angles between the velocity and the wall (a pair's: between the relative
+    velocity and the contact plane): at least two, strictly increasing, in [0, 90]."""
     e_n: list[float] = Field(json_schema_extra={"unit": "1"})
     """Normal restitution target at each angle, in (0, 1]."""
     e_t: list[float] = Field(json_schema_extra={"unit": "1"})

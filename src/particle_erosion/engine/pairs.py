@@ -13,19 +13,30 @@ events (the onset of a contact, the end of a binary contact, a sub-step of a clu
   b, ``t`` turned by +90 deg) and the constants are closed from the relative velocity with the
   reduced mass ``m* = m_a m_b / (m_a + m_b)`` and ``min(d_a, d_b)`` by the engine's own
   :func:`~particle_erosion.engine.onset._onset_constants` (the wall's closures), as
-  :mod:`particle_erosion.contact.pair` does.
+  :mod:`particle_erosion.contact.pair` does, with the targets of ``[collisions].restitution``
+  (constant, a correlation or a table) at the pair's impact angle ``atan2(v0n, |v0t|)``
+  between the relative velocity and the contact plane (90 deg head-on). The law is one
+  :class:`PairLaw`.
 * **Binary contacts** (exactly two bodies in the contact cluster) follow the closed form from
   their exact onset, :func:`~particle_erosion.engine.pieces._normal_prop` and
   :func:`~particle_erosion.engine.pieces._tang_prop` of the relative coordinate, with the
   centre of mass in uniform motion and the bodies at ``x_cm -+ (m_b, m_a) / M r``: ``e_N``,
   ``e_T`` and the momentum come out to round-off whatever the step. The contact may run over
-  several steps (its state is carried); it ends at ``pi / Omega_n`` after its onset.
+  several steps (its state is carried); it ends at ``pi / Omega_n`` after its onset. With
+  Eq. (14) (``tangential = 'coulomb'``) the tangential relative velocity is
+  ``v0t - sign(v0t) mu_f int |F_n| dt / m*`` (in closed form, :func:`_normal_impulse`) until
+  it stops (:func:`_stick_time`), then constant at 0, as :mod:`particle_erosion.contact.pair`
+  has it.
 * **Clusters** (three or more bodies in contact at once: a body of a binary contact touched by
   a third) are sub-stepped at ``min t_col / steps_per_contact`` of their contacts by velocity
   Verlet on the pair forces of Eqs. (12)-(13) (:func:`_pair_force`; the dashpots at the
   predicted end velocity ``v + a h``, second order), each sub-step cut at the first
   overlap's return to zero, where that contact ends; a body touching a cluster body is found
   at the end of a cluster's sub-step. A cluster stays sub-stepped until its last contact ends.
+  With Eq. (14), ``F_t = -mu_f |F_n| slip`` (``slip`` the sign of the tangential relative
+  velocity at the onset) until the slip vanishes, found at the end of a sub-step and placed
+  inside it linearly (:func:`_stick_test`: the friction after it is taken back), then 0:
+  second order, measured (``tests/test_engine_pairs.py``).
 
 A particle the pair phase has moved in a step (a contact during it) is done for the step (its
 time left 0); its flight in that step is straight: drag and gravity do not act on it in the
