@@ -34,6 +34,22 @@ def test_json_has_the_keys_and_recovers_targets(capsys):
     assert 0 < out["max_overlap_m"] <= 0.1 * 10e-6
 
 
+def test_a_tabled_target_is_taken_at_the_impact_angle(capsys, tmp_path):
+    table = tmp_path / "pairs.csv"
+    table.write_text("angle_deg,e_n,e_t\n0,0.95,0.9\n45,0.7,0.8\n90,0.5,0.6\n")
+    for tangential in ([], ["--tangential", "coulomb", "--friction", "0.1"]):
+        out = run_json(capsys, "--restitution", f"table:{table}", "--offset", "0.5",
+                       *tangential)
+        beta = out["impact_angle_deg"]   # offset 0.5: 60 deg
+        assert beta == pytest.approx(60.0, abs=1e-12)
+        en = float(np.interp(beta, [0.0, 45.0, 90.0], [0.95, 0.7, 0.5]))
+        assert abs(out["e_n"] - en) <= 1e-14 and abs(out["e_n_target"] - en) <= 1e-14
+        assert abs(out["e_t"] - out["e_t_target"]) <= 1e-14
+        if not tangential:
+            et = float(np.interp(beta, [0.0, 45.0, 90.0], [0.9, 0.8, 0.6]))
+            assert abs(out["e_t_target"] - et) <= 1e-14
+
+
 def test_head_on_has_null_e_t_and_text_output(capsys):
     out = run_json(capsys, "--offset", "0")
     assert out["e_t"] is None and out["e_t_target"] is None
