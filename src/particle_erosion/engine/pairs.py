@@ -111,8 +111,10 @@ MAX_EVENTS_PER_PARTICLE = 100_000
 CONTACTS_PER_PARTICLE = 4
 """Contact slots kept per particle (the table grows if more are open at once)."""
 
-TANGENTIAL_KINDS = {"spring-dashpot": 0, "coulomb": 1}
-"""``PairLaw.tangential`` of ``[collisions].tangential``: Eq. (13) or Eq. (14)."""
+TANGENTIAL_SPRING_DASHPOT, TANGENTIAL_COULOMB = 0, 1
+"""``PairLaw.tangential``: Eq. (13), or Eq. (14)."""
+TANGENTIAL_KINDS = {"spring-dashpot": TANGENTIAL_SPRING_DASHPOT, "coulomb": TANGENTIAL_COULOMB}
+"""``PairLaw.tangential`` of ``[collisions].tangential``."""
 
 STICK_BISECTIONS = 200
 """Cap on the halvings of the bracket of an Eq. (14) contact's stick time (it stops at the
@@ -365,7 +367,7 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t = _onset_constants(
         m, d, v0n, abs(v0t), law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
         law.rule)
-    coulomb = law.tangential == 1
+    coulomb = law.tangential == TANGENTIAL_COULOMB
     t_stick = math.inf
     if coulomb:
         k_t, eta_t, psi_t = 0.0, 0.0, 0.0
