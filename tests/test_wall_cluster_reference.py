@@ -1,0 +1,166 @@
+"""The solve_ivp reference of particles touching particles and flat walls at once
+(wall_cluster_reference.py) against the closed forms it must reproduce: one body on a wall
+(contact/analytic.py), a binary collision (contact/pair.py), a head-on three-body chain
+(granular.three_body_reference); its energy and momentum books; the ready pressed case."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from particle_erosion import wall_cluster_reference as wcr
+from particle_erosion.contact.analytic import tangential_displacement
+from particle_erosion.contact.model import ContactModel
+from particle_erosion.contact.pair import PairContactLaw, binary_collision, head_on_setup
+from particle_erosion.granular import three_body_reference
+from particle_erosion.restitution import ConstantRestitution, GrantTabakoffRestitution
+
+D = 20e-6
+MASS = 2650.0 * math.pi / 6.0 * D**3
+PAIR = PairContactLaw(restitution=ConstantRestitution(0.9, 0.9))
+PLATE = wcr.FlatWall(point=np.zeros(2), normal=np.array([0.0, 1.0]))
+
+
+@pytest.mark.parametrize(("closure", "restitution", "angle_deg"), [
+    ("mp", ConstantRestitution(0.6, 0.8), 90.0),
+    ("mp", ConstantRestitution(0.6, 0.8), 30.0),
+    ("cd", ConstantRestitution(0.3, 0.5), 60.0),
+    ("mp", GrantTabakoffRestitution(), 20.0),
+])
+def test_one_body_on_a_wall_recovers_the_closed_form(closure, restitution, angle_deg):
+    law = ContactModel(closure=closure, restitution=restitution)
+    beta = math.radians(angle_deg)
+    v = 10.0 * np.array([[math.cos(beta) if angle_deg < 90.0 else 0.0, -math.sin(beta)]])
+    wall = wcr.FlatWall(point=np.array([1e-3, 2e-3]), normal=np.array([0.0, 2.0]))
+    x = np.array([[1e-3, 2e-3 + 0.6 * D]])
+    res = wcr.integrate(x, v, [MASS], [0.5 * D], [wall], PAIR, law, 5e-6)
+    (c,) = res.contacts
+    k = c.constants
+    e_n = math.exp(-k["psi_n"] * k["duration"])
+    assert c.e_n == pytest.approx(e_n, abs=1e-9)
+    assert c.e_n == pytest.approx(c.e_n_target, abs=1e-9)
+    assert c.t_end - c.t_onset == pytest.approx(k["duration"], rel=1e-9)
+    assert c.max_overlap == pytest.approx(k["max_overlap"], rel=1e-9)
+    if angle_deg < 90.0:
+        _, vt = tangential_displacement(k["duration"], c.v0t, k["psi_t"])
+        assert c.e_t == pytest.approx(float(vt) / c.v0t, abs=1e-9)
+        assert c.e_t == pytest.approx(c.e_t_target, abs=1e-9)
+    else:
+        assert math.isnan(c.e_t)
+
+
+@pytest.mark.parametrize(("da", "db", "rho_b", "offset", "en", "et", "closure"), [
+    (20e-6, 20e-6, 2650.0, 0.0, 0.9, 0.9, "mp"),
+    (10e-6, 14e-6, 4500.0, 0.5, 0.9, 0.7, "mp"),
+    (14e-6, 10e-6, 1300.0, 0.8, 0.5, 0.3, "cd"),
+])
+def test_two_bodies_without_walls_match_the_binary_collision(da, db, rho_b, offset, en, et,
+                                                            closure):
+    law = PairContactLaw(closure=closure, restitution=ConstantRestitution(en, et))
+    xa, va, xb, vb = head_on_setup(da, db, 10.0, offset)
+    ma, mb = 2650.0 * math.pi / 6 * da**3, rho_b * math.pi / 6 * db**3
+    ref = binary_collision(xa, va, xb, vb, da, db, ma, mb, law)
+    res = wcr.integrate([xa, xb], [va, vb], [ma, mb], [0.5 * da, 0.5 * db], [], law,
+                        ContactModel(), 4.0 * ref.t_end)
+    (c,) = res.contacts
+    assert c.t_onset == pytest.approx(ref.t_onset, rel=1e-9)
+    assert c.t_end == pytest.approx(ref.t_end, rel=1e-9)
+    assert np.abs(res.v[0] - ref.v_a).max() / 10.0 < 1e-9
+    assert np.abs(res.v[1] - ref.v_b).max() / 10.0 < 1e-9
+    assert c.e_n == pytest.approx(en, abs=1e-9)
+    if offset > 0.0:
+        assert c.e_t == pytest.approx(et, abs=1e-9)
+    assert c.work_normal + c.work_tangential == pytest.approx(
+        ref.work_normal + ref.work_tangential, rel=1e-9)
+    assert c.max_overlap == pytest.approx(ref.max_overlap, rel=1e-8)
+
+
+def test_a_three_body_chain_matches_three_body_reference():
+    e = 0.8
+    law = PairContactLaw(restitution=ConstantRestitution(e, e))
+    x = np.array([0.0, 1.05 * D, 2.1 * D + 0.2e-6])
+    v = np.array([2.0, 0.0, -1.0])
+    t_end = 30e-6
+    ref = three_body_reference(x, v, D, MASS, law, t_end)
+    res = wcr.integrate(np.stack([x, np.zeros(3)], axis=1), np.stack([v, np.zeros(3)], axis=1),
+                        np.full(3, MASS), np.full(3, 0.5 * D), [], law, ContactModel(), t_end)
+    assert np.abs(res.v[:, 0] - ref).max() / 2.0 < 1e-9
+    assert np.all(res.v[:, 1] == 0.0)
+    # A-B opens, C touches B while A-B is open: a three-body cluster
+    first = sorted(res.contacts, key=lambda c: c.t_onset)[:2]
+    assert first[1].t_onset < first[0].t_end
+
+
+def _oblique_three_bodies():
+    x = np.array([[0.0, 0.0], [1.3 * D, 0.3 * D], [2.6 * D, -0.2 * D]])
+    v = np.array([[3.0, 0.2], [0.0, 0.0], [-2.0, 0.5]])
+    m = MASS * np.array([1.0, 1.7, 0.6])
+    rad = 0.5 * D * np.array([1.0, 1.2, 0.8])
+    return x, v, m, rad
+
+
+def test_momentum_is_kept_when_no_wall_acts():
+    x, v, m, rad = _oblique_three_bodies()
+    res = wcr.integrate(x, v, m, rad, [], PAIR, ContactModel(), 20e-6)
+    assert len(res.contacts) >= 2
+    p0, p1 = (m[:, None] * v).sum(axis=0), (m[:, None] * res.v).sum(axis=0)
+    assert np.abs(p1 - p0).max() / np.abs(m[:, None] * v).sum() < 1e-12
+
+
+@pytest.mark.parametrize("with_wall", [False, True])
+def test_the_kinetic_energy_lost_is_the_sum_of_the_works(with_wall):
+    x, v, m, rad = _oblique_three_bodies()
+    walls = [wcr.FlatWall(point=np.array([0.0, -1.2 * D]), normal=np.array([0.1, 1.0]))]
+    law = ContactModel(restitution=ConstantRestitution(0.5, 0.7))
+    res = wcr.integrate(x, v, m, rad, walls if with_wall else [], PAIR, law, 20e-6)
+    assert any(c.kind == "wall" for c in res.contacts) == with_wall
+    lost = wcr.kinetic_energy(m, v) - res.kinetic_energy(m)
+    works = sum(c.work_normal + c.work_tangential for c in res.contacts)
+    assert lost > 0.0
+    assert abs(lost - works) / wcr.kinetic_energy(m, v) < 1e-10
+
+
+@pytest.mark.parametrize(("slide", "offset"), [(0.0, 0.0), (0.5, 0.3)])
+def test_the_pressed_case_presses_b_against_the_plate_while_a_touches_it(slide, offset):
+    case = wcr.pressed_against_wall_case(origin=(0.5e-3, 0.1e-3), slide=slide, offset=offset)
+    res = case.integrate()
+    kinds = [c.kind for c in res.contacts]
+    assert kinds == ["pair", "wall"]
+    pair, wall = res.contacts
+    assert (pair.body, pair.other, wall.body) == (0, 1, 1)
+    assert pair.t_onset < wall.t_onset < pair.t_end < res.t
+    assert wall.t_end < res.t
+    assert np.all(res.v[:, 1] > 0.0)   # both leave the plate
+    assert res.v[0, 1] > res.v[1, 1]   # and each other
+    # the reference is converged: a looser tolerance changes the velocities far below the
+    # engine's errors
+    loose = case.integrate(rtol=1e-10)
+    assert np.abs(loose.v - res.v).max() / wcr.PRESSED_SPEED_A < 1e-9
+    v = wcr.pressed_against_wall_reference(origin=(0.5e-3, 0.1e-3), slide=slide,
+                                           offset=offset)
+    assert np.array_equal(v, res.v)
+    lost = wcr.kinetic_energy(case.mass, case.v0) - res.kinetic_energy(case.mass)
+    works = sum(c.work_normal + c.work_tangential for c in res.contacts)
+    assert abs(lost - works) / wcr.kinetic_energy(case.mass, case.v0) < 1e-10
+
+
+def test_the_pressed_case_does_not_depend_on_where_it_is():
+    near = wcr.pressed_against_wall_reference()
+    far = wcr.pressed_against_wall_reference(origin=(0.7e-3, 0.3e-3))
+    assert np.abs(near - far).max() / wcr.PRESSED_SPEED_A < 1e-9
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="touch at t = 0"):
+        wcr.integrate([[0.0, 0.0], [0.9 * D, 0.0]], [[1.0, 0.0], [0.0, 0.0]], [MASS, MASS],
+                      [0.5 * D, 0.5 * D], [], PAIR, ContactModel(), 1e-6)
+    with pytest.raises(ValueError, match="touches wall 0"):
+        wcr.integrate([[0.0, 0.4 * D]], [[0.0, -1.0]], [MASS], [0.5 * D], [PLATE], PAIR,
+                      ContactModel(), 1e-6)
+    with pytest.raises(ValueError, match="'spring-dashpot'"):
+        wcr.integrate([[0.0, D]], [[0.0, -1.0]], [MASS], [0.5 * D], [PLATE],
+                      PairContactLaw(tangential="coulomb", friction=0.3), ContactModel(), 1e-6)
+    with pytest.raises(ValueError, match="offset"):
+        wcr.pressed_against_wall_case(offset=1.0)
