@@ -164,3 +164,45 @@ def test_bad_input_is_refused():
                       PairContactLaw(tangential="coulomb", friction=0.3), ContactModel(), 1e-6)
     with pytest.raises(ValueError, match="offset"):
         wcr.pressed_against_wall_case(offset=1.0)
+
+
+def test_the_engine_case_has_the_reference_case_settings():
+    from particle_erosion import verification as ver
+    from particle_erosion.restitution import parse_restitution
+
+    origin = (0.5e-3, 0.1e-3)
+    case = wcr.pressed_against_wall_case(origin=origin)
+    d = ver.pressed_case_dict(60.0, origin)
+    (wall,) = d["walls"]
+    (p0, p1) = np.asarray(wall["points"])
+    assert p0[1] == p1[1] == case.walls[0].point[1]
+    assert np.all((p0[0] < case.x0[:, 0]) & (case.x0[:, 0] < p1[0]))
+    lo, hi = np.array([d["domain"]["x"][0], d["domain"]["y"][0]]), np.array(
+        [d["domain"]["x"][1], d["domain"]["y"][1]])
+    assert np.all((lo < case.x0) & (case.x0 < hi))
+    assert d["particles"]["density"] == case.density
+    assert d["particles"]["diameter"]["value"] == 2.0 * case.radius[0]
+    assert parse_restitution(d["collisions"]["restitution"]) == case.pair_law.restitution
+    assert parse_restitution(d["contact"]["restitution"]) == case.wall_law.restitution
+    assert d["collisions"]["closure"] == case.pair_law.closure
+    assert d["contact"]["closure"] == case.wall_law.closure
+    assert d["collisions"]["max_overlap_fraction"] == case.pair_law.max_overlap_fraction
+    assert d["contact"]["max_overlap_fraction"] == case.wall_law.max_overlap_fraction
+    assert d["contact"]["steps_per_contact"] == 60.0
+    assert d["gas"]["model"] == "vacuum" and d["injection"]["parcels"] == 2
+
+
+def test_the_wall_cluster_check_says_in_one_line_that_the_engine_refuses(monkeypatch):
+    from particle_erosion import verification as ver
+    from particle_erosion.config import CaseConfig
+
+    def refused(spc, origin):
+        d = ver.pressed_case_dict(spc, origin)
+        d["injection"]["parcel_rate"] = 5.0   # a parcel weight the pairs always refuse
+        return CaseConfig.model_validate(d)
+
+    monkeypatch.setattr(ver, "pressed_case_config", refused)
+    (rec,) = ver.CHECKS["wall-cluster-order"].run(True, None)
+    assert not rec.passed and math.isnan(rec.measured)
+    assert rec.note.startswith("the engine refuses the case: ")
+    assert "injection" in rec.note and "\n" not in rec.line()

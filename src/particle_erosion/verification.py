@@ -805,3 +805,97 @@ def _check_cluster_order(quick: bool, out: Path | None) -> list[CheckResult]:
         CheckResult(name, f"velocity error at N = {steps[-1]:g} / speed", errs[-1], 0.0,
                     1e-4, "0 (pass <= 1e-4)"),
     ]
+
+
+def pressed_case_dict(steps_per_contact: float = 30.0,
+                      origin: Sequence[float] = (0.5e-3, 0.1e-3)) -> dict:
+    """The engine's case of :func:`~particle_erosion.wall_cluster_reference.
+    pressed_against_wall_case` (its settings), as a case file's tables: a plate ``y = origin_y``
+    (a polyline segment 0.4 mm long, centred on ``x = origin_x``) in a vacuum box with open
+    sides, 20 um quartz, ``collisions.enabled`` with ``mp``, ``e = 0.9, 0.9``, overlap 0.1; the
+    wall's ``mp``, ``e = 0.6, 0.8``, overlap 0.1; ``contact.steps_per_contact =
+    steps_per_contact``. The two particles are placed by hand
+    (:func:`~particle_erosion.granular.pair_simulation` with the case's ``x0``, ``v0``)."""
+    from particle_erosion import wall_cluster_reference as wcr
+
+    ox, oy = (float(c) for c in origin)
+    pair_en, pair_et = wcr.PRESSED_PAIR_RESTITUTION
+    wall_en, wall_et = wcr.PRESSED_WALL_RESTITUTION
+    return {
+        "name": "wall_cluster",
+        "description": "Verification: a body pressed onto a plate by another (wall-cluster-order)",
+        "run": {"end_time": wcr.PRESSED_END_TIME, "diameter_fraction_per_step": 0.25},
+        "domain": {"x": [0.0, 1.0e-3], "y": [0.0, 1.0e-3], "left": "outlet",
+                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
+        "gas": {"model": "vacuum"},
+        "particles": {"density": wcr.PRESSED_DENSITY, "diameter": {
+            "distribution": "constant", "value": wcr.PRESSED_DIAMETER}},
+        "injection": {"mass_flow_rate": 1.0, "position": [ox, 0.5e-3], "width": 0.2e-3,
+                      "velocity": [0.0, -wcr.PRESSED_SPEED_A], "parcels": 2},
+        "contact": {"closure": "mp", "restitution": f"{wall_en!r},{wall_et!r}",
+                    "max_overlap_fraction": wcr.PRESSED_OVERLAP_FRACTION,
+                    "steps_per_contact": float(steps_per_contact)},
+        "collisions": {"enabled": True, "closure": "mp",
+                       "restitution": f"{pair_en!r},{pair_et!r}",
+                       "max_overlap_fraction": wcr.PRESSED_OVERLAP_FRACTION},
+        "walls": [{"type": "polyline", "name": "plate",
+                   "points": [[ox - 0.2e-3, oy], [ox + 0.2e-3, oy]]}],
+    }
+
+
+def pressed_case_config(steps_per_contact: float = 30.0,
+                        origin: Sequence[float] = (0.5e-3, 0.1e-3)):
+    """:func:`pressed_case_dict` validated as a case file is (a
+    :class:`~particle_erosion.config.CaseConfig`); raises ``ValueError`` (pydantic's
+    ``ValidationError``) where the engine refuses walls with pair contacts."""
+    from particle_erosion.config import CaseConfig
+
+    return CaseConfig.model_validate(pressed_case_dict(steps_per_contact, origin))
+
+
+def _first_error(err: Exception) -> str:
+    """The message of an error on one line: a pydantic ``ValidationError``'s first message,
+    else ``str(err)``."""
+    errors = getattr(err, "errors", None)
+    text = errors()[0]["msg"] if callable(errors) and errors() else str(err)
+    return " ".join(str(text).split())
+
+
+@register("wall-cluster-order", "a body pressed onto a plate by another in the engine (a "
+          "cluster with a wall member): velocity error against solve_ivp and its order")
+def _check_wall_cluster_order(quick: bool, out: Path | None) -> list[CheckResult]:
+    """The engine on :func:`~particle_erosion.wall_cluster_reference.pressed_against_wall_case`
+    (:func:`pressed_case_config`) at ``contact.steps_per_contact`` 15 to 240 against its
+    ``solve_ivp`` reference: the largest velocity error at the end over the speed, and its
+    order. Needs walls with pair contacts in the engine (issue 15, W7's branch): where the case
+    is refused, one failed record says so."""
+    from particle_erosion import wall_cluster_reference as wcr
+    from particle_erosion.granular import pair_simulation, run_to
+
+    name = "wall-cluster-order"
+    origin = (0.5e-3, 0.1e-3)
+    case = wcr.pressed_against_wall_case(origin=origin)
+    steps = (15.0, 30.0, 60.0) if quick else (15.0, 30.0, 60.0, 120.0, 240.0)
+    errs: list[float] = []
+    ref = None
+    for spc in steps:
+        try:
+            sim = pair_simulation(pressed_case_config(spc, origin), case.x0, case.v0)
+            run_to(sim, case.t_end, case.t_end)
+        except (ValueError, InputError) as err:
+            return [CheckResult(name, "observed order of the velocity error in h = t_col / N",
+                                math.nan, 1.8, 2.2, "2 (velocity Verlet)",
+                                note=f"the engine refuses the case: {_first_error(err)}")]
+        if ref is None:
+            ref = case.integrate().v
+        errs.append(float(np.abs(sim.p.v - ref).max() / wcr.PRESSED_SPEED_A))
+    order = observed_order([1.0 / s for s in steps], errs)
+    return [
+        CheckResult(name, "observed order of the velocity error in h = t_col / N", order,
+                    1.8, 2.2, "2 (velocity Verlet; pass 1.8 to 2.2)",
+                    note=f"A at {wcr.PRESSED_SPEED_A:g} m/s onto B at {wcr.PRESSED_SPEED_B:g} "
+                         f"m/s onto a plate, B pressed between them; N = {list(steps)}: "
+                         f"errors {[f'{x:.2e}' for x in errs]}"),
+        CheckResult(name, f"velocity error at N = {steps[-1]:g} / speed", errs[-1], 0.0,
+                    1e-4, "0 (pass <= 1e-4)"),
+    ]

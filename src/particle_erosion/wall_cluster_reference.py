@@ -471,23 +471,26 @@ def pressed_against_wall_case(origin: ArrayLike = (0.0, 0.0), slide: float = 0.0
     A flat plate, the line ``y = origin_y`` (solid below, normal ``+y``). Two quartz bodies
     (:data:`PRESSED_DIAMETER` 20 um, :data:`PRESSED_DENSITY` 2650 kg/m^3, mass ``rho pi d^3 / 6``)
     above it on the line ``x = origin_x``: B (index 1) with its surface
-    :data:`PRESSED_WALL_GAP` ``d`` (0.6 um) above the plate, moving at
-    :data:`PRESSED_SPEED_B` (1 m/s) toward it; A (index 0) above B, surfaces
-    :data:`PRESSED_PAIR_GAP` ``d`` (0.4 um) apart, moving at :data:`PRESSED_SPEED_A` (3 m/s)
+    :data:`PRESSED_WALL_GAP` ``d`` (1.2 um) above the plate, moving at
+    :data:`PRESSED_SPEED_B` (2 m/s) toward it; A (index 0) above B, surfaces
+    :data:`PRESSED_PAIR_GAP` ``d`` (0.4 um) apart, moving at :data:`PRESSED_SPEED_A` (6 m/s)
     toward the plate. Both may have a common velocity ``slide`` (m/s) along ``+x``, and A's
     centre may sit ``offset (R_a + R_b)`` along ``+x`` from B's line (the pair contact is then
     oblique).
 
-    What happens (``slide = offset = 0``): A reaches B after 0.2 us, the pair contact
-    (``v_0n`` 2 m/s) pushes B on; B's surface meets the plate while A still presses on it, so B
-    is in two contacts at once, squeezed between A and the plate; the plate contact throws B
-    back up into A; the contacts end and both leave upward, A faster than before by the
-    plate's push through B. Run to :data:`PRESSED_END_TIME` (20 us), long after the last
-    contact.
+    What happens (``slide = offset = 0``; :func:`integrate`): A reaches B at 0.100 us (pair
+    ``v_0n`` 4 m/s) and pushes it on; B's surface meets the plate at 0.536 us, at 2.80 m/s,
+    while A still presses on it, so B is in two contacts at once, squeezed between A and the
+    plate until both contacts end, the pair's at 3.956 us and the plate's at 3.997 us. A
+    leaves upward at 4.303 m/s, B at 2.002 m/s. The largest overlaps are 0.10 ``d`` (pair)
+    and 0.185 ``d`` (plate: its spring, closed from B's speed at the onset, is pressed beyond
+    the overlap limit by A). Run to :data:`PRESSED_END_TIME` (10 us), after the last contact.
 
     Settings (to build the same case in the engine: a case with this one wall, e.g. a
     polyline segment on ``y = origin_y`` far wider than the bodies, ``collisions.enabled =
-    true``, vacuum, no gravity, the two particles placed by hand):
+    true``, vacuum, no gravity, the two particles placed by hand; built by
+    :func:`particle_erosion.verification.pressed_case_dict`). SI units throughout: positions m,
+    velocities m/s, masses kg, times s.
 
     * pair law ``[collisions]``: ``closure = "mp"`` (Eq. 24 with ``m*``), ``restitution =
       "0.9,0.9"`` (:data:`PRESSED_PAIR_RESTITUTION`), ``max_overlap_fraction = 0.1``
