@@ -13,9 +13,16 @@ import pytest
 from particle_erosion import wall_cluster_reference as wcr
 from particle_erosion.contact.analytic import tangential_displacement
 from particle_erosion.contact.model import ContactModel
-from particle_erosion.contact.pair import PairContactLaw, binary_collision, head_on_setup
+from particle_erosion.contact.pair import (
+    PairContactLaw,
+    binary_collision,
+    head_on_setup,
+    pair_force,
+)
+from particle_erosion.contact.substep import contact_force
 from particle_erosion.granular import three_body_reference
 from particle_erosion.restitution import ConstantRestitution, GrantTabakoffRestitution
+from particle_erosion.verification import observed_order
 
 D = 20e-6
 MASS = 2650.0 * math.pi / 6.0 * D**3
@@ -206,3 +213,86 @@ def test_the_wall_cluster_check_says_in_one_line_that_the_engine_refuses(monkeyp
     assert not rec.passed and math.isnan(rec.measured)
     assert rec.note.startswith("the engine refuses the case: ")
     assert "injection" in rec.note and "\n" not in rec.line()
+
+
+def _verlet(case: wcr.WallClusterCase, steps_per_contact: float) -> np.ndarray:
+    """Velocities at ``case.t_end`` by a plain velocity Verlet written apart from the
+    reference (same laws and onset rule), its sub-steps ``min t_col / N`` of the open contacts,
+    cut by bisection where a contact opens or ends; the dashpots at the predicted velocity."""
+    x, v = case.x0.copy(), case.v0.copy()
+    m, rad, walls = case.mass, case.radius, case.walls
+    keys = [("pair", 0, 1)] + [("wall", i, k) for i in range(2) for k in range(len(walls))]
+    contacts: dict = {}
+
+    def gap(xx, key):
+        kind, a, b = key
+        if kind == "wall":
+            return float(walls[b].distance(xx[a])) - rad[a]
+        r = xx[b] - xx[a]
+        along = r @ contacts[key][1] if key in contacts else math.hypot(*r)
+        return float(along) - rad[a] - rad[b]
+
+    def acc(xx, vv):
+        f = np.zeros((2, 2))
+        for (kind, a, b), (c, n, t, anchor) in contacts.items():
+            if kind == "pair":
+                force = pair_force(c, xx[b] - xx[a], vv[b] - vv[a], anchor, n, t)
+                f[b] += force
+                f[a] -= force
+            else:
+                f_n, f_t = contact_force(c["k_n"], c["eta_n"], c["k_t"], c["eta_t"],
+                                         rad[a] - walls[b].distance(xx[a]),
+                                         (xx[a] - anchor) @ t, vv[a] @ n, vv[a] @ t)
+                f[a] += f_n * n + f_t * t
+        return f / m[:, None]
+
+    def step(h):
+        a0 = acc(x, v)
+        vh = v + 0.5 * h * a0
+        x1 = x + h * vh
+        return x1, vh + 0.5 * h * acc(x1, v + h * a0)
+
+    def crossed(xx):
+        return [k for k in keys if (gap(xx, k) > 0.0) == (k in contacts)]
+
+    t = 0.0
+    while t < case.t_end * (1.0 - 1e-14):
+        h = min([case.t_end / 50.0, case.t_end - t,
+                 *(c["t_col"] / steps_per_contact for c, *_ in contacts.values())])
+        x1, v1 = step(h)
+        if crossed(x1):
+            lo = 0.0
+            while h - lo > 1e-15 * h:
+                mid = 0.5 * (lo + h)
+                lo, h = (lo, mid) if crossed(step(mid)[0]) else (mid, h)
+            x1, v1 = step(h)
+        changed = crossed(x1)
+        x, v, t = x1, v1, t + h
+        for key in changed:
+            kind, a, b = key
+            if key in contacts:
+                del contacts[key]
+                continue
+            if kind == "pair":
+                r = x[b] - x[a]
+                n, w, anchor = r / math.hypot(*r), v[b] - v[a], r.copy()
+            else:
+                n, w, anchor = walls[b].normal, v[a], x[a].copy()
+            tang = np.array([-n[1], n[0]])
+            if kind == "pair":
+                c = case.pair_law.constants(m[a], m[b], 2 * rad[a], 2 * rad[b], -(w @ n),
+                                            w @ tang)
+            else:
+                c = case.wall_law.constants_arrays(m[a], 2 * rad[a], -(w @ n), abs(w @ tang))
+            contacts[key] = ({q: float(np.asarray(z)) for q, z in c.items()}, n, tang, anchor)
+    return v
+
+
+@pytest.mark.parametrize(("slide", "offset"), [(0.0, 0.0), (0.5, 0.3)])
+def test_a_separate_velocity_verlet_converges_to_the_reference_at_second_order(slide, offset):
+    case = wcr.pressed_against_wall_case(slide=slide, offset=offset)
+    ref = case.integrate().v
+    steps = (30.0, 60.0, 120.0)
+    errs = [float(np.abs(_verlet(case, n) - ref).max()) / wcr.PRESSED_SPEED_A for n in steps]
+    assert observed_order([1.0 / n for n in steps], errs) == pytest.approx(2.0, abs=0.15)
+    assert errs[-1] < 2e-5
