@@ -296,3 +296,18 @@ def test_a_separate_velocity_verlet_converges_to_the_reference_at_second_order(s
     errs = [float(np.abs(_verlet(case, n) - ref).max()) / wcr.PRESSED_SPEED_A for n in steps]
     assert observed_order([1.0 / n for n in steps], errs) == pytest.approx(2.0, abs=0.15)
     assert errs[-1] < 2e-5
+
+
+def test_the_wall_cluster_check_reports_error_and_order_where_the_engine_runs(monkeypatch):
+    from particle_erosion import verification as ver
+    from particle_erosion.config import CaseConfig, PolylineWall
+
+    def unchecked(spc, origin):   # the case as a user's file gives it, its refusal skipped
+        d = ver.pressed_case_dict(spc, origin)
+        walls = [PolylineWall(**w) for w in d.pop("walls")]
+        return CaseConfig.model_validate(d).model_copy(update={"walls": walls})
+
+    monkeypatch.setattr(ver, "pressed_case_config", unchecked)
+    order, error = ver.CHECKS["wall-cluster-order"].run(True, None)
+    assert math.isfinite(order.measured) and "errors" in order.note
+    assert math.isfinite(error.measured) and error.measured >= 0.0
