@@ -226,10 +226,8 @@ def test_collisions_section_defaults_and_choices():
     (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
     (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
     (["collisions.closure=hertz"], "collisions.closure"),
-    (["collisions.enabled=true"], "collisions.enabled = true with 1 [[walls]]: pair contacts "
-                                  "run only in a domain without walls"),
     (["collisions.enabled=true", "walls=[]", "domain.top=wall", "domain.bottom=wall"],
-     "collisions.enabled = true with domain.bottom = 'wall'"),
+     "domain.bottom = 'wall' is not allowed with collisions.enabled = true"),
     (["collisions.enabled=true", "walls=[]", "domain.top=symmetry", "domain.bottom=symmetry"],
      "domain.bottom = 'symmetry'"),
     (["collisions.enabled=true", "walls=[]", "collisions.tangential=coulomb",
@@ -249,6 +247,13 @@ def test_collisions_without_walls_are_accepted():
 
     cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true", "walls=[]"])
     assert cfg.collisions.enabled and cfg.walls == []
+
+
+def test_collisions_with_walls_are_accepted():
+    from particle_erosion.config import load_run_config_from_dict
+
+    cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true"])
+    assert cfg.collisions.enabled and len(cfg.walls) == 1
 
 
 def test_parcel_weight_is_checked_before_the_engine_refusal(capsys):

@@ -902,12 +902,11 @@ class CaseConfig(Strict):
                 "injection.parcel_rate unset (one particle per parcel)")
         sides = [side for side in ("left", "right", "bottom", "top")
                  if getattr(self.domain, side) in ("wall", "symmetry")]
-        if self.walls or sides:
-            what = (f"{len(self.walls)} [[walls]]" if self.walls
-                    else f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r}")
-            raise ValueError(f"collisions.enabled = true with {what}: pair contacts run only in "
-                             "a domain without walls (periodic, inlet or outlet sides) for now; "
-                             "walls with pair contacts are not in the engine yet")
+        if sides:
+            raise ValueError(f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r} is not "
+                             "allowed with collisions.enabled = true: a side's reflection "
+                             "does not reach the pair contacts; give the sides as periodic, "
+                             "inlet or outlet and the walls as [[walls]]")
         if self.collisions.tangential == "coulomb":
             raise ValueError("collisions.tangential = 'coulomb': the engine's pair contacts take "
                              "the spring-dashpot (Eq. 13) for now; 'coulomb' runs in "

@@ -27,17 +27,27 @@ events (the onset of a contact, the end of a binary contact, a sub-step of a clu
   overlap's return to zero, where that contact ends; a body touching a cluster body is found
   at the end of a cluster's sub-step. A cluster stays sub-stepped until its last contact ends.
 
-A particle the pair phase has moved in a step (a contact during it) is done for the step (its
-time left 0); its flight in that step is straight: drag and gravity do not act on it in the
-steps of its contacts (``docs/pair_contacts.md``). The other particles go on through the
-engine's flight. Each ended contact is a row of :attr:`PairPhase.events`
+**Walls** (:class:`PairWalls`). A particle starts the phase where the engine left it, at
+``t1 - remaining``. A free body's straight line is good until its surface could touch a wall
+(its *wall horizon*, :func:`_wall_horizon`, never late, from the distance grid); an onset
+after either body's horizon is not taken in this step (the body goes to the engine's flight,
+which resolves its wall contact; the pair is looked at again in the next step), and a particle
+in a wall contact is left to the engine. A body whose contact ends in the step is **handed
+back** there: its time left is ``t1 - t_release``, and the engine's flight does the rest of
+its step (drag, gravity, its wall contacts); a body whose contact is open at ``t1`` has none
+left (drag and gravity do not act in its contact, ``docs/pair_contacts.md``). A pair found
+already overlapping (the engine's flight, e.g. a wall rebound, took a body into another
+within a step, unseen) opens there with its overlap, sub-stepped, and is counted
+(:attr:`PairPhase.late_onsets`). A wall is not a member of a pair contact yet: a binary
+contact whose bodies could reach a wall before it ends is counted
+(:attr:`PairPhase.near_wall`). Each ended contact is a row of :attr:`PairPhase.events`
 (``PAIR_EVENT_COLUMNS``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -47,6 +57,7 @@ from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
 from particle_erosion.engine.tables import restitution_table
+from particle_erosion.engine.wall_query import clearance
 
 if TYPE_CHECKING:
     from particle_erosion.config import CaseConfig
@@ -505,11 +516,97 @@ def _cluster_bodies(ci, n_c, cl, bodies, mark, stamp):
     return nb
 
 
+class PairWalls(NamedTuple):
+    """What :func:`pair_step` knows of the walls and of the engine's time in the step."""
+
+    values: np.ndarray
+    """The walls' distance grid (``engine.state.DistanceField.values``, m), (nx, ny)."""
+    lower: np.ndarray
+    """Position of its node (0, 0) (m), (2,)."""
+    spacing: float
+    """Its node spacing (m)."""
+    in_wall: np.ndarray
+    """True for a particle in a wall contact (the engine's ``in_contact``): the engine moves
+    it in this step, the pair phase leaves it alone (an onset with it waits for a later step)."""
+    remaining: np.ndarray
+    """Time (s) each particle has left in the step: it is at ``t1 - remaining`` when the pair
+    phase begins; a particle the pair phase moves gets ``t1 -`` the time it is handed back
+    (0 if its contact is open at ``t1``)."""
+    horizon: np.ndarray
+    """Work array: the first time (s, absolute) within the step at which each free body's
+    surface could touch a wall on its straight line (inf: not in the step)."""
+    counts: np.ndarray
+    """int64 ``(COUNT_FIELDS,)``, added to: ``COUNT_LATE`` pairs found overlapping,
+    ``COUNT_NEAR_WALL`` binary contacts whose bodies could reach a wall before they end."""
+
+
+COUNT_LATE, COUNT_NEAR_WALL = range(2)
+COUNT_FIELDS = 2
+
+HORIZON_ITERATIONS = 32
+"""Steps of the sphere tracing along a free body's straight line (:func:`_wall_horizon`)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_horizon(i, t, t1, x, v, radius, tp, wl):
+    """First time at or after ``t`` at which free body ``i``'s surface could touch a wall on
+    its straight line, never late: sphere tracing on the distance grid's lower bound of the
+    gap (:func:`~particle_erosion.engine.wall_query.clearance`, 1-Lipschitz), each step the
+    gap over the speed; inf where the line stays clear to ``t1``; ``t`` where the gap is not
+    positive there (touching, or in a wall contact)."""
+    if wl.in_wall[i]:
+        return -math.inf
+    vx, vy = v[i, 0], v[i, 1]
+    speed = math.sqrt(vx * vx + vy * vy)
+    s = t
+    for _ in range(HORIZON_ITERATIONS):
+        h = s - tp[i]
+        gap = clearance(x[i, 0] + vx * h, x[i, 1] + vy * h, radius[i], wl.values, wl.lower,
+                        wl.spacing)
+        if gap <= 0.0:
+            return s
+        if speed == 0.0:
+            return math.inf
+        s += gap / speed
+        if s >= t1:
+            return math.inf
+    return s
+
+
+@njit(cache=True, error_model="numpy")
+def _near_wall(ci, cs, c, x, radius, wl):
+    """Whether a body of binary contact ``c`` (placed at its onset) could reach a wall before
+    the contact ends: its speed is at most ``|v_cm| + |w_in|`` (the relative motion's energy
+    only falls), over the contact's duration, against the distance grid's gap."""
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    vcm = math.sqrt(cs[c, PC_VCM_X] ** 2 + cs[c, PC_VCM_Y] ** 2)
+    w = math.sqrt(cs[c, PC_WIN_X] ** 2 + cs[c, PC_WIN_Y] ** 2)
+    travel = (vcm + w) * math.pi / cs[c, PC_OMEGA_N]
+    for body in (a, b):
+        gap = clearance(x[body, 0], x[body, 1], radius[body], wl.values, wl.lower, wl.spacing)
+        if gap <= travel:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass, now,
+                   t1, lx, ly, px, py, wl):
+    """:func:`_predict`, inf where the onset comes after either body's wall horizon (the body
+    goes to the engine's flight, which resolves its wall contact; the pair is looked at again
+    in the next step)."""
+    t = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass, now, t1,
+                 lx, ly, px, py)
+    if t > wl.horizon[first[k]] or t > wl.horizon[second[k]]:
+        return math.inf
+    return t
+
+
 @njit(cache=True, error_model="numpy")
 def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
               ci, cs, n_c, cl_t, cl_h, n_cl, closure, rest_kind, rest_tab, overlap_frac, rule,
               steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
-              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save):
+              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl):
     """The pair phase of the step ``[t0, t1]`` (module docstring).
 
     ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
@@ -517,14 +614,17 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     ``cs``: the open contacts (``n_c``), ``cl_t``, ``cl_h``: the clusters' times and
     sub-steps (``n_cl`` slots, ``cl_h <= 0``: free slot); ``pe``: the event rows. The
     per-particle work arrays (``tp`` ... ``vs``) are the caller's, of length ``n``
-    (``wn_save``, ``wt_save`` of the contact table's). Returns ``(n_c, n_cl, events, error)``;
-    ``touched[i]`` is 1 for the particles moved (their state at ``t1``).
+    (``wn_save``, ``wt_save`` of the contact table's); ``wl``: the walls and the engine's
+    time (:class:`PairWalls`). Returns ``(n_c, n_cl, events, error)``; ``touched[i]`` is 1
+    for the particles moved: those in a contact at ``t1`` are there (no time left), the
+    others where they were handed back (``wl.remaining``: the rest of their step is the
+    engine's flight).
     """
     lx, ly = box[1] - box[0], box[3] - box[2]
     px, py = periodic[0], periodic[1]
     for q in range(act.shape[0]):
         i = act[q]
-        tp[i] = t0
+        tp[i] = t1 - wl.remaining[i]
         nc[i] = 0
         bin_of[i] = -1
         cl_of[i] = -1
@@ -545,10 +645,14 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     for cl in range(n_cl):
         if cl_h[cl] > 0.0:
             cl_t[cl] = t0
+    for q in range(act.shape[0]):
+        i = act[q]
+        wl.horizon[i] = (math.inf if nc[i] > 0
+                         else _wall_horizon(i, tp[i], t1, x, v, radius, tp, wl))
     n_pairs = first.shape[0]
     for k in range(n_pairs):
-        pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass, t0,
-                         t1, lx, ly, px, py)
+        pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs,
+                               mass, t0, t1, lx, ly, px, py, wl)
     n_ev = 0
     stamp = 0
     guard = MAX_EVENTS_PER_PARTICLE * (act.shape[0] + 1)
@@ -588,11 +692,18 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 pk[k] = math.inf
                 continue
             if gap > GAP_TOLERANCE * reach:  # a body of a binary contact: try again
-                pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci,
-                                 cs, mass, t_next, t1, lx, ly, px, py)
+                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
+                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
                 continue
             pk[k] = math.inf
-            if nc[i] == 0 and nc[j] == 0:
+            # found overlapping (the engine's flight took a body into the other unseen): the
+            # contact opens with its overlap, sub-stepped
+            late = gap < -GAP_TOLERANCE * reach
+            if late:
+                wl.counts[COUNT_LATE] += 1
+            wl.horizon[i] = math.inf
+            wl.horizon[j] = math.inf
+            if nc[i] == 0 and nc[j] == 0 and not late:
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_BINARY, -1, x, v,
                           mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule, True)
                 if c < 0:
@@ -600,7 +711,9 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 n_c += 1
                 bin_of[i] = c
                 bin_of[j] = c
-            else:  # a third body: a cluster from here on
+                if _near_wall(ci, cs, c, x, radius, wl):
+                    wl.counts[COUNT_NEAR_WALL] += 1
+            else:  # a third body (or a late onset): a cluster from here on
                 cl = -1
                 for body in (i, j):
                     if cl_of[body] >= 0:
@@ -621,7 +734,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         _to_cluster(ci, cs, cb, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
                           mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule,
-                          True)
+                          not late)
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
@@ -652,6 +765,9 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             if n_ev < 0:
                 return n_c, n_cl, 0, ERR_RECORDS
             n_c = _remove(ci, cs, c, n_c, nc, bin_of)
+            for body in (a, b):
+                if nc[body] == 0:
+                    wl.horizon[body] = _wall_horizon(body, t_next, t1, x, v, radius, tp, wl)
             changed_a, changed_b = a, b
         else:
             cl = sel
@@ -693,7 +809,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     for m_ in range(nb_start[i], nb_start[i + 1]):
                         k = nb_pair[m_]
                         j = second[k] if first[k] == i else first[k]
-                        if (cl_of[j] >= 0 and mark[j] != stamp) or _in_contact(ci, n_c, i, j):
+                        if ((cl_of[j] >= 0 and mark[j] != stamp) or wl.in_wall[j]
+                                or _in_contact(ci, n_c, i, j)):
                             continue
                         reach = radius[i] + radius[j]
                         if mark[j] == stamp:
@@ -710,6 +827,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         g1 = math.sqrt(ra * ra + rb * rb) - reach
                         if g0 > 0.0 and g1 <= 0.0:
                             f = g0 / (g0 - g1)
+                            if nc[j] == 0 and cl_t[cl] + h * f > wl.horizon[j]:
+                                continue  # (j's straight line ends at a wall first)
                             if f < low:
                                 low, ending, ti, tj = f, -1, i, j
                 if low >= 1.0:
@@ -751,6 +870,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 i = bodies[q]
                 if nc[i] == 0:
                     cl_of[i] = -1
+                    wl.horizon[i] = _wall_horizon(i, t_now, t1, x, v, radius, tp, wl)
                 else:
                     alive = True
             if not alive:
@@ -763,7 +883,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 for m_ in range(nb_start[i], nb_start[i + 1]):
                     k = nb_pair[m_]
                     j = second[k] if first[k] == i else first[k]
-                    if _in_contact(ci, n_c, i, j):
+                    if (wl.in_wall[j] or (nc[j] == 0 and t_now > wl.horizon[j])
+                            or _in_contact(ci, n_c, i, j)):
                         continue
                     xj, yj = _body_at(j, t_now, x, v, tp, bin_of, nc, ci, cs, mass)
                     rx = _image(xj - x[i, 0], lx, px)
@@ -797,34 +918,32 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     nc[j] += 1
                     cl_of[j] = cl
                     touched[j] = 1
+                    wl.horizon[j] = math.inf
                     cl_h[cl] = min(cl_h[cl], cs[c, PC_T_COL] / steps_per_contact)
             for q in range(nb):  # their pairs with bodies outside: predicted again
                 i = bodies[q]
                 for m_ in range(nb_start[i], nb_start[i + 1]):
                     k = nb_pair[m_]
-                    pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
-                                     ci, cs, mass, t_now, t1, lx, ly, px, py)
+                    pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of,
+                                           bin_of, ci, cs, mass, t_now, t1, lx, ly, px, py, wl)
             continue
         for body in (changed_a, changed_b):
             if body < 0:
                 continue
             for m_ in range(nb_start[body], nb_start[body + 1]):
                 k = nb_pair[m_]
-                pk[k] = _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci,
-                                 cs, mass, t_next, t1, lx, ly, px, py)
+                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
+                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
     else:
         return n_c, n_cl, n_ev, ERR_EVENTS
     # every moved body at the step's end
     for c in range(n_c):
         if ci[c, PI_MODE] == MODE_BINARY:
             _sync_binary(ci, cs, c, t1, x, v, mass, tp)
-    for q in range(act.shape[0]):
+    for q in range(act.shape[0]):  # a free body goes back to the engine where it was freed
         i = act[q]
-        if touched[i] and nc[i] == 0 and tp[i] < t1:
-            h = t1 - tp[i]
-            x[i, 0] += v[i, 0] * h
-            x[i, 1] += v[i, 1] * h
-            tp[i] = t1
+        if touched[i]:
+            wl.remaining[i] = t1 - tp[i] if nc[i] == 0 else 0.0
     return n_c, n_cl, n_ev, 0
 
 
@@ -905,7 +1024,9 @@ class PairPhase:
                 else np.zeros((0, PAIR_EVENT_FIELDS)))
         return {"ci": self.ci[:self.n_c].copy(), "cs": self.cs[:self.n_c].copy(),
                 "cl_t": self.cl_t[:self.n_cl].copy(), "cl_h": self.cl_h[:self.n_cl].copy(),
-                "events": rows, "dropped": np.array(self.dropped, dtype=np.int64)}
+                "events": rows, "dropped": np.array(self.dropped, dtype=np.int64),
+                "late_onsets": np.array(self.late_onsets, dtype=np.int64),
+                "near_wall": np.array(self.near_wall, dtype=np.int64)}
 
     def load(self, snap: dict) -> None:
         """Go on from a :meth:`snapshot`."""
@@ -920,11 +1041,24 @@ class PairPhase:
         rows = np.asarray(snap["events"], dtype=float).reshape(-1, PAIR_EVENT_FIELDS)
         self.events = [rows.copy()] if rows.shape[0] else []
         self.dropped = int(snap["dropped"])
+        self.late_onsets = int(snap.get("late_onsets", 0))
+        self.near_wall = int(snap.get("near_wall", 0))
 
-    def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray) -> None:
+    late_onsets = 0
+    """Pairs found already overlapping at an onset (the engine's flight, e.g. a wall rebound,
+    took a body into another unseen within a step): opened there with their overlap."""
+    near_wall = 0
+    """Binary contacts whose bodies could reach a wall before the contact ends (by the
+    distance grid's bound): the wall is not a member of a pair contact yet."""
+
+    def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray,
+             dist=None) -> None:
         """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
-        domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place);
-        the particles it moved get no time left in ``remaining``."""
+        domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place;
+        ``dist``: the walls' :class:`~particle_erosion.engine.state.DistanceField`, None: no
+        walls). A particle is at ``t0 + dt - remaining`` when it begins; one it moves gets
+        the time left after it was handed back in ``remaining`` (0 if its contact is open at
+        the step's end), one in a wall contact (``p.in_contact``) is left to the engine."""
         from particle_erosion.particles import ACTIVE
 
         if self.n_c:  # a body left the domain: its contacts go, unrecorded
@@ -957,19 +1091,25 @@ class PairPhase:
         np.cumsum(np.bincount(ends, minlength=p.n), out=nb_start[1:])
         pk = np.empty(m)
         tp, nc, bin_of, cl_of, touched = self.work
+        if dist is None:  # no walls: every gap infinite
+            dist = (np.full((1, 1), np.inf), np.zeros(2), 1.0)
+        counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
+        wl = PairWalls(np.ascontiguousarray(dist[0], dtype=float),
+                       np.ascontiguousarray(dist[1], dtype=float), float(dist[2]),
+                       p.in_contact, remaining, np.empty(p.n), counts)
         self.n_c, self.n_cl, n_ev, err = pair_step(
             act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl,
             self.closure, self.rest_kind, self.rest_tab, self.overlap_frac, self.rule,
             self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
             touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
-            self.wn_save, self.wt_save)
+            self.wn_save, self.wt_save, wl)
         if err:
             raise RuntimeError(f"pair contacts: {ERROR_MESSAGES[err]}")
         if n_ev:
             self.events.append(self.pe[:n_ev].copy())
-        moved = act[touched[act] == 1]
-        remaining[moved] = 0.0
+        self.late_onsets += int(counts[COUNT_LATE])
+        self.near_wall += int(counts[COUNT_NEAR_WALL])
 
 
 def _drop_stale_pair_kernels() -> bool:

@@ -459,7 +459,7 @@ class Stepper:
             self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
         self.state.particle_steps += int(active.size)
         if self.pairs is not None:
-            self.pairs.step(self.p, active, t0, self.dt, self.remaining)
+            self.pairs.step(self.p, active, t0, self.dt, self.remaining, self.dist_k)
         live = active[self.has_time(active)]
         self.advance(live.astype(np.int64))
         self.boundaries()

@@ -134,6 +134,8 @@ def write_pair_events(f: h5py.File, pairs) -> None:
 
     g = f.create_group("pair_events")
     g.attrs["dropped"] = pairs.dropped
+    g.attrs["late_onsets"] = pairs.late_onsets
+    g.attrs["near_wall"] = pairs.near_wall
     cols = pairs.table()
     for name, unit, meaning in PAIR_EVENT_COLUMNS:
         d = set_units(g.create_dataset(name, data=cols[name]), unit)

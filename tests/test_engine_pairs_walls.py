@@ -1,0 +1,264 @@
+"""Pair contacts with walls in the engine (engine/pairs.py, docs/pair_contacts.md): a body the
+pair phase moved is handed back to the engine's flight where its contact ends, a pair onset
+past a body's wall horizon waits, a pair found overlapping opens late (counted); particles
+that never meet see the walls as with collisions off; against a solve_ivp of bodies with pair
+and wall forces."""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from particle_erosion import granular as gr
+from particle_erosion.config import CaseConfig
+from particle_erosion.contact.pair import PairContactLaw
+from particle_erosion.contact.substep import contact_force
+from particle_erosion.engine.build import contact_model_of
+from particle_erosion.restitution import ConstantRestitution
+
+D = 20e-6
+RHO = 2650.0
+WALL_E = "0.6,0.8"
+PAIR_E = 0.9
+
+
+def _plate(collisions: bool = True, fraction: float = 0.25, parcels: int = 2) -> CaseConfig:
+    """A flat plate ``y = 0`` (x in [-0.9, 0.9] mm) in a vacuum, open sides, 20 um quartz."""
+    return CaseConfig.model_validate({
+        "domain": {"x": [-1.0e-3, 1.0e-3], "y": [-0.2e-3, 1.0e-3], "left": "outlet",
+                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
+        "gas": {"model": "vacuum"},
+        "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
+        "injection": {"position": [0.0, 0.5e-3], "width": 0.1e-3, "velocity": [0.0, -10.0],
+                      "parcels": parcels},
+        "contact": {"restitution": WALL_E, "max_overlap_fraction": 0.1},
+        "collisions": {"enabled": collisions, "restitution": f"{PAIR_E}",
+                       "max_overlap_fraction": 0.1},
+        "run": {"diameter_fraction_per_step": fraction, "trajectories": 0},
+        "walls": [{"type": "polyline", "name": "plate",
+                   "points": [[-0.9e-3, 0.0], [0.9e-3, 0.0]]}],
+    })
+
+
+def _run(cfg, x, v, t_end):
+    sim = gr.pair_simulation(cfg, x, v)
+    gr.run_to(sim, t_end, t_end)
+    return sim
+
+
+def test_collisions_on_particles_that_never_meet_see_the_walls_as_with_collisions_off():
+    x = np.array([[-0.5e-3, 0.2e-3], [0.0, 0.3e-3], [0.5e-3, 0.25e-3]])
+    v = np.array([[2.0, -10.0], [0.0, -10.0], [-2.0, -10.0]])
+    on = _run(_plate(True, parcels=3), x, v, 80e-6)
+    off = _run(_plate(False, parcels=3), x, v, 80e-6)
+    a, b = on.events.columns(), off.events.columns()
+    assert len(a["t_onset"]) == 3   # each onto the plate once
+    for name in a:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+    assert np.array_equal(on.p.x, off.p.x) and np.array_equal(on.p.v, off.p.v)
+    assert len(on.stepper.pairs.table()["t_onset"]) == 0
+
+
+# -- bodies on a line normal to the plate, against solve_ivp ------------------------------------
+
+def _line_reference(y0, v0, mass, diam, pair_law, wall_law, t_end):
+    """``solve_ivp`` (DOP853, rtol 1e-12) of bodies on one vertical line above the plate
+    ``y = 0`` with the pair force between neighbours and the plate's spring-dashpot on each,
+    constants closed at each onset (the pair law's with ``m*``, the wall model's with the
+    body's own mass and diameter), a contact ending where its overlap is back to zero.
+    Returns the final velocities and the (kind, body, t_onset, t_end) of each contact."""
+    from scipy.integrate import solve_ivp
+
+    n = len(y0)
+    rad = 0.5 * np.asarray(diam)
+    pairs = [(k, k + 1) for k in range(n - 1)]   # (lower, upper), sorted by height
+    open_c: dict = {}
+    done: list = []
+    scale = float(rad.min())
+
+    def overlap(key, y):
+        if key[0] == "pair":
+            i, j = key[1]
+            return rad[i] + rad[j] - (y[j] - y[i])
+        return rad[key[1]] - y[key[1]]
+
+    def rhs(_t, s):
+        y, v = s[:n] * scale, s[n:]
+        a = np.zeros(n)
+        for key, (c, _) in open_c.items():
+            if key[0] == "pair":
+                i, j = key[1]
+                f_n, _ = contact_force(c["k_n"], c["eta_n"], 0.0, 0.0, overlap(key, y), 0.0,
+                                       v[j] - v[i], 0.0)
+                a[j] += f_n / mass[j]
+                a[i] -= f_n / mass[i]
+            else:
+                i = key[1]
+                f_n, _ = contact_force(c["k_n"], c["eta_n"], 0.0, 0.0, overlap(key, y), 0.0,
+                                       v[i], 0.0)
+                a[i] += f_n / mass[i]
+        return np.concatenate([v / scale, a])
+
+    keys = [("pair", p) for p in pairs] + [("wall", i) for i in range(n)]
+    t, s = 0.0, np.concatenate([np.asarray(y0) / scale, np.asarray(v0, dtype=float)])
+    while t < t_end:
+        events = []
+        for key in keys:
+            def ev(_t, st, key=key):
+                return -overlap(key, st[:n] * scale) / scale if key not in open_c \
+                    else overlap(key, st[:n] * scale) / scale
+            ev.terminal, ev.direction = True, -1.0
+            events.append(ev)
+        sol = solve_ivp(rhs, (t, t_end), s, method="DOP853", rtol=1e-12, atol=1e-15,
+                        events=events)
+        t, s = float(sol.t[-1]), sol.y[:, -1]
+        if sol.status != 1:
+            break
+        hit = next(q for q, te in enumerate(sol.t_events) if len(te))
+        key = keys[hit]
+        v = s[n:]
+        if key in open_c:
+            done.append((key[0], key[1], open_c.pop(key)[1], t))
+            continue
+        if key[0] == "pair":
+            i, j = key[1]
+            c = pair_law.constants(mass[i], mass[j], diam[i], diam[j], v[i] - v[j], 0.0)
+        else:
+            i = key[1]
+            c = wall_law.constants_arrays(mass[i], diam[i], -v[i], 0.0)
+        open_c[key] = ({k: float(np.asarray(c[k])) for k in ("k_n", "eta_n")}, t)
+    return s[n:], sorted(done, key=lambda r: r[2])
+
+
+LINE_Y = np.array([0.1e-3, 0.2e-3])   # B (index 0) below A (index 1)
+LINE_V = np.array([-2.0, -10.0])
+LINE_END = 60e-6
+
+
+def _line_in_engine(fraction):
+    x = np.column_stack([np.zeros(2), LINE_Y])
+    v = np.column_stack([np.zeros(2), LINE_V])
+    return _run(_plate(True, fraction), x, v, LINE_END)
+
+
+@pytest.fixture(scope="module")
+def line_reference():
+    cfg = _plate()
+    mass = np.full(2, RHO * math.pi / 6.0 * D**3)
+    law = PairContactLaw(closure=cfg.collisions.closure,
+                         restitution=ConstantRestitution(PAIR_E, PAIR_E),
+                         max_overlap_fraction=0.1)
+    return _line_reference(LINE_Y, LINE_V, mass, np.full(2, D), law, contact_model_of(cfg),
+                           LINE_END)
+
+
+@pytest.mark.parametrize("fraction", [0.05, 0.25, 1.0])
+def test_a_pair_handed_back_to_the_wall_and_back_against_solve_ivp(fraction, line_reference):
+    """A catches B, B (faster now) rebounds from the plate in the engine's flight and meets A
+    again, A leaves up, B rebounds once more: two exact binary contacts and two exact wall
+    contacts in steps of 1/20 to 1 diameter."""
+    v_ref, contacts = line_reference
+    assert [c[0] for c in contacts] == ["pair", "wall", "pair", "wall"]
+    sim = _line_in_engine(fraction)
+    pairs, walls = sim.stepper.pairs.table(), sim.events.columns()
+    assert sim.stepper.pairs.late_onsets == 0
+    assert len(pairs["t_onset"]) == 2 and not pairs["sub_stepped"].any()
+    assert len(walls["t_onset"]) == 2 and np.all(walls["particle"] == 0)
+    t_pair = np.column_stack([pairs["t_onset"], pairs["t_end"]])
+    t_wall = np.column_stack([walls["t_onset"], walls["t_end"]])
+    ref_pair = np.array([c[2:] for c in contacts if c[0] == "pair"])
+    ref_wall = np.array([c[2:] for c in contacts if c[0] == "wall"])
+    assert np.abs(t_pair - ref_pair).max() <= 1e-9 * LINE_END
+    assert np.abs(t_wall - ref_wall).max() <= 1e-9 * LINE_END
+    assert np.abs(sim.p.v[:, 1] - v_ref).max() <= 1e-9 * 10.0
+    assert np.all(sim.p.v[:, 0] == 0.0)
+
+
+def test_a_wall_rebound_and_a_pair_contact_in_one_step_open_late_against_a_small_step():
+    """Four diameters per step: B's rebound from the plate (the engine's flight) takes it into
+    A within one step, unseen by the pair phase; the next step finds the pair overlapping and
+    opens the contact there, with its overlap, sub-stepped, counted."""
+    small, big = _line_in_engine(0.25), _line_in_engine(4.0)
+    assert small.stepper.pairs.late_onsets == 0
+    assert big.stepper.pairs.late_onsets == 1
+    t = big.stepper.pairs.table()
+    assert list(t["sub_stepped"]) == [0, 1]   # the second contact opened late
+    n = np.array([t["normal_x"][1], t["normal_y"][1]])
+    w_in = np.array([t["w_in_x"][1], t["w_in_y"][1]])
+    assert abs(n @ np.array([0.0, 1.0])) == pytest.approx(1.0, abs=1e-12)
+    assert w_in @ n < 0.0   # found approaching
+    # the overlap found late (a fraction of the steps' travel) is pushed out by the spring:
+    # measured 0.206 of the speed against the small step (0.20 of B's, 0.21 of A's)
+    err = np.abs(big.p.v[:, 1] - small.p.v[:, 1]).max() / 10.0
+    assert 0.05 <= err <= 0.3
+    assert np.all(big.p.v[:, 0] == 0.0)
+
+
+def _cloud(n, seed, centre, rms):
+    x, v = gr.granular_gas_state(n, 0.3e-3, D, rms, seed=seed)
+    return x - 0.15e-3 + np.asarray(centre), v
+
+
+def test_pairs_with_the_walls_far_away_keep_the_momentum():
+    x, v = _cloud(60, 3, [0.0, 0.6e-3], 2.0)
+    sim = gr.pair_simulation(_plate(parcels=60), x, v)
+    m = sim.p.mass[:, None]
+    p0 = (m * sim.p.v).sum(axis=0)
+    for _ in range(60):
+        sim.step()
+    p1 = (m * sim.p.v).sum(axis=0)
+    t = sim.stepper.pairs.table()
+    assert len(t["t_onset"]) >= 20 and len(sim.events) == 0
+    assert sim.stepper.pairs.late_onsets == 0
+    assert np.abs(p1 - p0).max() <= 1e-14 * float((m[:, 0] * np.hypot(*v.T)).sum())
+
+
+def _jet():
+    """40 particles in a loose column falling at 10 m/s onto the plate: rebounds meet the
+    particles still coming."""
+    rng = np.random.default_rng(11)
+    y = 0.03e-3 + 1.3 * D * np.arange(40)
+    x = np.column_stack([rng.uniform(-0.3, 0.3, 40) * D, y])
+    v = np.column_stack([np.zeros(40), np.full(40, -10.0)])
+    return x, v
+
+
+def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_path):
+    from particle_erosion.io import checkpoint as ckpt
+    from particle_erosion.io.hdf5 import write_pair_events
+
+    x, v = _jet()
+
+    def fresh():
+        return gr.pair_simulation(_plate(parcels=40), x, v)
+
+    whole = fresh()
+    for _ in range(150):
+        whole.step()
+    with h5py.File(tmp_path / "c.h5", "w") as f:
+        ckpt.write_group(f, whole.snapshot())
+    for _ in range(150):
+        whole.step()
+    resumed = fresh()
+    with h5py.File(tmp_path / "c.h5", "r") as f:
+        resumed.restore(ckpt.read_group(f))
+    for _ in range(150):
+        resumed.step()
+    assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
+    a, b = whole.stepper.pairs, resumed.stepper.pairs
+    ta, tb = a.table(), b.table()
+    assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 10   # pairs and wall impacts
+    for name in ta:
+        assert np.array_equal(ta[name], tb[name]), name
+    assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)
+    wa, wb = whole.events.columns(), resumed.events.columns()
+    for name in wa:
+        assert np.array_equal(wa[name], wb[name], equal_nan=True), name
+    with h5py.File(tmp_path / "r.h5", "w") as f:
+        write_pair_events(f, a)
+    with h5py.File(tmp_path / "r.h5", "r") as f:
+        assert f["pair_events"].attrs["late_onsets"] == a.late_onsets
+        assert f["pair_events"].attrs["near_wall"] == a.near_wall
