@@ -260,8 +260,9 @@ def _two_bodies_in_stokes_drag(v0, fraction, e=0.9, d=20e-6):
 def test_drag_is_left_out_only_while_the_pair_phase_moves_the_bodies(v0, fraction):
     v, ref, rate, dt, contact = _two_bodies_in_stokes_drag(v0, fraction)
     err = np.abs(v - ref).max() / v0
-    # the straight flight of the steps of the contact: at most the drag over them
-    assert err <= rate * (contact + 2.0 * dt)
+    # straight flight from the onset's step start to the contact's end (the bodies are handed
+    # back to the engine's flight there): at most the drag over the contact and one step
+    assert err <= rate * (contact + dt)
 
 
 def test_two_way_coupled_gas_with_pair_contacts_keeps_the_momentum():
