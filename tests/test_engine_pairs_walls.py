@@ -18,6 +18,7 @@ from particle_erosion.contact.pair import PairContactLaw
 from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.build import contact_model_of
 from particle_erosion.restitution import ConstantRestitution
+from particle_erosion.verification import observed_order
 
 D = 20e-6
 RHO = 2650.0
@@ -262,3 +263,57 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     with h5py.File(tmp_path / "r.h5", "r") as f:
         assert f["pair_events"].attrs["late_onsets"] == a.late_onsets
         assert f["pair_events"].attrs["near_wall"] == a.near_wall
+
+
+# -- a wall member: B pressed onto the plate by A -----------------------------------------------
+
+PRESS_Y = np.array([0.5 * D + 0.6e-6, 1.5 * D + 1.0e-6])   # B's surface 0.6 um over the plate
+PRESS_V = np.array([-1.0, -3.0])                            # A 0.4 um over B, faster
+PRESS_END = 20e-6
+
+
+def _pressed(spc):
+    cfg = _plate()
+    cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+        update={"steps_per_contact": spc})})
+    x = np.column_stack([np.zeros(2), PRESS_Y])
+    v = np.column_stack([np.zeros(2), PRESS_V])
+    return _run(cfg, x, v, PRESS_END)
+
+
+def test_a_body_pressed_onto_the_plate_is_a_wall_member_second_order_against_solve_ivp():
+    """A at 3 m/s reaches B (1 m/s) 0.2 us in; B touches the plate while A still presses on it:
+    the binary contact becomes a cluster with a wall member (velocity Verlet with the pair and
+    the wall forces), recorded as a wall impact event. Measured against solve_ivp:
+    8.5e-4, 2.0e-4, 5.0e-5, 1.2e-5 of A's speed at 15 to 120 steps per contact (order 2.0)."""
+    cfg = _plate()
+    mass = np.full(2, RHO * math.pi / 6.0 * D**3)
+    law = PairContactLaw(closure=cfg.collisions.closure,
+                         restitution=ConstantRestitution(PAIR_E, PAIR_E),
+                         max_overlap_fraction=0.1)
+    v_ref, contacts = _line_reference(PRESS_Y, PRESS_V, mass, np.full(2, D), law,
+                                      contact_model_of(cfg), PRESS_END)
+    assert [c[0] for c in contacts] == ["pair", "wall"]
+    assert contacts[1][2] < contacts[0][3]   # the wall contact begins inside the pair's
+    steps = (15.0, 30.0, 60.0, 120.0)
+    errs = []
+    for spc in steps:
+        sim = _pressed(spc)
+        pairs, walls = sim.stepper.pairs.table(), sim.events.columns()
+        assert list(pairs["sub_stepped"]) == [1] and sim.stepper.pairs.late_onsets == 0
+        assert len(walls["t_onset"]) == 1 and walls["particle"][0] == 0
+        assert walls["steps"][0] >= 2 * spc / 3   # sub-stepped
+        assert walls["t_onset"][0] == pytest.approx(contacts[1][2], rel=1e-9)
+        assert walls["t_end"][0] == pytest.approx(contacts[1][3], rel=3.0 / spc**2)
+        assert (walls["ny"][0], walls["e_n_target"][0]) == pytest.approx((1.0, 0.6))
+        # the works are the energy the contacts removed
+        ke0 = 0.5 * mass[0] * (PRESS_V**2).sum()
+        ke1 = 0.5 * mass[0] * (sim.p.v**2).sum()
+        lost = walls["work_normal"][0] + walls["work_tangential"][0] + pairs["work_normal"][0] \
+            + pairs["work_tangential"][0]
+        assert lost == pytest.approx(ke0 - ke1, rel=5.0 / spc**2)
+        assert np.all(sim.p.v[:, 0] == 0.0)
+        errs.append(np.abs(sim.p.v[:, 1] - v_ref).max() / 3.0)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.9 <= order <= 2.2, (errs, order)
+    assert errs[-1] <= 2e-5

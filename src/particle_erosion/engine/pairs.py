@@ -53,6 +53,30 @@ import numpy as np
 from numba import njit
 
 from particle_erosion.contact.substep import contact_force
+from particle_erosion.engine.layout import (
+    EV_E_N_TARGET,
+    EV_E_T_TARGET,
+    EV_ELEMENT,
+    EV_MAX_OVERLAP,
+    EV_NX,
+    EV_NY,
+    EV_PARTICLE,
+    EV_STEPS,
+    EV_T_END,
+    EV_T_ONSET,
+    EV_VX_IN,
+    EV_VX_OUT,
+    EV_VY_IN,
+    EV_VY_OUT,
+    EV_WALL,
+    EV_WORK_NORMAL,
+    EV_WORK_TANGENTIAL,
+    EV_X_END,
+    EV_X_ONSET,
+    EV_Y_END,
+    EV_Y_ONSET,
+    EVENT_FIELDS,
+)
 from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
@@ -464,11 +488,21 @@ def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store)
 
 
 @njit(cache=True, error_model="numpy")
-def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py):
+def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py, radius,
+            wl):
     """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``), the
     dashpots at ``v + a h``; the contacts' works by the trapezoidal rule, their largest
-    overlap."""
+    overlap; its wall members (``wl``) too."""
+    for q in range(nb):
+        acc[bodies[q], 0] = 0.0
+        acc[bodies[q], 1] = 0.0
     _cluster_forces(ci, cs, n_c, cl, x, v, mass, acc, lx, ly, px, py, True)
+    _add_wall_forces(cl, x, v, mass, radius, acc, wl, True)
+    ws = wl.ws
+    for w in range(wl.counts[COUNT_WALL_OPEN]):
+        if wl.wi[w, WI_CLUSTER] == cl:
+            ws[w, WS_XPREV_X] = x[wl.wi[w, WI_BODY], 0]
+            ws[w, WS_XPREV_Y] = x[wl.wi[w, WI_BODY], 1]
     for q in range(nb):
         i = bodies[q]
         for k in range(2):
@@ -496,7 +530,22 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
         cs[c, PC_WORK_N] -= 0.5 * (fn_old + f_n) * (dx * nx + dy * ny)
         cs[c, PC_WORK_T] -= 0.5 * (ft_old + f_t) * (-dx * ny + dy * nx)
         cs[c, PC_MAX_OVERLAP] = max(cs[c, PC_MAX_OVERLAP], delta)
+    for w in range(wl.counts[COUNT_WALL_OPEN]):
+        if wl.wi[w, WI_CLUSTER] != cl:
+            continue
+        i = wl.wi[w, WI_BODY]
+        nx, ny = ws[w, WS_NX], ws[w, WS_NY]
+        f_n, f_t, delta = _wall_force(w, x, vpred, radius, wl)
+        dx, dy = x[i, 0] - ws[w, WS_XPREV_X], x[i, 1] - ws[w, WS_XPREV_Y]
+        ws[w, WS_WORK_N] -= 0.5 * (ws[w, WS_FN] + f_n) * (dx * nx + dy * ny)
+        ws[w, WS_WORK_T] -= 0.5 * (ws[w, WS_FT] + f_t) * (-dx * ny + dy * nx)
+        ws[w, WS_MAX_OVERLAP] = max(ws[w, WS_MAX_OVERLAP], delta)
+        ws[w, WS_STEPS] += 1.0
+    for q in range(nb):
+        acc[bodies[q], 0] = 0.0
+        acc[bodies[q], 1] = 0.0
     _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, False)
+    _add_wall_forces(cl, x, vpred, mass, radius, acc, wl, False)
     for q in range(nb):
         i = bodies[q]
         v[i, 0] += 0.5 * acc[i, 0] * h
@@ -536,41 +585,139 @@ class PairWalls(NamedTuple):
     """Work array: the first time (s, absolute) within the step at which each free body's
     surface could touch a wall on its straight line (inf: not in the step)."""
     counts: np.ndarray
-    """int64 ``(COUNT_FIELDS,)``, added to: ``COUNT_LATE`` pairs found overlapping,
-    ``COUNT_NEAR_WALL`` binary contacts whose bodies could reach a wall before they end."""
+    """int64 ``(COUNT_FIELDS,)``: ``COUNT_LATE`` pairs found overlapping, ``COUNT_NEAR_WALL``
+    binary contacts whose bodies could reach a wall before they end (both added to),
+    ``COUNT_WALL_OPEN`` the wall members open (carried), ``COUNT_WALL_EVENTS`` the wall
+    members ended in this step (rows of ``wev``)."""
+    seg_a: np.ndarray
+    """Start of each wall segment (m), (n_segments, 2) (``engine.state.Walls.a``)."""
+    seg_tang: np.ndarray
+    """Unit tangent of each segment, (n_segments, 2)."""
+    seg_length: np.ndarray
+    """Length of each segment (m)."""
+    element_of: np.ndarray
+    """Wall element of each segment, int64."""
+    wall_of: np.ndarray
+    """Wall of each element, int64."""
+    closure: int
+    """The wall's normal closure (``engine.state.Model``: 0 CD, 1 MP)."""
+    rest_kind: int
+    """The wall's restitution kind (``engine.tables.restitution_table``)."""
+    rest_tab: np.ndarray
+    """The wall's restitution table."""
+    overlap_frac: float
+    """The wall's overlap limit (fraction of the diameter)."""
+    t_col_fixed: float
+    """The wall's fixed collision time (s; 0: from the overlap limit)."""
+    rule: int
+    """The wall's overlap rule (0 elastic, 1 general)."""
+    onset_floor: float
+    """Least normal speed at a wall member's onset, as a fraction of the body's speed
+    (``engine.state.Model.onset_floor``: a grazing touch gets a finite impact angle)."""
+    wi: np.ndarray
+    """The wall members (int64, ``WI_FIELDS`` a row): body, cluster, segment."""
+    ws: np.ndarray
+    """The wall members' state (``WS_FIELDS`` a row)."""
+    w_save: np.ndarray
+    """Work array: the wall members' works at a sub-step's start, (rows, 2)."""
+    wev: np.ndarray
+    """The wall members ended in the step, rows of ``engine.layout.EVENT_ROW``."""
+    t_wall: np.ndarray
+    """Work array: the time (s) a body of a binary contact first touches a wall on the
+    contact's closed form (inf: not before it ends)."""
 
 
-COUNT_LATE, COUNT_NEAR_WALL = range(2)
-COUNT_FIELDS = 2
+COUNT_LATE, COUNT_NEAR_WALL, COUNT_WALL_OPEN, COUNT_WALL_EVENTS = range(4)
+COUNT_FIELDS = 4
+# -- a wall member of a cluster: ints, floats --------------------------------------------------
+WI_BODY, WI_CLUSTER, WI_SEG = range(3)
+WI_FIELDS = 3
+(WS_T_ON, WS_NX, WS_NY, WS_PX, WS_PY, WS_XON_X, WS_XON_Y, WS_VIN_X, WS_VIN_Y, WS_E_N, WS_E_T,
+ WS_T_COL, WS_K_N, WS_ETA_N, WS_K_T, WS_ETA_T, WS_WORK_N, WS_WORK_T, WS_MAX_OVERLAP, WS_FN,
+ WS_FT, WS_XPREV_X, WS_XPREV_Y, WS_STEPS) = range(24)
+WS_FIELDS = 24
+WALL_SAMPLES = 16
+"""Points at which a binary contact's bodies are placed on its closed form, to its end, to
+find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` times)."""
 
 HORIZON_ITERATIONS = 32
 """Steps of the sphere tracing along a free body's straight line (:func:`_wall_horizon`)."""
 
 
 @njit(cache=True, error_model="numpy")
+def _point_touch(px_, py_, vx, vy, r):
+    """First time a circle of radius ``r`` at ``(px_, py_)`` (relative to a point), moving at
+    ``v``, touches the point (inf: never, or already over it)."""
+    b = px_ * vx + py_ * vy
+    c = px_ * px_ + py_ * py_ - r * r
+    if b >= 0.0 or c <= 0.0:
+        return math.inf
+    a = vx * vx + vy * vy
+    disc = b * b - a * c
+    if disc < 0.0:
+        return math.inf
+    return c / (-b + math.sqrt(disc))
+
+
+@njit(cache=True, error_model="numpy")
+def _swept_wall(px_, py_, vx, vy, r, wl):
+    """First time (s from now) at which a surface of radius ``r`` at ``(px_, py_)`` moving at
+    ``v`` touches a wall segment (its line within the segment, or an end); inf if never."""
+    best = math.inf
+    for k in range(wl.seg_length.shape[0]):
+        ax, ay = wl.seg_a[k, 0], wl.seg_a[k, 1]
+        tx, ty = wl.seg_tang[k, 0], wl.seg_tang[k, 1]
+        length = wl.seg_length[k]
+        qx, qy = px_ - ax, py_ - ay
+        d0 = qx * (-ty) + qy * tx
+        vd = vx * (-ty) + vy * tx
+        t = math.inf
+        if d0 > r and vd < 0.0:
+            t = (d0 - r) / -vd
+        elif d0 < -r and vd > 0.0:
+            t = (-r - d0) / vd
+        if t < best:
+            s = (qx + vx * t) * tx + (qy + vy * t) * ty
+            if 0.0 <= s <= length:
+                best = t
+        best = min(best, _point_touch(qx, qy, vx, vy, r),
+                   _point_touch(qx - length * tx, qy - length * ty, vx, vy, r))
+    return best
+
+
+@njit(cache=True, error_model="numpy")
 def _wall_horizon(i, t, t1, x, v, radius, tp, wl):
-    """First time at or after ``t`` at which free body ``i``'s surface could touch a wall on
-    its straight line, never late: sphere tracing on the distance grid's lower bound of the
-    gap (:func:`~particle_erosion.engine.wall_query.clearance`, 1-Lipschitz), each step the
-    gap over the speed; inf where the line stays clear to ``t1``; ``t`` where the gap is not
-    positive there (touching, or in a wall contact)."""
+    """First time at or after ``t`` at which free body ``i``'s surface touches a wall on its
+    straight line: sphere tracing on the distance grid's lower bound of the gap
+    (:func:`~particle_erosion.engine.wall_query.clearance`, 1-Lipschitz), each step the gap
+    over the speed, and where that reaches a wall within the step the swept test of the
+    segments (:func:`_swept_wall`); inf where the line stays clear to ``t1``; ``t`` where
+    the surface touches a wall there and does not leave it, or is in a wall contact."""
     if wl.in_wall[i]:
         return -math.inf
     vx, vy = v[i, 0], v[i, 1]
     speed = math.sqrt(vx * vx + vy * vy)
     s = t
+    h = t - tp[i]
+    x0, y0 = x[i, 0] + vx * h, x[i, 1] + vy * h
+    if _wall_gap(x0, y0, radius[i], wl) <= 0.0:  # touching: now, unless it leaves the wall
+        _, qx, qy, _ = _nearest_wall(x0, y0, wl)
+        if (x0 - qx) * vx + (y0 - qy) * vy <= 0.0:
+            return t
     for _ in range(HORIZON_ITERATIONS):
         h = s - tp[i]
         gap = clearance(x[i, 0] + vx * h, x[i, 1] + vy * h, radius[i], wl.values, wl.lower,
                         wl.spacing)
         if gap <= 0.0:
-            return s
+            break
         if speed == 0.0:
             return math.inf
         s += gap / speed
         if s >= t1:
             return math.inf
-    return s
+    h = t - tp[i]
+    s = t + _swept_wall(x[i, 0] + vx * h, x[i, 1] + vy * h, vx, vy, radius[i], wl)
+    return s if s < t1 else math.inf
 
 
 @njit(cache=True, error_model="numpy")
@@ -587,6 +734,173 @@ def _near_wall(ci, cs, c, x, radius, wl):
         if gap <= travel:
             return True
     return False
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_wall(px_, py_, wl):
+    """Distance (m) from ``(px_, py_)`` to the nearest point of the wall segments, that
+    point, and its segment (all segments scanned)."""
+    best, bx, by, bk = math.inf, 0.0, 0.0, -1
+    for k in range(wl.seg_length.shape[0]):
+        ax, ay = wl.seg_a[k, 0], wl.seg_a[k, 1]
+        tx, ty = wl.seg_tang[k, 0], wl.seg_tang[k, 1]
+        s = min(max((px_ - ax) * tx + (py_ - ay) * ty, 0.0), wl.seg_length[k])
+        qx, qy = ax + s * tx, ay + s * ty
+        d = math.sqrt((px_ - qx) ** 2 + (py_ - qy) ** 2)
+        if d < best:
+            best, bx, by, bk = d, qx, qy, k
+    return best, bx, by, bk
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_gap(px_, py_, r, wl):
+    """Gap (m) between a surface of radius ``r`` at ``(px_, py_)`` and the nearest wall;
+    the distance grid's lower bound where that is above ``r`` (far from every wall)."""
+    low = clearance(px_, py_, r, wl.values, wl.lower, wl.spacing)
+    if low > r:
+        return low
+    return _nearest_wall(px_, py_, wl)[0] - r
+
+
+@njit(cache=True, error_model="numpy")
+def _binary_wall_onset(ci, cs, c, now, x, v, radius, tp, bin_of, mass, wl):
+    """First time after ``now`` at which a body of binary contact ``c`` touches a wall on
+    the contact's closed form (sampled :data:`WALL_SAMPLES` times to its end, bisected), and
+    that body; ``(inf, -1)`` if none."""
+    t_end = cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N]
+    if t_end <= now:
+        return math.inf, -1
+    best, who = math.inf, -1
+    for body in (ci[c, PI_A], ci[c, PI_B]):
+        xb, yb = _position_at(body, now, x, v, tp, bin_of, ci, cs, mass)
+        if _wall_gap(xb, yb, radius[body], wl) <= 0.0:
+            continue  # (touching already: leaving the wall)
+        lo = now
+        for q in range(1, WALL_SAMPLES + 1):
+            hi = now + (t_end - now) * q / WALL_SAMPLES
+            xb, yb = _position_at(body, hi, x, v, tp, bin_of, ci, cs, mass)
+            if _wall_gap(xb, yb, radius[body], wl) <= 0.0:
+                for _ in range(ONSET_BISECTIONS):
+                    mid = 0.5 * (lo + hi)
+                    xb, yb = _position_at(body, mid, x, v, tp, bin_of, ci, cs, mass)
+                    if _wall_gap(xb, yb, radius[body], wl) <= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                if hi < best:
+                    best, who = hi, body
+                break
+            lo = hi
+    return best, who
+
+
+@njit(cache=True, error_model="numpy")
+def _open_wall(i, cl, t, x, v, mass, diameter, wl):
+    """A wall member of cluster ``cl``: body ``i`` touching its nearest wall at ``t`` (the
+    normal from the wall point to the centre, fixed; the constants of the wall's closure,
+    overlap rule and targets at the onset angle, with the body's own mass and diameter).
+    Returns its row, -1 where the table is full."""
+    w = wl.counts[COUNT_WALL_OPEN]
+    if w >= wl.wi.shape[0]:
+        return -1
+    dist, qx, qy, k = _nearest_wall(x[i, 0], x[i, 1], wl)
+    nx, ny = (x[i, 0] - qx) / dist, (x[i, 1] - qy) / dist
+    vn = v[i, 0] * nx + v[i, 1] * ny
+    vt = v[i, 0] * (-ny) + v[i, 1] * nx
+    v0n = max(-vn, wl.onset_floor * math.sqrt(vn * vn + vt * vt))
+    e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, _, _, _ = _onset_constants(
+        mass[i], diameter[i], v0n, abs(vt), wl.closure, wl.rest_kind, wl.rest_tab,
+        wl.overlap_frac, wl.t_col_fixed, wl.rule)
+    wl.wi[w, WI_BODY], wl.wi[w, WI_CLUSTER], wl.wi[w, WI_SEG] = i, cl, k
+    ws = wl.ws
+    ws[w, :] = 0.0
+    ws[w, WS_T_ON] = t
+    ws[w, WS_NX], ws[w, WS_NY] = nx, ny
+    ws[w, WS_PX], ws[w, WS_PY] = qx, qy
+    ws[w, WS_XON_X], ws[w, WS_XON_Y] = x[i, 0], x[i, 1]
+    ws[w, WS_VIN_X], ws[w, WS_VIN_Y] = v[i, 0], v[i, 1]
+    ws[w, WS_E_N], ws[w, WS_E_T], ws[w, WS_T_COL] = e_n, e_t, t_col
+    ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T] = k_n, eta_n, k_t, eta_t
+    ws[w, WS_MAX_OVERLAP] = max(0.5 * diameter[i] - dist, 0.0)
+    wl.counts[COUNT_WALL_OPEN] = w + 1
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_overlap(w, x, radius, wl):
+    """Overlap (m) of wall member ``w``: ``R - (x - p_onset) . n`` on its fixed plane."""
+    i = wl.wi[w, WI_BODY]
+    ws = wl.ws
+    return radius[i] - ((x[i, 0] - ws[w, WS_PX]) * ws[w, WS_NX]
+                        + (x[i, 1] - ws[w, WS_PY]) * ws[w, WS_NY])
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_force(w, x, vpred, radius, wl):
+    """Force of wall member ``w`` on its body (Eqs. 12-13 on the plane fixed at its onset,
+    the stretch ``(x - x_onset) . t``, the dashpots at ``vpred``): ``(f_n, f_t, delta)``."""
+    i = wl.wi[w, WI_BODY]
+    ws = wl.ws
+    nx, ny = ws[w, WS_NX], ws[w, WS_NY]
+    delta = _wall_overlap(w, x, radius, wl)
+    u = (x[i, 0] - ws[w, WS_XON_X]) * (-ny) + (x[i, 1] - ws[w, WS_XON_Y]) * nx
+    f_n, f_t = contact_force(ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T],
+                             delta, u, vpred[i, 0] * nx + vpred[i, 1] * ny,
+                             vpred[i, 0] * (-ny) + vpred[i, 1] * nx)
+    return f_n, f_t, delta
+
+
+@njit(cache=True, error_model="numpy")
+def _add_wall_forces(cl, x, vpred, mass, radius, acc, wl, store):
+    """Add the wall members' forces of cluster ``cl`` to its bodies' accelerations; with
+    ``store``, each member's ``(f_n, f_t)`` kept."""
+    ws = wl.ws
+    for w in range(wl.counts[COUNT_WALL_OPEN]):
+        if wl.wi[w, WI_CLUSTER] != cl:
+            continue
+        i = wl.wi[w, WI_BODY]
+        f_n, f_t, _ = _wall_force(w, x, vpred, radius, wl)
+        nx, ny = ws[w, WS_NX], ws[w, WS_NY]
+        acc[i, 0] += (f_n * nx - f_t * ny) / mass[i]
+        acc[i, 1] += (f_n * ny + f_t * nx) / mass[i]
+        if store:
+            ws[w, WS_FN], ws[w, WS_FT] = f_n, f_t
+
+
+@njit(cache=True, error_model="numpy")
+def _record_wall(w, t_end, x, v, wl):
+    """Wall member ``w``, ended at ``t_end``, as an event row (``engine.layout.EVENT_ROW``:
+    its sub-steps as the pieces); returns False where the rows are full."""
+    n = wl.counts[COUNT_WALL_EVENTS]
+    if n >= wl.wev.shape[0]:
+        return False
+    i, k = wl.wi[w, WI_BODY], wl.wi[w, WI_SEG]
+    ws, row = wl.ws, wl.wev[n]
+    el = wl.element_of[k]
+    row[EV_PARTICLE], row[EV_ELEMENT], row[EV_WALL] = i, el, wl.wall_of[el]
+    row[EV_T_ONSET], row[EV_T_END] = ws[w, WS_T_ON], t_end
+    row[EV_X_ONSET], row[EV_Y_ONSET] = ws[w, WS_XON_X], ws[w, WS_XON_Y]
+    row[EV_VX_IN], row[EV_VY_IN] = ws[w, WS_VIN_X], ws[w, WS_VIN_Y]
+    row[EV_VX_OUT], row[EV_VY_OUT] = v[i, 0], v[i, 1]
+    row[EV_NX], row[EV_NY] = ws[w, WS_NX], ws[w, WS_NY]
+    row[EV_WORK_NORMAL], row[EV_WORK_TANGENTIAL] = ws[w, WS_WORK_N], ws[w, WS_WORK_T]
+    row[EV_MAX_OVERLAP] = ws[w, WS_MAX_OVERLAP]
+    row[EV_STEPS] = ws[w, WS_STEPS]
+    row[EV_E_N_TARGET], row[EV_E_T_TARGET] = ws[w, WS_E_N], ws[w, WS_E_T]
+    row[EV_X_END], row[EV_Y_END] = x[i, 0], x[i, 1]
+    wl.counts[COUNT_WALL_EVENTS] = n + 1
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _remove_wall(w, nc, wl):
+    """Drop wall member ``w`` (the last one takes its row)."""
+    nc[wl.wi[w, WI_BODY]] -= 1
+    last = wl.counts[COUNT_WALL_OPEN] - 1
+    if w != last:
+        wl.wi[w, :] = wl.wi[last, :]
+        wl.ws[w, :] = wl.ws[last, :]
+    wl.counts[COUNT_WALL_OPEN] = last
 
 
 @njit(cache=True, error_model="numpy")
@@ -642,13 +956,24 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
         else:
             cl_of[a] = ci[c, PI_CLUSTER]
             cl_of[b] = ci[c, PI_CLUSTER]
+    for w in range(wl.counts[COUNT_WALL_OPEN]):  # the wall members carried
+        i = wl.wi[w, WI_BODY]
+        nc[i] += 1
+        touched[i] = 1
+        cl_of[i] = wl.wi[w, WI_CLUSTER]
     for cl in range(n_cl):
         if cl_h[cl] > 0.0:
             cl_t[cl] = t0
     for q in range(act.shape[0]):
         i = act[q]
+        wl.t_wall[i] = math.inf
         wl.horizon[i] = (math.inf if nc[i] > 0
                          else _wall_horizon(i, tp[i], t1, x, v, radius, tp, wl))
+    for c in range(n_c):  # the binary contacts carried: their bodies' first touch of a wall
+        if ci[c, PI_MODE] == MODE_BINARY and _near_wall(ci, cs, c, x, radius, wl):
+            tw, who = _binary_wall_onset(ci, cs, c, t0, x, v, radius, tp, bin_of, mass, wl)
+            if who >= 0:
+                wl.t_wall[who] = tw
     n_pairs = first.shape[0]
     for k in range(n_pairs):
         pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs,
@@ -669,6 +994,9 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 te = cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N]
                 if te < t_next:
                     t_next, kind, sel = te, 1, c
+                tw = min(wl.t_wall[ci[c, PI_A]], wl.t_wall[ci[c, PI_B]])
+                if tw < t_next:  # 3: a body of binary contact c touches a wall
+                    t_next, kind, sel = tw, 3, c
         for cl in range(n_cl):
             if cl_h[cl] > 0.0 and cl_t[cl] < t1:
                 tn = min(cl_t[cl] + cl_h[cl], t1)
@@ -711,8 +1039,14 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 n_c += 1
                 bin_of[i] = c
                 bin_of[j] = c
+                wl.t_wall[i] = math.inf
+                wl.t_wall[j] = math.inf
                 if _near_wall(ci, cs, c, x, radius, wl):
                     wl.counts[COUNT_NEAR_WALL] += 1
+                    tw, who = _binary_wall_onset(ci, cs, c, t_next, x, v, radius, tp, bin_of,
+                                                 mass, wl)
+                    if who >= 0:
+                        wl.t_wall[who] = tw
             else:  # a third body (or a late onset): a cluster from here on
                 cl = -1
                 for body in (i, j):
@@ -766,13 +1100,47 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 return n_c, n_cl, 0, ERR_RECORDS
             n_c = _remove(ci, cs, c, n_c, nc, bin_of)
             for body in (a, b):
+                wl.t_wall[body] = math.inf
                 if nc[body] == 0:
                     wl.horizon[body] = _wall_horizon(body, t_next, t1, x, v, radius, tp, wl)
+            changed_a, changed_b = a, b
+        elif kind == 3:  # a binary contact's body touches a wall: a cluster with a wall member
+            c = sel
+            a, b = ci[c, PI_A], ci[c, PI_B]
+            body = a if wl.t_wall[a] <= wl.t_wall[b] else b
+            wl.t_wall[a] = math.inf
+            wl.t_wall[b] = math.inf
+            _sync_binary(ci, cs, c, t_next, x, v, mass, tp)
+            cl = -1
+            for q in range(cl_h.shape[0]):
+                if cl_h[q] <= 0.0:
+                    cl = q
+                    break
+            if cl < 0:
+                return n_c, n_cl, n_ev, ERR_CONTACTS
+            n_cl = max(n_cl, cl + 1)
+            cl_t[cl] = t_next
+            cl_h[cl] = math.inf
+            _to_cluster(ci, cs, c, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
+            w = _open_wall(body, cl, t_next, x, v, mass, diameter, wl)
+            if w < 0:
+                return n_c, n_cl, n_ev, ERR_CONTACTS
+            nc[body] += 1
+            cl_h[cl] = min(cl_h[cl], wl.ws[w, WS_T_COL] / steps_per_contact)
             changed_a, changed_b = a, b
         else:
             cl = sel
             stamp += 1
             nb = _cluster_bodies(ci, n_c, cl, bodies, mark, stamp)
+            n_w = wl.counts[COUNT_WALL_OPEN]
+            for w in range(n_w):  # a body with only a wall member left
+                i = wl.wi[w, WI_BODY]
+                if wl.wi[w, WI_CLUSTER] == cl and mark[i] != stamp:
+                    mark[i] = stamp
+                    bodies[nb] = i
+                    nb += 1
+                wl.w_save[w, 0] = wl.ws[w, WS_WORK_N]
+                wl.w_save[w, 1] = wl.ws[w, WS_WORK_T]
             h = t_next - cl_t[cl]
             for q in range(nb):
                 i = bodies[q]
@@ -784,9 +1152,11 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             ending = -1
             ti = -1
             tj = -1
+            w_end = -1
+            w_on = -1
             for attempt in range(2):
                 _verlet(ci, cs, n_c, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx, ly,
-                        px, py)
+                        px, py, radius, wl)
                 if attempt == 1:
                     break
                 low = 1.0
@@ -831,6 +1201,37 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                                 continue  # (j's straight line ends at a wall first)
                             if f < low:
                                 low, ending, ti, tj = f, -1, i, j
+                for w in range(n_w):  # a wall member's overlap back to zero
+                    if wl.wi[w, WI_CLUSTER] != cl:
+                        continue
+                    d1 = _wall_overlap(w, x, radius, wl)
+                    if d1 < 0.0:
+                        d0 = _wall_overlap(w, xs, radius, wl)
+                        f = d0 / (d0 - d1) if d0 > 0.0 else 0.0
+                        if f < low:
+                            low, ending, ti, tj, w_end, w_on = f, -1, -1, -1, w, -1
+                for q in range(nb):  # a cluster body's surface reaching a wall
+                    i = bodies[q]
+                    has = False
+                    for w in range(n_w):
+                        if wl.wi[w, WI_BODY] == i:
+                            has = True
+                    if has or clearance(x[i, 0], x[i, 1], radius[i], wl.values, wl.lower,
+                                        wl.spacing) > 0.0:
+                        continue
+                    d1, qx, qy, k = _nearest_wall(x[i, 0], x[i, 1], wl)
+                    g1 = d1 - radius[i]
+                    if g1 > 0.0 or (x[i, 0] - qx) * v[i, 0] + (x[i, 1] - qy) * v[i, 1] >= 0.0:
+                        continue  # (clear, or not moving into the wall)
+                    sx = min(max((xs[i, 0] - wl.seg_a[k, 0]) * wl.seg_tang[k, 0]
+                                 + (xs[i, 1] - wl.seg_a[k, 1]) * wl.seg_tang[k, 1], 0.0),
+                             wl.seg_length[k])
+                    g0 = math.sqrt((xs[i, 0] - wl.seg_a[k, 0] - sx * wl.seg_tang[k, 0]) ** 2
+                                   + (xs[i, 1] - wl.seg_a[k, 1] - sx * wl.seg_tang[k, 1]) ** 2
+                                   ) - radius[i]
+                    f = g0 / (g0 - g1) if g0 > 0.0 else 0.0
+                    if f < low:
+                        low, ending, ti, tj, w_end, w_on = f, -1, -1, -1, -1, i
                 if low >= 1.0:
                     break
                 frac = low
@@ -841,6 +1242,11 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
                         cs[c, PC_WORK_N] = wn_save[c]
                         cs[c, PC_WORK_T] = wt_save[c]
+                for w in range(n_w):
+                    if wl.wi[w, WI_CLUSTER] == cl:
+                        wl.ws[w, WS_WORK_N] = wl.w_save[w, 0]
+                        wl.ws[w, WS_WORK_T] = wl.w_save[w, 1]
+                        wl.ws[w, WS_STEPS] -= 1.0
             t_now = cl_t[cl] + h * frac if frac < 1.0 else t_next
             cl_t[cl] = t_now
             for q in range(nb):
@@ -865,6 +1271,25 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         n_c = _remove(ci, cs, c, n_c, nc, bin_of)
                         continue
                 c += 1
+            w = 0
+            while w < wl.counts[COUNT_WALL_OPEN]:  # wall members that ended
+                if (wl.wi[w, WI_CLUSTER] == cl
+                        and (w == w_end or _wall_overlap(w, x, radius, wl) <= 0.0)):
+                    if not _record_wall(w, t_now, x, v, wl):
+                        return n_c, n_cl, 0, ERR_RECORDS
+                    if w_end == wl.counts[COUNT_WALL_OPEN] - 1:
+                        w_end = w
+                    elif w_end == w:
+                        w_end = -1
+                    _remove_wall(w, nc, wl)
+                    continue
+                w += 1
+            if w_on >= 0:  # a body reached a wall: a wall member from here on
+                w = _open_wall(w_on, cl, t_now, x, v, mass, diameter, wl)
+                if w < 0:
+                    return n_c, n_cl, n_ev, ERR_CONTACTS
+                nc[w_on] += 1
+                cl_h[cl] = min(cl_h[cl], wl.ws[w, WS_T_COL] / steps_per_contact)
             alive = False
             for q in range(nb):
                 i = bodies[q]
@@ -906,6 +1331,10 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                                 ci[c2, PI_CLUSTER] = cl
                                 cl_of[ci[c2, PI_A]] = cl
                                 cl_of[ci[c2, PI_B]] = cl
+                        for w in range(wl.counts[COUNT_WALL_OPEN]):  # its wall members too
+                            if wl.wi[w, WI_CLUSTER] == other:
+                                wl.wi[w, WI_CLUSTER] = cl
+                                cl_of[wl.wi[w, WI_BODY]] = cl
                         cl_h[cl] = min(cl_h[cl], cl_h[other])
                         cl_h[other] = 0.0
                     c = _open(ci, cs, n_c, i, j, t_now, rx, ry, wx, wy, MODE_CLUSTER, cl, x,
@@ -1026,7 +1455,9 @@ class PairPhase:
                 "cl_t": self.cl_t[:self.n_cl].copy(), "cl_h": self.cl_h[:self.n_cl].copy(),
                 "events": rows, "dropped": np.array(self.dropped, dtype=np.int64),
                 "late_onsets": np.array(self.late_onsets, dtype=np.int64),
-                "near_wall": np.array(self.near_wall, dtype=np.int64)}
+                "near_wall": np.array(self.near_wall, dtype=np.int64),
+                "wall_wi": self._wall_tables(self.work[0].size)[0][:self.n_w].copy(),
+                "wall_ws": self._wall_tables(self.work[0].size)[1][:self.n_w].copy()}
 
     def load(self, snap: dict) -> None:
         """Go on from a :meth:`snapshot`."""
@@ -1043,6 +1474,11 @@ class PairPhase:
         self.dropped = int(snap["dropped"])
         self.late_onsets = int(snap.get("late_onsets", 0))
         self.near_wall = int(snap.get("near_wall", 0))
+        wi, ws, _, _ = self._wall_tables(self.work[0].size)
+        self.n_w = int(np.asarray(snap.get("wall_wi", np.zeros((0, WI_FIELDS)))).shape[0])
+        if self.n_w:
+            wi[:self.n_w] = snap["wall_wi"]
+            ws[:self.n_w] = snap["wall_ws"]
 
     late_onsets = 0
     """Pairs found already overlapping at an onset (the engine's flight, e.g. a wall rebound,
@@ -1051,14 +1487,28 @@ class PairPhase:
     """Binary contacts whose bodies could reach a wall before the contact ends (by the
     distance grid's bound): the wall is not a member of a pair contact yet."""
 
+    n_w = 0
+    """Wall members open (rows of the wall-member tables, made at the first step)."""
+
+    def _wall_tables(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The wall members' tables (ints, floats, works saved, ended rows), made once."""
+        if getattr(self, "_wt", None) is None:
+            cap = CONTACTS_PER_PARTICLE * n + 16
+            self._wt = (np.zeros((cap, WI_FIELDS), dtype=np.int64), np.zeros((cap, WS_FIELDS)),
+                        np.zeros((cap, 2)), np.zeros((cap, EVENT_FIELDS)))
+        return self._wt
+
     def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray,
-             dist=None) -> None:
+             dist=None, walls=None, model=None) -> np.ndarray | None:
         """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
         domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place;
-        ``dist``: the walls' :class:`~particle_erosion.engine.state.DistanceField`, None: no
-        walls). A particle is at ``t0 + dt - remaining`` when it begins; one it moves gets
-        the time left after it was handed back in ``remaining`` (0 if its contact is open at
-        the step's end), one in a wall contact (``p.in_contact``) is left to the engine."""
+        ``dist``, ``walls``, ``model``: the engine's
+        :class:`~particle_erosion.engine.state.DistanceField`, ``Walls`` and ``Model``,
+        None: no walls). A particle is at ``t0 + dt - remaining`` when it begins; one it moves
+        gets the time left after it was handed back in ``remaining`` (0 if its contact is
+        open at the step's end), one in a wall contact (``p.in_contact``) is left to the
+        engine. Returns the wall members ended in the step as rows of
+        ``engine.layout.EVENT_ROW`` (None if none), for the engine's event table."""
         from particle_erosion.particles import ACTIVE
 
         if self.n_c:  # a body left the domain: its contacts go, unrecorded
@@ -1069,8 +1519,8 @@ class PairPhase:
                 self.ci[:keep.sum()] = self.ci[:self.n_c][keep]
                 self.cs[:keep.sum()] = self.cs[:self.n_c][keep]
                 self.n_c = int(keep.sum())
-        if act.size < 2:
-            return
+        if act.size < 2 and not self.n_w:
+            return None
         act = np.ascontiguousarray(act, dtype=np.int64)
         xa = np.ascontiguousarray(p.x[act])
         speed = float(np.sqrt((p.v[act] ** 2).sum(axis=1)).max())
@@ -1093,10 +1543,22 @@ class PairPhase:
         tp, nc, bin_of, cl_of, touched = self.work
         if dist is None:  # no walls: every gap infinite
             dist = (np.full((1, 1), np.inf), np.zeros(2), 1.0)
+        if walls is None or model is None:
+            seg = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0),
+                   np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+            law = (0, 0, np.zeros((1, 1)), 0.1, 0.0, 0, 0.05)
+        else:
+            seg = (walls.a, walls.tang, walls.length, walls.element_of, walls.wall_of)
+            law = (int(model.closure), int(model.rest_kind), model.rest_tab,
+                   float(model.overlap_frac), float(model.t_col_fixed), int(model.overlap_rule),
+                   float(model.onset_floor))
         counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
+        counts[COUNT_WALL_OPEN] = self.n_w
+        wi, ws, w_save, wev = self._wall_tables(p.n)
         wl = PairWalls(np.ascontiguousarray(dist[0], dtype=float),
                        np.ascontiguousarray(dist[1], dtype=float), float(dist[2]),
-                       p.in_contact, remaining, np.empty(p.n), counts)
+                       p.in_contact, remaining, np.empty(p.n), counts, *seg, *law, wi, ws,
+                       w_save, wev, np.empty(p.n))
         self.n_c, self.n_cl, n_ev, err = pair_step(
             act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl,
@@ -1110,6 +1572,9 @@ class PairPhase:
             self.events.append(self.pe[:n_ev].copy())
         self.late_onsets += int(counts[COUNT_LATE])
         self.near_wall += int(counts[COUNT_NEAR_WALL])
+        self.n_w = int(counts[COUNT_WALL_OPEN])
+        n_wev = int(counts[COUNT_WALL_EVENTS])
+        return wev[:n_wev].copy() if n_wev else None
 
 
 def _drop_stale_pair_kernels() -> bool:

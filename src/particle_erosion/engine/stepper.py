@@ -459,7 +459,13 @@ class Stepper:
             self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
         self.state.particle_steps += int(active.size)
         if self.pairs is not None:
-            self.pairs.step(self.p, active, t0, self.dt, self.remaining, self.dist_k)
+            rows = self.pairs.step(self.p, active, t0, self.dt, self.remaining, self.dist_k,
+                                   self.walls_k, self.model_k)
+            if rows is not None:  # wall members of pair contacts: wall impact events
+                blk = self.ev.shape[2]
+                for k, row in enumerate(rows):
+                    self.ev[k // blk, :, k % blk] = row
+                self.record_events(rows.shape[0])
         live = active[self.has_time(active)]
         self.advance(live.astype(np.int64))
         self.boundaries()
