@@ -237,21 +237,23 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
         return gr.pair_simulation(_plate(parcels=40), x, v)
 
     whole = fresh()
-    for _ in range(150):
+    for _ in range(160):
         whole.step()
+    assert whole.stepper.pairs.n_w == 1   # a wall member open at the checkpoint
     with h5py.File(tmp_path / "c.h5", "w") as f:
         ckpt.write_group(f, whole.snapshot())
-    for _ in range(150):
+    for _ in range(140):
         whole.step()
     resumed = fresh()
     with h5py.File(tmp_path / "c.h5", "r") as f:
         resumed.restore(ckpt.read_group(f))
-    for _ in range(150):
+    for _ in range(140):
         resumed.step()
     assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
-    assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 10   # pairs and wall impacts
+    assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 50   # pairs and wall impacts
+    assert a.late_onsets == 2
     for name in ta:
         assert np.array_equal(ta[name], tb[name]), name
     assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)
