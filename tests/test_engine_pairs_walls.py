@@ -180,21 +180,18 @@ def test_a_pair_handed_back_to_the_wall_and_back_against_solve_ivp(fraction, lin
 
 def test_a_wall_rebound_and_a_pair_contact_in_one_step_open_late_against_a_small_step():
     """Four diameters per step: B's rebound from the plate (the engine's flight) takes it into
-    A within one step, unseen by the pair phase; the next step finds the pair overlapping and
-    opens the contact there, with its overlap, sub-stepped, counted."""
+    A within one step, unseen by the pair phase; the next step finds the pair overlapping,
+    counts it, and opens the binary contact at the onset it missed (back along the straight
+    lines): the outcome is the small step's (before, opened with its overlap there, 0.21 of
+    the speed off)."""
     small, big = _line_in_engine(0.25), _line_in_engine(4.0)
     assert small.stepper.pairs.late_onsets == 0
     assert big.stepper.pairs.late_onsets == 1
-    t = big.stepper.pairs.table()
-    assert list(t["sub_stepped"]) == [0, 1]   # the second contact opened late
-    n = np.array([t["normal_x"][1], t["normal_y"][1]])
-    w_in = np.array([t["w_in_x"][1], t["w_in_y"][1]])
-    assert abs(n @ np.array([0.0, 1.0])) == pytest.approx(1.0, abs=1e-12)
-    assert w_in @ n < 0.0   # found approaching
-    # the overlap found late (a fraction of the steps' travel) is pushed out by the spring:
-    # measured 0.206 of the speed against the small step (0.20 of B's, 0.21 of A's)
-    err = np.abs(big.p.v[:, 1] - small.p.v[:, 1]).max() / 10.0
-    assert 0.05 <= err <= 0.3
+    a, b = small.stepper.pairs.table(), big.stepper.pairs.table()
+    assert list(b["sub_stepped"]) == [0, 0]
+    for name in ("t_onset", "t_end", "w_out_y", "work_normal", "max_overlap"):
+        assert b[name] == pytest.approx(a[name], rel=1e-11), name
+    assert np.abs(big.p.v[:, 1] - small.p.v[:, 1]).max() <= 1e-12 * 10.0
     assert np.all(big.p.v[:, 0] == 0.0)
 
 

@@ -737,6 +737,17 @@ def _near_wall(ci, cs, c, x, radius, wl):
 
 
 @njit(cache=True, error_model="numpy")
+def _missed_onset(rx, ry, wx, wy, reach):
+    """Time (s) back along the straight lines to the onset of a pair found overlapping and
+    approaching (relative position ``r``, velocity ``w``): the root ``s > 0`` of
+    ``|r - w s| = reach``, in the form free of cancellation."""
+    b = rx * wx + ry * wy
+    c = rx * rx + ry * ry - reach * reach
+    a = wx * wx + wy * wy
+    return -c / (math.sqrt(max(b * b - a * c, 0.0)) - b)
+
+
+@njit(cache=True, error_model="numpy")
 def _nearest_wall(px_, py_, wl):
     """Distance (m) from ``(px_, py_)`` to the nearest point of the wall segments, that
     point, and its segment (all segments scanned)."""
@@ -1031,14 +1042,21 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 wl.counts[COUNT_LATE] += 1
             wl.horizon[i] = math.inf
             wl.horizon[j] = math.inf
-            if nc[i] == 0 and nc[j] == 0 and not late:
-                c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_BINARY, -1, x, v,
-                          mass, diameter, closure, rest_kind, rest_tab, overlap_frac, rule, True)
+            if nc[i] == 0 and nc[j] == 0:
+                back = _missed_onset(rx, ry, wx, wy, reach) if late else 0.0
+                c = _open(ci, cs, n_c, i, j, t_next - back, rx - wx * back, ry - wy * back,
+                          wx, wy, MODE_BINARY, -1, x, v, mass, diameter, closure, rest_kind,
+                          rest_tab, overlap_frac, rule, True)
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
                 bin_of[i] = c
                 bin_of[j] = c
+                if late:  # the closed form from the onset it missed (at most half its length)
+                    cs[c, PC_T_ON] = t_next - min(back, 0.5 * math.pi / cs[c, PC_OMEGA_N])
+                    cs[c, PC_T_PREV] = t_next
+                    cs[c, PC_RPREV_X], cs[c, PC_RPREV_Y] = rx, ry
+                    _sync_binary(ci, cs, c, t_next, x, v, mass, tp)
                 wl.t_wall[i] = math.inf
                 wl.t_wall[j] = math.inf
                 if _near_wall(ci, cs, c, x, radius, wl):
