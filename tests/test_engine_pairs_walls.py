@@ -316,3 +316,26 @@ def test_a_body_pressed_onto_the_plate_is_a_wall_member_second_order_against_sol
     order = observed_order([1.0 / s for s in steps], errs)
     assert 1.9 <= order <= 2.2, (errs, order)
     assert errs[-1] <= 2e-5
+
+
+@pytest.mark.parametrize(("slide", "offset"), [(0.0, 0.0), (1.0, 0.3)])
+def test_the_pressed_case_against_the_wall_cluster_reference(slide, offset):
+    """V12's reference (``wall_cluster_reference``, 2D, branch v12; skipped where it is not
+    there yet): the pressed case head-on and oblique (a common slide along the plate, A off
+    B's line). Measured: 6.4e-4, 1.7e-4, 4.3e-5, 1.1e-5 (head-on) and 3.8e-4, 9.5e-5, 2.4e-5,
+    6.1e-6 (slide 1 m/s, offset 0.3) of A's speed at 15 to 120 steps per contact."""
+    wcr = pytest.importorskip("particle_erosion.wall_cluster_reference")
+    case = wcr.pressed_against_wall_case((0.0, 0.0), slide, offset)
+    ref = wcr.pressed_against_wall_reference((0.0, 0.0), slide, offset)
+    steps = (15.0, 30.0, 60.0, 120.0)
+    errs = []
+    for spc in steps:
+        cfg = _plate()
+        cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+            update={"steps_per_contact": spc})})
+        sim = _run(cfg, case.x0, case.v0, wcr.PRESSED_END_TIME)
+        assert len(sim.events) == 1 and sim.stepper.pairs.late_onsets == 0
+        errs.append(np.abs(sim.p.v - ref).max() / wcr.PRESSED_SPEED_A)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.9 <= order <= 2.1, (errs, order)
+    assert errs[-1] <= 2e-5
