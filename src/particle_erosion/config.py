@@ -804,9 +804,9 @@ class CollisionsConfig(Strict):
     of Eqs. 12-13 between two particles, with the reduced mass ``m* = m_a m_b / (m_a + m_b)``
     in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
     contacts are between real particles: a case with collisions needs one particle per parcel
-    (``injection.parcel_rate`` unset). In the ensemble engine for domains without walls
-    (periodic, inlet or outlet sides; ``engine/pairs.py``): a case with walls, a side of kind
-    ``wall`` or ``symmetry``, or ``tangential = 'coulomb'`` is refused for now."""
+    (``injection.parcel_rate`` unset). In the ensemble engine with ``[[walls]]``
+    (``engine/pairs.py``): a side of kind ``wall`` or ``symmetry``, or ``tangential =
+    'coulomb'`` is refused for now."""
 
     enabled: bool = False
     """Particle-particle contacts on or off."""
