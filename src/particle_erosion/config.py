@@ -806,9 +806,8 @@ class CollisionsConfig(Strict):
     of Eqs. 12-13 between two particles, with the reduced mass ``m* = m_a m_b / (m_a + m_b)``
     in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
     contacts are between real particles: a case with collisions needs one particle per parcel
-    (``injection.parcel_rate`` unset). In the ensemble engine for domains without walls
-    (periodic, inlet or outlet sides; ``engine/pairs.py``): a case with walls or a side of
-    kind ``wall`` or ``symmetry`` is refused for now."""
+    (``injection.parcel_rate`` unset). In the ensemble engine with or without ``[[walls]]``
+    (``engine/pairs.py``): a side of kind ``wall`` or ``symmetry`` is refused for now."""
 
     enabled: bool = False
     """Particle-particle contacts on or off."""
@@ -904,12 +903,11 @@ class CaseConfig(Strict):
                 "injection.parcel_rate unset (one particle per parcel)")
         sides = [side for side in ("left", "right", "bottom", "top")
                  if getattr(self.domain, side) in ("wall", "symmetry")]
-        if self.walls or sides:
-            what = (f"{len(self.walls)} [[walls]]" if self.walls
-                    else f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r}")
-            raise ValueError(f"collisions.enabled = true with {what}: pair contacts run only in "
-                             "a domain without walls (periodic, inlet or outlet sides) for now; "
-                             "walls with pair contacts are not in the engine yet")
+        if sides:
+            raise ValueError(f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r} is not "
+                             "allowed with collisions.enabled = true: a side's reflection "
+                             "does not reach the pair contacts; give the sides as periodic, "
+                             "inlet or outlet and the walls as [[walls]]")
         return self
 
     @model_validator(mode="after")
