@@ -15,6 +15,8 @@ import argparse
 import math
 import time
 
+import numpy as np
+
 from particle_erosion.config import CaseConfig
 from particle_erosion.simulation import Simulation
 
@@ -26,6 +28,9 @@ SPEED = 10.0
 """Jet speed (m/s)."""
 WIDTH = 0.2e-3
 """Jet width (m)."""
+ENERGY_GAIN_TOL = 1e-9
+"""A pair contact whose relative speed leaves more than this fraction above its approach
+speed made energy (every contact of the spring-dashpot loses it)."""
 
 
 def jet_case(mass_flow: float, parcels: int, fraction: float = 0.25) -> CaseConfig:
@@ -64,6 +69,30 @@ def main() -> None:
               f"{len(tab['t_onset'])} pair contacts ({int(tab['sub_stepped'].sum())} "
               f"sub-stepped), late onsets {pp.late_onsets}, near a wall {pp.near_wall}, "
               f"errors {len(sim.state.errors)} ({time.perf_counter() - t0:.1f} s)")
+        ev = sim.events.columns()
+        speed_in = np.hypot(ev["vx_in"], ev["vy_in"]) if len(sim.events) else np.zeros(1)
+        w_in = np.hypot(tab["w_in_x"], tab["w_in_y"])
+        w_out = np.hypot(tab["w_out_x"], tab["w_out_y"])
+        sub = tab["sub_stepped"] == 1
+        gained = int(np.sum(w_out > w_in * (1.0 + ENERGY_GAIN_TOL)))
+        print(f"  sanity: {sim.state.exits.get('bottom', 0)} particles through the plate (out "
+              f"by the bottom side), fastest wall impact {speed_in.max():.3g} m/s (jet "
+              f"{SPEED:g}), pair contacts leaving faster than they came {gained} "
+              f"({int(np.sum(sub & (w_out > w_in * (1.0 + ENERGY_GAIN_TOL))))} sub-stepped), "
+              f"largest pair overlap {tab['max_overlap'].max(initial=0.0) / DIAMETER:.3g} d")
+        injected = sim.stepper.next_inject
+        e_in = injected * 0.5 * mass * SPEED**2
+        e_out = 0.5 * float(np.sum(sim.p.mass[:injected] * np.sum(sim.p.v[:injected] ** 2, 1)))
+        worked = float(np.sum(ev["work_normal"]) + np.sum(ev["work_tangential"])
+                       + np.sum(tab["work_normal"]) + np.sum(tab["work_tangential"]))
+        print(f"  energy: kinetic in {e_in:.4e} J = out {e_out:.4e} J + contact works "
+              f"{worked:.4e} J + ({(e_in - e_out - worked) / e_in:+.2e} of what came in)")
+        made_p = tab["work_normal"] < 0.0
+        made_w = ev["work_normal"] < 0.0
+        print(f"  contacts that made energy (normal work < 0; a spring-dashpot contact from "
+              f"zero overlap to zero overlap only takes it): {int(made_p.sum())} pair contacts "
+              f"({float(-tab['work_normal'][made_p].sum()):.3e} J), {int(made_w.sum())} wall "
+              f"events ({float(-ev['work_normal'][made_w].sum()):.3e} J)")
 
 
 if __name__ == "__main__":
