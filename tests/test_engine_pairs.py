@@ -163,6 +163,48 @@ def test_haff_cooling_in_a_periodic_box():
     assert np.abs(p).max() <= 1e-12 * m[0] * 1.0 * n
 
 
+def _brute_force_pairs_reversed(x, idx, reach, lo, hi, periodic):
+    """All pairs of ``idx`` closer than ``reach`` (minimum image), by brute force, in the
+    reverse of NumPy's order: a candidate search the compiled one shares nothing with."""
+    xs = x[idx]
+    d = xs[None, :, :] - xs[:, None, :]
+    for ax in range(2):
+        if periodic[ax]:
+            length = hi[ax] - lo[ax]
+            d[..., ax] -= length * np.floor(d[..., ax] / length + 0.5)
+    a, b = np.nonzero(np.triu(np.sum(d * d, axis=-1) < reach * reach, k=1))
+    return idx[a][::-1].copy(), idx[b][::-1].copy()
+
+
+@pytest.mark.parametrize("n, phi, steps", [(600, 0.01, 60), (200, 0.15, 30)])
+def test_a_run_does_not_depend_on_the_candidate_search(monkeypatch, n, phi, steps):
+    """The same run with the compiled cell list and with brute-force candidates in another
+    order: the same positions, velocities and pair records, bit for bit (dilute, and dense
+    enough for clusters)."""
+    d, speed = 40e-6, 76.2
+    side = math.sqrt(n * math.pi * d * d / 4.0 / phi)
+    x, _ = gr.granular_gas_state(n, side, d, 1.0, seed=5)
+    angle = np.random.default_rng(5).uniform(0.0, 2.0 * math.pi, n)
+    v = speed * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    sets = [f"domain.x=[0.0, {side!r}]", f"domain.y=[0.0, {side!r}]",
+            f"particles.diameter.value={d!r}", "collisions.restitution=0.6",
+            "collisions.max_overlap_fraction=0.1", "run.diameter_fraction_per_step=0.5"]
+
+    def run():
+        sim = gr.pair_simulation("granular_gas", x, v, sets)
+        for _ in range(steps):
+            sim.step()
+        return sim.p.x.copy(), sim.p.v.copy(), sim.stepper.pairs.table()
+
+    x0, v0, t0 = run()
+    monkeypatch.setattr("particle_erosion.engine.pairs.candidate_pairs_among",
+                        _brute_force_pairs_reversed)
+    x1, v1, t1 = run()
+    assert t0["t_onset"].size > 20 and (phi < 0.1 or t0["sub_stepped"].sum() > 10)
+    assert np.array_equal(x0, x1) and np.array_equal(v0, v1)
+    assert all(np.array_equal(t0[k], t1[k]) for k in t0)
+
+
 def test_pair_events_in_run_h5_and_run_case(tmp_path):
     from particle_erosion.api import run_case
     from particle_erosion.engine.pairs import PAIR_EVENT_COLUMNS

@@ -7,6 +7,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from particle_erosion.engine.neighbours import (
+    candidate_pairs_among,
+    largest_speed,
     pairs_in_reach,
     swept_pair_times,
     swept_reach,
@@ -116,3 +118,30 @@ def test_swept_times_head_on_separating_overlapping_periodic():
     t_short = swept_pair_times(x, v, radius, first, second, 0.1, LO, HI, per)
     assert t_short[0] == np.inf
     assert swept_reach(0.05, 1.0, 0.1) == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (True, False), (False, True),
+                                      (True, True)])
+@pytest.mark.parametrize("n, reach", [(3000, 0.004), (500, 0.05), (200, 0.25), (40, 0.35)])
+def test_pairs_among_a_subset_match_brute_force(periodic, n, reach):
+    """The particles ``idx`` (shuffled, a subset of ``x``) paired as brute force pairs
+    ``x[idx]``, each pair once, ``first`` the one earlier in ``idx``: dilute sets (more cells
+    than particles otherwise: the cap), and periodic axes of 1, 2 and 3 cells."""
+    rng = np.random.default_rng(n + 7)
+    x = LO + rng.random((n + 50, 2)) * (HI - LO)
+    idx = rng.permutation(n + 50)[:n].astype(np.int64)
+    first, second = candidate_pairs_among(x, idx, reach, LO, HI, np.array(periodic))
+    where = np.empty(n + 50, np.int64)
+    where[idx] = np.arange(n)
+    assert np.all(where[first] < where[second])
+    got = set(zip(where[first].tolist(), where[second].tolist(), strict=True))
+    assert len(got) == first.size
+    assert got == _brute(np.ascontiguousarray(x[idx]), reach, periodic)
+
+
+def test_largest_speed_of_a_subset():
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(100, 2))
+    idx = rng.permutation(100)[:37].astype(np.int64)
+    assert largest_speed(v, idx) == float(np.sqrt((v[idx] ** 2).sum(axis=1)).max())
+    assert largest_speed(v, idx[:0]) == 0.0

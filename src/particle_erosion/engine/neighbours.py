@@ -4,11 +4,12 @@ The pair phase of a step (:mod:`particle_erosion.engine.pairs`, ``docs/pair_cont
 calls it; nothing in :mod:`particle_erosion.engine.kernels` imports it, so its kernels are
 compiled and cached on their own, and only in runs with collisions on.
 
-* :func:`candidate_pairs`: every pair of particles whose centres lie closer than ``reach``,
-  in O(N): the particles are sorted by the cell of a uniform grid of cells at least ``reach``
-  wide (a counting sort), and each particle is compared with those of its own and the 8
-  neighbouring cells only. Either axis may be periodic (minimum image; the period must exceed
-  twice ``reach`` for the nearest image to be the only one in reach).
+* :func:`candidate_pairs_among` (and :func:`candidate_pairs`, all particles): every pair of
+  particles whose centres lie closer than ``reach``, in O(N): the particles are sorted by the
+  cell of a uniform grid of cells at least ``reach`` wide (a counting sort), and each is
+  compared with the later ones of its own cell and those of 4 of its 8 neighbouring cells,
+  each pair once. Either axis may be periodic (minimum image; the period must exceed twice
+  ``reach`` for the nearest image to be the only one in reach).
 * :func:`swept_pair_times`: for candidate pairs moving linearly over a step ``dt``, the first
   time in ``[0, dt]`` at which their surfaces meet while approaching (the smaller root of
   ``|r + w t| = R_a + R_b``), ``inf`` where they do not. With ``reach`` from
@@ -30,6 +31,19 @@ MAX_CELLS_PER_AXIS = 1 << 15
 """Most cells along one axis of the cell list (1): a reach far below the domain's size would
 otherwise make a grid larger than the particles need."""
 
+CELLS_PER_PARTICLE = 2.0
+"""Most cells of the cell list per particle paired (1), about: cells narrower than the mean
+spacing are mostly empty, and each costs a visit per neighbour."""
+
+CELL_WIDTH_MARGIN = 1e-9
+"""Relative margin on the cell width over ``reach`` (1): a centre within rounding of a cell's
+edge may be counted in the next cell, and its pairs must still lie in the cells next to it."""
+
+HALF_STENCIL_X = (0, 1, -1, 0, 1)
+"""Cell offsets along x of the half stencil (1): the own cell, then right and the three above."""
+HALF_STENCIL_Y = (0, 0, 1, 1, 1)
+"""Cell offsets along y of the half stencil (1)."""
+
 
 def swept_reach(max_radius: float, max_speed: float, dt: float) -> float:
     """Centre distance (m) within which a pair may touch during a step of ``dt`` (s):
@@ -38,22 +52,25 @@ def swept_reach(max_radius: float, max_speed: float, dt: float) -> float:
     return 2.0 * max_radius + 2.0 * max_speed * dt
 
 
-@njit("int64(float64, float64, float64)", cache=True)
-def _cells_along(lo, hi, reach):
-    """Cells along one axis of ``[lo, hi]``: as many as fit at least ``reach`` wide."""
-    n = int(math.floor((hi - lo) / reach))
+@njit("int64(float64, float64)", cache=True)
+def _cells_along(length, width):
+    """Cells along an axis of ``length`` (m): as many as fit at least ``width`` (m) wide."""
+    n = int(math.floor(length / width))
     return min(max(n, 1), MAX_CELLS_PER_AXIS)
 
 
 @njit("int64(float64, float64, float64, int64, boolean)", cache=True)
-def _cell_of(x, lo, width, n, periodic):
-    c = int(math.floor((x - lo) / width))
-    if periodic:
-        c %= n
-    elif c < 0:
-        c = 0
-    elif c >= n:
-        c = n - 1
+def _cell_of(x, lo, inv_width, n, periodic):
+    """Cell of coordinate ``x`` along an axis from ``lo`` of ``n`` cells ``1 / inv_width``
+    wide: wrapped on a periodic axis, the edge cell beyond an open one's ends."""
+    c = int(math.floor((x - lo) * inv_width))
+    if c < 0 or c >= n:
+        if periodic:
+            c %= n
+        elif c < 0:
+            c = 0
+        else:
+            c = n - 1
     return c
 
 
@@ -65,108 +82,144 @@ def _image(d, length, periodic):
     return d
 
 
-@njit("Tuple((int64[:], int64[:], int64, int64))(float64[:, :], float64, float64[:], "
-      "float64[:], boolean[:])", cache=True)
-def cell_list(x, reach, lo, hi, periodic):
-    """Sorted cell list of the positions ``x`` (``(n, 2)``, m) in the box ``[lo, hi]``.
-
-    Returns
-    -------
-    start : int64 array
-        ``start[c]:start[c+1]`` indexes ``order`` for the particles of cell ``c``
-        (``c = cx + nx cy``), ``nx ny + 1`` entries.
-    order : int64 array
-        Particle indices sorted by cell (stable: increasing within a cell).
-    nx, ny : int
-        Cells along each axis, each at least ``reach`` wide (particles outside a
-        non-periodic box count in its edge cells).
-    """
-    n = x.shape[0]
-    nx = _cells_along(lo[0], hi[0], reach)
-    ny = _cells_along(lo[1], hi[1], reach)
-    wx = (hi[0] - lo[0]) / nx
-    wy = (hi[1] - lo[1]) / ny
-    cell = np.empty(n, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
-    for i in range(n):
-        c = (_cell_of(x[i, 0], lo[0], wx, nx, periodic[0])
-             + nx * _cell_of(x[i, 1], lo[1], wy, ny, periodic[1]))
-        cell[i] = c
-        start[c + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n, np.int64)
-    for i in range(n):
-        order[fill[cell[i]]] = i
-        fill[cell[i]] += 1
-    return start, order, nx, ny
-
-
-@njit("Tuple((int64[:], int64[:]))(float64[:, :], float64, float64[:], float64[:], "
+@njit("Tuple((int64[:], int64[:]))(float64[:, :], int64[:], float64, float64[:], float64[:], "
       "boolean[:])", cache=True)
-def candidate_pairs(x, reach, lo, hi, periodic):
-    """All pairs ``(i, j)``, ``i < j``, whose centres are closer than ``reach`` (m).
+def candidate_pairs_among(x, idx, reach, lo, hi, periodic):
+    """All pairs of the particles ``idx`` whose centres are closer than ``reach`` (m).
+
+    A sorted cell list: the particles ``idx`` are sorted by the cell of a uniform grid (a
+    counting sort), their positions copied in that order, and each is compared with those
+    after it in its own cell and with those of 4 of its 8 neighbouring cells (right, and the
+    three above), so that each pair is met once; on a periodic axis of fewer than 3 cells,
+    where neighbours coincide, with all 9 (each distinct cell once) and the later particle of
+    the pair only. The cells are at least ``reach`` wide, and at most about
+    :data:`CELLS_PER_PARTICLE` per particle (a dilute set would otherwise scan mostly empty
+    cells).
 
     Parameters
     ----------
     x : float64 array, (n, 2)
-        Centres (m).
+        Centres (m) of all particles.
+    idx : int64 array
+        The particles to pair (indices into ``x``).
     reach : float
         Centre distance (m), > 0.
     lo, hi : float64 arrays, (2,)
-        The box (m); on a periodic axis, its period.
+        The box (m); on a periodic axis, its period (which must exceed twice ``reach``).
     periodic : bool array, (2,)
         Which axes are periodic.
 
     Returns
     -------
     first, second : int64 arrays
-        The pairs, ``first < second``, in the order of the first particle's cell.
+        The pairs as indices into ``x``, ``first`` the one earlier in ``idx``.
     """
-    start, order, nx, ny = cell_list(x, reach, lo, hi, periodic)
+    n = idx.shape[0]
     length_x = hi[0] - lo[0]
     length_y = hi[1] - lo[1]
+    px, py = periodic[0], periodic[1]
+    width = max(reach * (1.0 + CELL_WIDTH_MARGIN),
+                math.sqrt(length_x * length_y / (CELLS_PER_PARTICLE * max(n, 1))))
+    nx = _cells_along(length_x, width)
+    ny = _cells_along(length_y, width)
+    inv_x, inv_y = nx / length_x, ny / length_y
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(n):
+        i = idx[a]
+        cx[a] = _cell_of(x[i, 0], lo[0], inv_x, nx, px)
+        cy[a] = _cell_of(x[i, 1], lo[1], inv_y, ny, py)
+        start[cx[a] + nx * cy[a] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    order = np.empty(n, np.int64)      # the particles (positions in idx) by cell
+    for a in range(n):
+        c = cx[a] + nx * cy[a]
+        order[start[c]] = a
+        start[c] += 1
+    for c in range(nx * ny, 0, -1):    # back to each cell's first entry
+        start[c] = start[c - 1]
+    start[0] = 0
+    xs = np.empty(n)                   # positions in that order: the scans read in sequence
+    ys = np.empty(n)
+    for k in range(n):
+        i = idx[order[k]]
+        xs[k], ys[k] = x[i, 0], x[i, 1]
     reach2 = reach * reach
-    # the neighbour offsets along an axis, each distinct cell once (a periodic axis of one
-    # or two cells wraps onto itself)
-    ox = np.array([-1, 0, 1]) if (nx >= 3 or not periodic[0]) else np.arange(nx)
-    oy = np.array([-1, 0, 1]) if (ny >= 3 or not periodic[1]) else np.arange(ny)
+    inv_lx, inv_ly = 1.0 / length_x, 1.0 / length_y
+    half = (nx >= 3 or not px) and (ny >= 3 or not py)
+    first = np.empty(16 + n // 4, np.int64)
+    second = np.empty(16 + n // 4, np.int64)
     count = 0
-    for sweep in range(2):          # count, then fill
-        if sweep == 1:
-            first = np.empty(count, np.int64)
-            second = np.empty(count, np.int64)
-            count = 0
-        for cy in range(ny):
-            for cx in range(nx):
-                for k in range(start[cx + nx * cy], start[cx + nx * cy + 1]):
-                    i = order[k]
-                    for dy in oy:
-                        ey = cy + dy
-                        if periodic[1]:
-                            ey %= ny
-                        elif ey < 0 or ey >= ny:
-                            continue
-                        for dx in ox:
-                            ex = cx + dx
-                            if periodic[0]:
-                                ex %= nx
-                            elif ex < 0 or ex >= nx:
-                                continue
-                            e = ex + nx * ey
-                            for q in range(start[e], start[e + 1]):
-                                j = order[q]
-                                if j <= i:
-                                    continue
-                                ddx = _image(x[j, 0] - x[i, 0], length_x, periodic[0])
-                                ddy = _image(x[j, 1] - x[i, 1], length_y, periodic[1])
-                                if ddx * ddx + ddy * ddy < reach2:
-                                    if sweep == 1:
-                                        first[count] = i
-                                        second[count] = j
-                                    count += 1
-    return first, second
+    for k in range(n):
+        a = order[k]
+        ax, ay = cx[a], cy[a]
+        xi, yi = xs[k], ys[k]
+        for o in range(5 if half else 9):
+            if half:
+                dx, dy = HALF_STENCIL_X[o], HALF_STENCIL_Y[o]
+            else:
+                dx, dy = o % 3 - 1, o // 3 - 1
+                # a periodic axis of one or two cells: each distinct cell once
+                if px and nx < 3 and dx != 0 and (nx == 1 or dx == 1):
+                    continue
+                if py and ny < 3 and dy != 0 and (ny == 1 or dy == 1):
+                    continue
+            ex, ey = ax + dx, ay + dy
+            if ex < 0 or ex >= nx:
+                if not px:
+                    continue
+                ex = ex + nx if ex < 0 else ex - nx
+            if ey < 0 or ey >= ny:
+                if not py:
+                    continue
+                ey = ey + ny if ey < 0 else ey - ny
+            e = ex + nx * ey
+            q0 = k + 1 if (half and o == 0) else start[e]
+            for q in range(q0, start[e + 1]):
+                if not half and order[q] <= a:
+                    continue
+                ddx = xs[q] - xi
+                if px:
+                    ddx -= length_x * math.floor(ddx * inv_lx + 0.5)
+                ddy = ys[q] - yi
+                if py:
+                    ddy -= length_y * math.floor(ddy * inv_ly + 0.5)
+                if ddx * ddx + ddy * ddy < reach2:
+                    if count == first.shape[0]:
+                        grown = np.empty(2 * count, np.int64)
+                        grown[:count] = first
+                        first = grown
+                        grown = np.empty(2 * count, np.int64)
+                        grown[:count] = second
+                        second = grown
+                    b = order[q]
+                    lo_ab, hi_ab = (a, b) if a < b else (b, a)
+                    first[count] = idx[lo_ab]
+                    second[count] = idx[hi_ab]
+                    count += 1
+    return first[:count].copy(), second[:count].copy()
+
+
+@njit("Tuple((int64[:], int64[:]))(float64[:, :], float64, float64[:], float64[:], "
+      "boolean[:])", cache=True)
+def candidate_pairs(x, reach, lo, hi, periodic):
+    """All pairs ``(i, j)``, ``i < j``, whose centres are closer than ``reach`` (m):
+    :func:`candidate_pairs_among` of all the particles ``x`` (``(n, 2)``, m)."""
+    return candidate_pairs_among(x, np.arange(x.shape[0]), reach, lo, hi, periodic)
+
+
+@njit("float64(float64[:, :], int64[:])", cache=True)
+def largest_speed(v, idx):
+    """Largest ``|v|`` (m/s) of the particles ``idx`` (``v``: ``(n, 2)``, m/s); 0 for none."""
+    top = 0.0
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        s = math.sqrt(v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        if s > top:
+            top = s
+    return top
 
 
 @njit("float64[:](float64[:, :], float64[:, :], float64[:], int64[:], int64[:], float64, "

@@ -43,7 +43,7 @@ import numpy as np
 from numba import njit
 
 from particle_erosion.contact.substep import contact_force
-from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
+from particle_erosion.engine.neighbours import candidate_pairs_among, largest_speed, swept_reach
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
 from particle_erosion.engine.tables import restitution_table
@@ -864,6 +864,8 @@ class PairPhase:
         self.steps_per_contact = float(steps_per_contact)
         self.box = np.array([domain.xmin, domain.xmax, domain.ymin, domain.ymax])
         self.periodic = np.array([domain.left == "periodic", domain.bottom == "periodic"])
+        self.lo, self.hi = self.box[::2].copy(), self.box[1::2].copy()
+        self.size = self.hi - self.lo
         cap = CONTACTS_PER_PARTICLE * n + 16
         self.ci = np.zeros((cap, PI_FIELDS), dtype=np.int64)
         self.cs = np.zeros((cap, PC_FIELDS))
@@ -938,17 +940,12 @@ class PairPhase:
         if act.size < 2:
             return
         act = np.ascontiguousarray(act, dtype=np.int64)
-        xa = np.ascontiguousarray(p.x[act])
-        speed = float(np.sqrt((p.v[act] ** 2).sum(axis=1)).max())
-        reach = swept_reach(float(p.radius[act].max()), speed, dt)
-        size = self.box[1::2] - self.box[::2]
-        if np.any(self.periodic & (size <= 2.0 * reach)):
-            raise RuntimeError(f"pair contacts: a periodic side of the domain ({size.min():g} "
-                               f"m) is less than twice the pairs' reach ({reach:g} m) in a "
-                               "step; lower run.diameter_fraction_per_step")
-        f, s = candidate_pairs(xa, reach, self.box[::2].copy(), self.box[1::2].copy(),
-                               self.periodic)
-        first, second = act[f], act[s]
+        reach = swept_reach(float(p.radius[act].max()), largest_speed(p.v, act), dt)
+        if np.any(self.periodic & (self.size <= 2.0 * reach)):
+            raise RuntimeError(f"pair contacts: a periodic side of the domain "
+                               f"({self.size.min():g} m) is less than twice the pairs' reach "
+                               f"({reach:g} m) in a step; lower run.diameter_fraction_per_step")
+        first, second = candidate_pairs_among(p.x, act, reach, self.lo, self.hi, self.periodic)
         m = first.size
         ends = np.concatenate([first, second])
         order = np.argsort(ends, kind="stable")
