@@ -26,7 +26,8 @@ CPU second times ``dt``) of each side at its own step, and of the peer at the st
 for its ``e_N`` within 1 % of each target.
 
     taskset -c 0 .venv/bin/python benchmarks/pair_throughput.py [--n 10000] [--steps 300]
-        [--phi 0.01] [--fraction 0.5] [--no-peer] [--profile] [--json out.json]
+        [--phi 0.01] [--fraction 0.5] [--no-peer] [--no-accuracy] [--phases] [--profile]
+        [--json out.json]
 
 Ours is 2D (disks in a plane), the peer's 3D (spheres): at the same volume (area) fraction a
 disk meets fewer neighbours per unit of path (mean free path ``pi d / (8 phi sqrt 2)`` against
@@ -139,13 +140,47 @@ def recovered_e_n(table: dict) -> dict:
     return out
 
 
+PHASES = (("stepper", "adapt_dt"), ("stepper", "inject"), ("stepper", "sample_gas"),
+          ("stepper.pairs", "step"), ("pairs_module", "candidate_pairs_among"),
+          ("pairs_module", "pair_step"), ("stepper", "advance"), ("stepper", "boundaries"),
+          ("stepper", "check"))
+"""``--phases``: the parts of a step timed (CPU time): the stepper's phases, the pair phase
+(``PairPhase.step``) and, inside it, the candidate search and the compiled ``pair_step``."""
+
+
+def time_phases(sim) -> dict:
+    """Wrap the :data:`PHASES` of ``sim`` in CPU timers; returns the dict of their seconds
+    (filled as the run goes)."""
+    from particle_erosion.engine import pairs as pairs_module
+
+    spent: dict[str, float] = {}
+    owners = {"stepper": sim.stepper, "stepper.pairs": sim.stepper.pairs,
+              "pairs_module": pairs_module}
+    for owner, name in PHASES:
+        obj = owners[owner]
+        inner = getattr(obj, name)
+        key = f"{'PairPhase' if owner == 'stepper.pairs' else owner.split('_')[0]}.{name}"
+        spent[key] = 0.0
+
+        def timed(*a, _inner=inner, _key=key, **k):
+            c0 = time.process_time()
+            try:
+                return _inner(*a, **k)
+            finally:
+                spent[_key] += time.process_time() - c0
+
+        setattr(obj, name, timed)
+    return spent
+
+
 def measure(n: int, steps: int, phi: float, e_n: float, fraction: float,
-            profile: bool = False) -> dict:
+            profile: bool = False, phases: bool = False) -> dict:
     """Our timed run (module docstring)."""
     import numpy as np
 
     sim = build(n, phi, e_n, fraction)
     sim.step()  # kernels compiled or loaded: not timed
+    spent = time_phases(sim) if phases else None
     pairs = sim.stepper.pairs
     ev0 = len(pairs.events)
     ps0 = sim.state.particle_steps
@@ -181,7 +216,8 @@ def measure(n: int, steps: int, phi: float, e_n: float, fraction: float,
             "particle_steps_per_s": psteps / wall, "particle_steps_per_cpu_s": psteps / cpu,
             "contacts": contacts, "contacts_per_particle_step": contacts / psteps,
             "sub_stepped_share": float(timed["sub_stepped"].mean()) if contacts else 0.0,
-            "e_n": recovered_e_n(timed), "errors": len(sim.state.errors)}
+            "e_n": recovered_e_n(timed), "errors": len(sim.state.errors),
+            "phases_cpu_s": spent}
 
 
 def engine_accuracy(fraction: float) -> list[dict]:
@@ -345,6 +381,16 @@ def report(ours: dict, peer: dict | None, collide: dict | None, acc: list[dict])
           f"{m['particle_steps_per_cpu_s'] / 1e6:.3f} M psteps/cpu-s  "
           f"contacts/pstep {m['contacts_per_particle_step']:.3e}  sub-stepped "
           f"{100 * m['sub_stepped_share']:.1f} %  errors {m['errors']}")
+    if m["phases_cpu_s"]:
+        spent = dict(m["phases_cpu_s"])
+        inner = spent["pairs.candidate_pairs_among"] + spent["pairs.pair_step"]
+        spent["PairPhase.step (its Python side)"] = spent["PairPhase.step"] - inner
+        spent["the rest of the step"] = m["cpu_s"] - sum(
+            v for k, v in m["phases_cpu_s"].items() if not k.startswith("pairs."))
+        print("# where our CPU time goes (ns per particle-step, share of the timed CPU time)")
+        for key, sec in spent.items():
+            print(f"ours   {key:<36}{1e9 * sec / m['particle_steps']:8.1f} ns "
+                  f"{100 * sec / m['cpu_s']:6.1f} %")
     for kind, r in m["e_n"].items():
         if r["contacts"]:
             print(f"ours   recovered e_N, {kind}: {r['contacts']} contacts, largest |e - "
@@ -364,7 +410,8 @@ def report(ours: dict, peer: dict | None, collide: dict | None, acc: list[dict])
         print(f"ratio ours/LAMMPS per particle-step: wall "
               f"{m['particle_steps_per_s'] / peer['particle_steps_per_s']:.3f}, cpu "
               f"{m['particle_steps_per_cpu_s'] / peer['particle_steps_per_cpu_s']:.3f}")
-    print("# recovered e_N: ours in the engine at its step (offsets 0, 0.5, 0.9)")
+    if acc:
+        print("# recovered e_N: ours in the engine at its step (offsets 0, 0.5, 0.9)")
     for r in acc:
         print(f"ours   e = {r['e_n_target']:<6g} dt = {m['dt_over_t_col']:.3f} t_col  "
               f"largest |e_N - e| / e = {r['max_rel_error']:.1e} ({r['collisions']} collisions)")
@@ -412,7 +459,9 @@ def main() -> None:
                     help="our run.diameter_fraction_per_step")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-accuracy", action="store_true")
-    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="cProfile of our timed steps")
+    ap.add_argument("--phases", action="store_true",
+                    help="CPU time of each phase of our steps (a timer around each)")
     ap.add_argument("--json")
     ap.add_argument("--peer-collide", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -422,7 +471,8 @@ def main() -> None:
     info = machine()
     print(f"# {info['cpu']}, SIMD {' '.join(info['simd'])}, {info['cores']} cores, this process "
           f"on CPUs {info['affinity']}, load {' '.join(f'{x:.2f}' for x in info['load'])}")
-    ours = measure(args.n, args.steps, args.phi, args.en, args.fraction, args.profile)
+    ours = measure(args.n, args.steps, args.phi, args.en, args.fraction, args.profile,
+                   args.phases)
     peer = None if args.no_peer else peer_bench(args.n, args.peer_steps)
     acc = [] if args.no_accuracy else engine_accuracy(args.fraction)
     collide = None if (args.no_peer or args.no_accuracy) else peer_collide()
