@@ -26,8 +26,8 @@ CPU second times ``dt``) of each side at its own step, and of the peer at the st
 for its ``e_N`` within 1 % of each target.
 
     taskset -c 0 .venv/bin/python benchmarks/pair_throughput.py [--n 10000] [--steps 300]
-        [--phi 0.01] [--fraction 0.5] [--no-peer] [--no-accuracy] [--phases] [--profile]
-        [--json out.json]
+        [--phi 0.01] [--fraction 0.5] [--walls] [--no-peer] [--no-accuracy] [--phases]
+        [--profile] [--json out.json]
 
 Ours is 2D (disks in a plane), the peer's 3D (spheres): at the same volume (area) fraction a
 disk meets fewer neighbours per unit of path (mean free path ``pi d / (8 phi sqrt 2)`` against
@@ -73,6 +73,9 @@ PEER_STEPS_PER_CONTACT = (15.0, 30.0, 60.0 / math.sqrt(2.0), 60.0, 120.0, 240.0,
 ``1 / sqrt 2`` of it)."""
 PEER_PHASES = (0.1, 0.3, 0.5, 0.7, 0.9)
 """Onset phases of the peer's two-sphere runs: the gap at the start, in steps of approach."""
+WALL_MARGIN = 0.02
+"""``--walls``: the walls reach this fraction of the box beyond its periodic sides, and the
+domain as far beyond the walls (1)."""
 EQUAL_ACCURACY = 0.01
 """Relative error of ``e_N`` at which the peer's step is found for the equal-accuracy rate."""
 
@@ -101,12 +104,15 @@ def box_side(n: int, phi: float) -> float:
     return math.sqrt(n * math.pi * DIAMETER ** 2 / 4.0 / phi)
 
 
-def build(n: int, phi: float, e_n: float, fraction: float, seed: int = 12345):
+def build(n: int, phi: float, e_n: float, fraction: float, seed: int = 12345,
+          walls: bool = False):
     """The benchmark's simulation: ``n`` disks at ``SPEED`` in random directions in a periodic
-    box at area fraction ``phi`` (jittered lattice, none overlapping)."""
+    box at area fraction ``phi`` (jittered lattice, none overlapping); ``walls``: between two
+    flat walls at ``y = 0`` and ``y = side`` (as the peer's ``--walls z``), periodic in x."""
     import numpy as np
 
     from particle_erosion import granular as gr
+    from particle_erosion.config import load_run_config
 
     side = box_side(n, phi)
     x, _ = gr.granular_gas_state(n, side, DIAMETER, 1.0, seed=seed)
@@ -117,7 +123,18 @@ def build(n: int, phi: float, e_n: float, fraction: float, seed: int = 12345):
             f"collisions.restitution={e_n!r}",
             f"collisions.max_overlap_fraction={OVERLAP_FRACTION!r}",
             f"run.diameter_fraction_per_step={fraction!r}", "run.end_time=1.0"]
-    return gr.pair_simulation("granular_gas", x, v, sets)
+    if not walls:
+        return gr.pair_simulation("granular_gas", x, v, sets)
+    out = WALL_MARGIN * side
+    sets += [f"domain.y=[{-out!r}, {side + out!r}]", "domain.bottom=outlet", "domain.top=outlet",
+             f"contact.restitution='{e_n!r}'",
+             f"contact.max_overlap_fraction={OVERLAP_FRACTION!r}"]
+    cfg, _ = load_run_config("granular_gas", [f"injection.parcels={n}", *sets])
+    plates = [{"type": "polyline", "name": name,
+               "points": [[-out, y], [side + out, y]]} for name, y in (("bottom", 0.0),
+                                                                       ("top", side))]
+    cfg = cfg.model_validate({**cfg.model_dump(), "walls": plates})
+    return gr.pair_simulation(cfg, x, v)
 
 
 def recovered_e_n(table: dict) -> dict:
@@ -174,11 +191,11 @@ def time_phases(sim) -> dict:
 
 
 def measure(n: int, steps: int, phi: float, e_n: float, fraction: float,
-            profile: bool = False, phases: bool = False) -> dict:
+            profile: bool = False, phases: bool = False, walls: bool = False) -> dict:
     """Our timed run (module docstring)."""
     import numpy as np
 
-    sim = build(n, phi, e_n, fraction)
+    sim = build(n, phi, e_n, fraction, walls=walls)
     sim.step()  # kernels compiled or loaded: not timed
     spent = time_phases(sim) if phases else None
     pairs = sim.stepper.pairs
@@ -210,7 +227,8 @@ def measure(n: int, steps: int, phi: float, e_n: float, fraction: float,
     dt = (sim.state.time - t_sim0) / steps
     t_col = math.pi * OVERLAP_FRACTION * DIAMETER / SPEED
     contacts = int(timed["t_onset"].size)
-    return {"n": n, "steps": steps, "phi_area": phi, "box_m": box_side(n, phi),
+    return {"n": n, "steps": steps, "phi_area": phi, "box_m": box_side(n, phi), "walls": walls,
+            "wall_events": len(sim.events),
             "dt_s": dt, "t_col_s": t_col, "dt_over_t_col": dt / t_col,
             "wall_s": wall, "cpu_s": cpu, "particle_steps": psteps,
             "particle_steps_per_s": psteps / wall, "particle_steps_per_cpu_s": psteps / cpu,
@@ -373,14 +391,16 @@ def equal_accuracy_steps(collide: dict, e: float) -> float | None:
 
 def report(ours: dict, peer: dict | None, collide: dict | None, acc: list[dict]) -> None:
     m = ours
-    print(f"# ours: {m['n']} disks (2D, periodic box {m['box_m'] * 1e3:.3f} mm, area fraction "
+    box = ("between walls at y = 0 and y = L, periodic in x" if m["walls"] else "periodic box")
+    print(f"# ours: {m['n']} disks (2D, {box}, L = {m['box_m'] * 1e3:.3f} mm, area fraction "
           f"{m['phi_area']:g}), {m['steps']} steps, dt = {m['dt_s']:.4g} s = "
           f"{m['dt_over_t_col']:.3f} t_col (t_col = {m['t_col_s']:.4g} s)")
     print(f"ours   wall {m['wall_s']:.3f} s  cpu {m['cpu_s']:.3f} s  "
           f"{m['particle_steps_per_s'] / 1e6:.3f} M psteps/s (wall)  "
           f"{m['particle_steps_per_cpu_s'] / 1e6:.3f} M psteps/cpu-s  "
           f"contacts/pstep {m['contacts_per_particle_step']:.3e}  sub-stepped "
-          f"{100 * m['sub_stepped_share']:.1f} %  errors {m['errors']}")
+          f"{100 * m['sub_stepped_share']:.1f} %  wall events {m['wall_events']}  errors "
+          f"{m['errors']}")
     if m["phases_cpu_s"]:
         spent = dict(m["phases_cpu_s"])
         inner = spent["pairs.candidate_pairs_among"] + spent["pairs.pair_step"]
@@ -457,6 +477,8 @@ def main() -> None:
     ap.add_argument("--en", type=float, default=0.6, help="pair restitution (the peer's e_n)")
     ap.add_argument("--fraction", type=float, default=0.5,
                     help="our run.diameter_fraction_per_step")
+    ap.add_argument("--walls", action="store_true",
+                    help="ours between two walls (y = 0, L), periodic in x, as the peer's")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-accuracy", action="store_true")
     ap.add_argument("--profile", action="store_true", help="cProfile of our timed steps")
@@ -472,7 +494,7 @@ def main() -> None:
     print(f"# {info['cpu']}, SIMD {' '.join(info['simd'])}, {info['cores']} cores, this process "
           f"on CPUs {info['affinity']}, load {' '.join(f'{x:.2f}' for x in info['load'])}")
     ours = measure(args.n, args.steps, args.phi, args.en, args.fraction, args.profile,
-                   args.phases)
+                   args.phases, args.walls)
     peer = None if args.no_peer else peer_bench(args.n, args.peer_steps)
     acc = [] if args.no_accuracy else engine_accuracy(args.fraction)
     collide = None if (args.no_peer or args.no_accuracy) else peer_collide()
