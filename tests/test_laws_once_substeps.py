@@ -187,3 +187,33 @@ def test_the_engine_cache_stamp_covers_the_sub_step_laws():
 
     laws = (closures, collision_time, tangential, onset_law, propagator, face_pieces)
     assert onset.CONTACT_LAWS_STAMP == kernel_cache.kernels_fingerprint((*laws, sub))
+
+
+def test_the_single_impact_onset_is_the_flight_law_s_touch(monkeypatch):
+    """``IntegratorBase.onset_time`` searches the gap of the one flight law (``free_flight``,
+    as ``fly`` flies): the touch it finds is where ``free_flight`` puts the surface on the
+    wall, and a test-only flight law swapped in for it (twice the drag rate) moves the touch
+    to that law's, where a second copy of the formula would not follow."""
+    from particle_erosion.contact.integrators import base
+
+    particle = Particle(20e-6)
+    gas = Gas(AIR.density, AIR.viscosity, (3.0, 12.0))  # a gas moving away from the wall
+    integ = INTEGRATORS["exact"](ContactModel(), particle, gas)
+    st = WallFrameState(s=1e-4, z=particle.radius + 2e-5, vs=20.0, vz=-30.0)
+    rate, h = 5e3, 1e-4
+
+    def touch(law):
+        t = integ.onset_time(st, h, rate)
+        assert t is not None and 0.0 < t < h
+        z = law(st.s, st.z, st.vs, st.vz, 3.0, 12.0, 0.0, 0.0, rate, t)[1]
+        assert z - particle.radius == pytest.approx(0.0, abs=1e-15 * particle.radius)
+        return t
+
+    t_law = touch(free_flight)
+
+    def doubled(px, py, vx, vy, ux, uy, gvx, gvy, r, t):
+        return free_flight(px, py, vx, vy, ux, uy, gvx, gvy, 2.0 * r, t)
+
+    monkeypatch.setattr(base, "free_flight", doubled)
+    t_doubled = touch(doubled)
+    assert t_doubled > t_law * (1.0 + 1e-6)  # more drag toward a receding gas: later

@@ -98,7 +98,12 @@ class IntegratorBase:
         st.t += h
 
     def onset_time(self, st: WallFrameState, h: float, rate: float) -> float | None:
-        """Time within ``[0, h]`` at which the surface first touches the wall, or None."""
+        """Time within ``[0, h]`` at which the surface first touches the wall, or None.
+
+        The gap is that of :func:`~particle_erosion.engine.flight.free_flight` (as
+        :meth:`fly` flies): a root search on it where the gas has a normal velocity, its
+        inverse in closed form where not (no drag: a straight line; a gas with no normal
+        velocity: ``z(t) = z0 + v_z (1 - e^{-r t}) / r``)."""
         gap0 = st.z - self.radius
         if gap0 <= 0.0:
             return 0.0 if st.vz < 0.0 else None
@@ -117,9 +122,11 @@ class IntegratorBase:
             t = -math.log1p(-q) / rate
             return t if t <= h else None
 
-        def gap(t: float) -> float:
-            reach = -math.expm1(-rate * t) / rate
-            return st.z + uz * t + (st.vz - uz) * reach - self.radius
+        us = self.gas.velocity[0]
+
+        def gap(t: float) -> float:  # the gap after a flight of t: the one flight law's
+            return free_flight(st.s, st.z, st.vs, st.vz, us, uz, 0.0, 0.0, rate, t)[1] - (
+                self.radius)
 
         end = h
         # the normal velocity changes sign at most once: look for the minimum of the gap
