@@ -54,8 +54,10 @@ def test_every_path_of_a_law_is_its_one_function(name):
     np.testing.assert_array_equal(
         [drag_laws.drag_factor(a, b, law.code) for a, b in zip(re, eps, strict=True)], own)
     slip = re[0] * MU / (1.225 * D)
-    assert drag_rate(name, float(slip), D, RHO, 1.225, MU, float(eps[0])) == (
-        own[0] / (RHO * (D * D) / (18.0 * MU)))
+    f = law.factor(slip * (1.225 * D / MU), eps[0])  # Re = slip rho_f d / mu
+    want = f * (18.0 * MU / (RHO * D * D))  # f / tau_p (drag_laws.relaxation_rate)
+    assert drag_rate(name, float(slip), D, RHO, 1.225, MU, float(eps[0])) == want
+    assert drag_rate(name, np.array([slip]), D, RHO, 1.225, MU, eps[:1])[0] == want
 
 
 def test_a_law_cannot_be_registered_twice_or_after_the_kernels_are_compiled():

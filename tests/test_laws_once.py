@@ -262,3 +262,53 @@ def test_the_restitution_targets_are_one_function_and_the_correlations():
     e_n, e_t = table.targets(np.radians([0.0, 10.0, 25.0, 65.0, 90.0]))
     np.testing.assert_allclose(e_n, [0.9, 0.9, 0.75, 0.55, 0.5], rtol=1e-14)
     np.testing.assert_allclose(e_t, [0.95, 0.95, 0.875, 0.75, 0.7], rtol=1e-14)
+
+
+@pytest.mark.parametrize("law", ["stokes", "schiller-naumann", "wen-yu"])
+def test_the_drag_relaxation_rate_is_composed_once(law):
+    """``f / tau_p`` is one composition (``gas.drag_laws``' ``reynolds_per_speed``,
+    ``stokes_rate``, ``relaxation_rate``): the engine's scalar-path rate
+    (``engine.flight._drag_rate`` on the ``Stepper``'s ``drag_k`` row), the hot flight's
+    (Stokes: ``f = 1`` in both), the time step's drag bound (``_choose_dt``) and
+    ``gas.drag.drag_rate`` (floats and arrays) give the same bits, and the closed form
+    ``18 mu f(Re) / (rho_p d^2)`` to round-off."""
+    from particle_erosion.config import load_run_config
+    from particle_erosion.gas.drag import drag_rate
+    from particle_erosion.simulation import Simulation
+
+    cfg, _ = load_run_config("cascade", ["injection.parcels=60", f"gas.drag_law={law}"])
+    sizes = {"distribution": "lognormal", "median": 30e-6, "sigma": 0.5, "min": 5e-6}
+    cfg = cfg.model_validate({**cfg.model_dump(),
+                              "particles": {**cfg.particles.model_dump(), "diameter": sizes}})
+    sim = Simulation(cfg)
+    g, d, rho_p = sim.gas, sim.p.diameter, float(sim.plan.density)
+    code = kn.DRAG_LAW_CODES[law]
+    drag_k = sim.stepper.drag_k
+    assert np.unique(d).size > 10  # a size distribution: many diameters
+    rng = np.random.default_rng(5)
+    slip = rng.uniform(-80.0, 80.0, (d.size, 2))
+    speed = np.sqrt(slip[:, 0] ** 2 + slip[:, 1] ** 2)
+    engine = np.array([kn._drag_rate(sx, sy, drag_k[i, lay.DRAG_K_RE],
+                                     drag_k[i, lay.DRAG_K_STOKES], g.density, 1.0, code)
+                       for i, (sx, sy) in enumerate(slip)])
+    floats = np.array([drag_rate(law, float(s), float(di), rho_p, g.density, g.viscosity)
+                       for s, di in zip(speed, d, strict=True)])
+    arrays = drag_rate(law, speed, d, np.full(d.size, rho_p), g.density, g.viscosity)
+    np.testing.assert_array_equal(engine, floats)
+    np.testing.assert_array_equal(engine, arrays)
+    re = g.density * speed * d / g.viscosity
+    closed = 18.0 * g.viscosity * drag_laws.factor_array(law, re, 1.0) / (rho_p * d**2)
+    np.testing.assert_allclose(engine, closed, rtol=4e-15)
+    if law == "stokes":  # the hot flight: rate h at h = 1 is the rate
+        hot = [kn._flight(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, drag_k[i, lay.DRAG_K_STOKES],
+                          r, math.log(r), 0.0, 0.0, code, True)[5] for i, r in enumerate(re)]
+        np.testing.assert_array_equal(hot, engine)
+    dtp = sim.stepper.dt_params.copy()
+    dtp[lay.DT_DIAMETER_FRACTION] = 1e300  # the drag bound decides the step
+    dtp[lay.DT_END_TIME] = 0.0
+    d_min = dtp[lay.DT_D_MIN]
+    for s in speed[:20]:
+        want = dtp[lay.DT_DRAG_TIME_FRACTION] / drag_rate(
+            law, float(max(s, dtp[lay.DT_GAS_MAX_SPEED])), float(d_min), rho_p, g.density,
+            g.viscosity)
+        assert kn._choose_dt(float(s), dtp) == want

@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-from particle_erosion.engine.flight import FAST_DRAG_LAWS, STOKES_RATE_FACTOR, set_log_re
+from particle_erosion.engine.flight import FAST_DRAG_LAWS, set_log_re
 from particle_erosion.engine.gas_sample import sample_grid
 from particle_erosion.engine.hot_slots import (
     DEAD,
@@ -67,8 +67,14 @@ from particle_erosion.engine.layout import (
 )
 from particle_erosion.engine.numerics import NO_REFCOUNT, _sort_ints
 from particle_erosion.engine.particle_step import JAMMED, advance, advance_workspace
+from particle_erosion.engine.pieces import INTEGRATOR_EXACT
 from particle_erosion.engine.wall_query import _inside_polygon, clearance
-from particle_erosion.gas.drag_laws import drag_factor
+from particle_erosion.gas.drag_laws import (
+    drag_factor,
+    relaxation_rate,
+    reynolds_per_speed,
+    stokes_rate,
+)
 from particle_erosion.particles import ACTIVE, ERROR, EXITED
 
 SPEED_FLOOR = 1e-30
@@ -129,6 +135,26 @@ def _flag(i, code, status, in_contact, c_slots, remaining, err, n_err):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _drop_slot(hot, q, dead, n_dead):
+    """Mark hot slot ``q`` dead and list it in ``dead`` for :func:`_drop_slots` (at the step's
+    end, or the gas sampling's); returns the new count of ``dead``."""
+    hot[CON, q] = DEAD
+    dead[n_dead] = q
+    return n_dead + 1
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _flag_slot(q, i, code, hot, x, v, dead, n_dead, status, in_contact, c_slots, remaining,
+               err, n_err):
+    """Flag particle ``i`` of hot slot ``q`` with error ``code``: its state back to the
+    particle arrays, the error listed (:func:`_flag`), the slot dropped (:func:`_drop_slot`).
+    Returns the new counts of ``dead`` and of the errors."""
+    _store_slot(hot, q, i, x, v)
+    n_err = _flag(i, code, status, in_contact, c_slots, remaining, err, n_err)
+    return _drop_slot(hot, q, dead, n_dead), n_err
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _choose_dt(speed, dtp):
     """The time step (``Stepper.choose_dt`` calls it); ``dtp``: diameter fraction, smallest
     diameter, vacuum flag,
@@ -138,9 +164,9 @@ def _choose_dt(speed, dtp):
     dt = dtp[DT_DIAMETER_FRACTION] * d_min / max(speed, SPEED_FLOOR)
     if dtp[DT_VACUUM] == 0.0:
         slip = max(speed, dtp[DT_GAS_MAX_SPEED])
-        re = dtp[DT_RHO_F] * slip * d_min / dtp[DT_MU]
+        re = slip * reynolds_per_speed(dtp[DT_RHO_F], dtp[DT_MU], d_min)
         f = drag_factor(re, 1.0, int(dtp[DT_DRAG]))  # the law at eps_f = 1
-        rate = f * STOKES_RATE_FACTOR * dtp[DT_MU] / (dtp[DT_RHO_P] * d_min * d_min)
+        rate = relaxation_rate(f, stokes_rate(dtp[DT_MU], dtp[DT_RHO_P], d_min))
         dt = min(dt, dtp[DT_DRAG_TIME_FRACTION] / rate)
     if dtp[DT_END_TIME] > 0.0:
         dt = min(dt, dtp[DT_END_TIME])
@@ -247,7 +273,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
     next_out = run_p.next_output
     check_every = run_p.check_every
     block = max(run_p.block, 1)
-    lead_steps = run_p.lead_steps if integ == 0 else 0.0
+    lead_steps = run_p.lead_steps if integ == INTEGRATOR_EXACT else 0.0
     stall2 = stall * stall
     end_time = dtp[DT_END_TIME]
     time = st_f[ST_TIME]
@@ -350,11 +376,9 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                 hot[UX, q], hot[UY, q] = gas_u[i, 0], gas_u[i, 1]
                 if not (math.isfinite(gas_u[i, 0]) and math.isfinite(gas_u[i, 1])
                         and math.isfinite(eps_f[i])):
-                    _store_slot(hot, q, i, x, v)
-                    n_err = _flag(i, np.int64(ERR_GAS), status, in_contact, c_slots, remaining, err,
-                                  n_err)
-                    dead[n_dead] = q
-                    n_dead += 1
+                    n_dead, n_err = _flag_slot(q, i, np.int64(ERR_GAS), hot, x, v, dead, n_dead,
+                                               status, in_contact, c_slots, remaining, err,
+                                               n_err)
             n_hot = _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead)
         p_steps += n_hot
         # every particle in the domain has time left (dt > 0; a parcel due before t1): those
@@ -401,9 +425,7 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                         code = ERR_CORNER if remaining[i] == JAMMED else ERR_OVERDAMPED
                         n_err = _flag(i, np.int64(code), status, in_contact, c_slots,
                                       remaining, err, n_err)
-                    hot[CON, q] = DEAD
-                    dead[n_dead] = q
-                    n_dead += 1
+                    n_dead = _drop_slot(hot, q, dead, n_dead)
                     continue
                 hot[PX, q], hot[PY, q] = x[i, 0], x[i, 1]
                 hot[VX, q], hot[VY, q] = v[i, 0], v[i, 1]
@@ -455,18 +477,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                         break
                 if status[i] != ACTIVE:
                     _store_slot(hot, q, i, x, v)
-                    hot[CON, q] = DEAD
-                    dead[n_dead] = q
-                    n_dead += 1
+                    n_dead = _drop_slot(hot, q, dead, n_dead)
                     continue
             if not (math.isfinite(hot[PX, q]) and math.isfinite(hot[PY, q])
                     and math.isfinite(hot[VX, q]) and math.isfinite(hot[VY, q])):
-                _store_slot(hot, q, i, x, v)
-                n_err = _flag(i, np.int64(ERR_NONFINITE), status, in_contact, c_slots,
-                              remaining, err, n_err)
-                hot[CON, q] = DEAD
-                dead[n_dead] = q
-                n_dead += 1
+                n_dead, n_err = _flag_slot(q, i, np.int64(ERR_NONFINITE), hot, x, v, dead,
+                                           n_dead, status, in_contact, c_slots, remaining, err,
+                                           n_err)
                 continue
             w2 = hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q]
             if w2 >= stall2:
@@ -512,16 +529,13 @@ def run_steps(k_max, st_f, st_i, active, dtp, run_p, plan, dom, rec, parts, con,
                 if bad:
                     if hot[VX, q] * hot[VX, q] + hot[VY, q] * hot[VY, q] >= stall2:
                         moving -= 1
-                    _store_slot(hot, q, i, x, v)
-                    n_err = _flag(i, np.int64(ERR_INSIDE), status, in_contact, c_slots,
-                                  remaining, err, n_err)
+                    n_dead, n_err = _flag_slot(q, i, np.int64(ERR_INSIDE), hot, x, v, dead,
+                                               n_dead, status, in_contact, c_slots, remaining,
+                                               err, n_err)
                     if traj_ids.size:
                         for q2 in range(traj_ids.size):
                             if traj_ids[q2] == i:
                                 traj[k, q2, 0], traj[k, q2, 1] = np.nan, np.nan
-                    hot[CON, q] = DEAD
-                    dead[n_dead] = q
-                    n_dead += 1
         _sort_ints(dead, n_dead)
         n_hot = _drop_slots(hot, hid, slot_of, n_hot, dead, n_dead)
         time = t1

@@ -17,10 +17,12 @@ from particle_erosion.gas import drag_laws as _drag_laws
 from particle_erosion.gas.drag_laws import (
     NEWTON_FACTOR,  # noqa: F401 (the kernels' namespace, engine.kernels, has it from here)
     SCHILLER_NAUMANN_EXPONENT,
-    STOKES_RATE_FACTOR,
     drag_factor,
+    relaxation_rate,
+    reynolds_per_speed,  # noqa: F401 (for the kernels' namespace, engine.kernels)
     schiller_naumann_of_power,
     stokes,
+    stokes_rate,  # noqa: F401 (as reynolds_per_speed)
 )
 
 DRAG_LAW_CODES = _drag_laws.drag_law_codes()
@@ -37,8 +39,8 @@ module, so that a changed or added law drops the cached kernels)."""
 FAST_DRAG_LAWS = 1
 """Codes ``0..FAST_DRAG_LAWS`` (Stokes, Schiller-Naumann) are also called by the vectorised
 hot-slot flight (:func:`_flight`, the registry's functions); the other laws take the scalar
-path. (``STOKES_RATE_FACTOR`` and ``NEWTON_FACTOR`` are ``gas.drag_laws``', imported here for
-the kernels.)"""
+path. (``NEWTON_FACTOR``, ``reynolds_per_speed``, ``stokes_rate`` and ``relaxation_rate``
+are ``gas.drag_laws``', imported here for the kernels.)"""
 
 LOG_RE_FLOOR = 1e-300
 """Least argument of ``ln Re``: a particle at rest relative to the gas gets a finite
@@ -88,11 +90,15 @@ def free_flight(px, py, vx, vy, ux, uy, gvx, gvy, rate, h):
 
 
 @njit(cache=True, error_model="numpy")
-def _drag_rate(speed, d, rho_p, rho_f, mu, law, eps):
+def _drag_rate(sx, sy, re_per_speed, stokes, rho_f, eps, law):
+    """The drag relaxation rate (1/s) of a particle at slip ``(sx, sy)`` (gas minus particle
+    velocity, m/s), given its ``drag_k`` row (``Re`` per slip speed, the Stokes rate): the
+    registered law ``law`` composed by :func:`~particle_erosion.gas.drag_laws.relaxation_rate`;
+    0 in vacuum (``rho_f = 0``)."""
     if rho_f == 0.0:
         return 0.0
-    re = rho_f * speed * d / mu
-    return drag_factor(re, eps, law) * STOKES_RATE_FACTOR * mu / (rho_p * d * d)
+    re = math.sqrt(sx * sx + sy * sy) * re_per_speed
+    return relaxation_rate(drag_factor(re, eps, law), stokes)
 
 
 # -- hot slots: the vectorised flight of particles far from every wall ---------------------
@@ -132,7 +138,7 @@ def _flight(px, py, vx, vy, ux, uy, hq, k1, re, lre, gvx, gvy, drag_law, drag):
     by :func:`exp_poly` (no libm), Stokes' ``f = 1`` for :data:`STOKES_CODE`."""
     f = schiller_naumann_of_power(re, exp_poly(SCHILLER_NAUMANN_EXPONENT * lre))
     f = stokes(re, 1.0) if drag_law == STOKES_CODE else f
-    rate = f * k1 if drag else 0.0
+    rate = relaxation_rate(f, k1) if drag else 0.0
     rh = rate * hq
     ph = phi2_series(rh)  # one series for both: expm1(-rh) = rh (rh phi2(rh) - 1)
     em = rh * (rh * ph - 1.0)

@@ -94,10 +94,12 @@ def _onset_constants(m, d, v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, rest_kind,
-                   rest_tab, overlap_frac, t_col_fixed, rule, hold):
-    """Close slot ``s``'s contact constants from the onset velocity (from the speed where
-    ``floor_frac > 0``; the normal speed raised to ``hold`` at the impact angle)."""
+def _set_constants(i, s, vx, vy, nx, ny, floor_frac, hold, parts, con, model):
+    """Close slot ``s``'s contact constants (``con.cf[i, s]``) from the onset velocity (from
+    the speed where ``floor_frac > 0``; the normal speed raised to ``hold`` at the impact
+    angle), by the contact model ``model`` (:class:`~particle_erosion.engine.state.Model`)
+    for particle ``i`` of ``parts``."""
+    cf = con.cf
     vn = vx * nx + vy * ny
     tx, ty = vx - vn * nx, vy - vn * ny
     v0n = max(-vn, 0.0)
@@ -113,8 +115,8 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, mass, diam, cf, closure, re
     (cf[i, s, CF_E_N], cf[i, s, CF_E_T], cf[i, s, CF_T_COL], cf[i, s, CF_K_N],
      cf[i, s, CF_ETA_N], cf[i, s, CF_K_T], cf[i, s, CF_ETA_T], cf[i, s, CF_PSI_N],
      cf[i, s, CF_OMEGA_N], cf[i, s, CF_PSI_T]) = _onset_constants(
-        mass[i], diam[i], v0n, v0t, closure, rest_kind, rest_tab, overlap_frac,
-        t_col_fixed, rule)
+        parts.mass[i], parts.diam[i], v0n, v0t, model.closure, model.rest_kind,
+        model.rest_tab, model.overlap_frac, model.t_col_fixed, model.overlap_rule)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
@@ -153,25 +155,26 @@ def _concave_floor(i, k, nx, ny, v, mass, diam, cf, overlap_frac, tang, length, 
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, mass, diam, v, x, in_contact,
-               c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps,
-               cf, element_of, wall_of, closure, rest_kind, rest_tab, overlap_frac,
-               t_col_fixed, rule, hold):
-    """Open contact slot ``s`` of particle ``i`` (from flight
-    with ``floor_frac = 0``, from the speed otherwise)."""
-    _set_constants(i, s, v[i, 0], v[i, 1], nx, ny, floor_frac, mass, diam, cf, closure,
-                   rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
-    in_contact[i] = True
-    c_slots[i] = s + 1
-    c_element[i, s] = element_of[seg]
-    c_wall[i, s] = wall_of[element_of[seg]]
-    c_normal[i, s, 0], c_normal[i, s, 1] = nx, ny
-    c_n_in[i, s, 0], c_n_in[i, s, 1] = nx, ny
-    c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
-    c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]
-    c_stretch[i, s, 0] = 0.0
-    c_stretch[i, s, 1] = 0.0
-    c_steps[i, s] = 0
+def _open_slot(i, s, nx, ny, seg, rate, t_now, floor_frac, hold, parts, con, walls, model):
+    """Open contact slot ``s`` of particle ``i`` on segment ``seg`` of ``walls``, normal
+    ``(nx, ny)``, drag rate ``rate`` frozen, at time ``t_now``: the slot's fields of ``con``
+    (:class:`~particle_erosion.engine.state.Contacts`) and its constants
+    (:func:`_set_constants`: from flight with ``floor_frac = 0``, from the speed
+    otherwise)."""
+    v, x, cf = parts.v, parts.x, con.cf
+    _set_constants(i, s, v[i, 0], v[i, 1], nx, ny, floor_frac, hold, parts, con, model)
+    element = walls.element_of[seg]
+    con.in_contact[i] = True
+    con.slots[i] = s + 1
+    con.element[i, s] = element
+    con.wall[i, s] = walls.wall_of[element]
+    con.normal[i, s, 0], con.normal[i, s, 1] = nx, ny
+    con.n_in[i, s, 0], con.n_in[i, s, 1] = nx, ny
+    con.v_in[i, s, 0], con.v_in[i, s, 1] = v[i, 0], v[i, 1]
+    con.x_in[i, s, 0], con.x_in[i, s, 1] = x[i, 0], x[i, 1]
+    con.stretch[i, s, 0] = 0.0
+    con.stretch[i, s, 1] = 0.0
+    con.steps[i, s] = 0
     cf[i, s, CF_DRAG_RATE] = rate
     cf[i, s, CF_T_ONSET] = t_now
     cf[i, s, CF_WORK_N] = 0.0

@@ -42,6 +42,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
+from particle_erosion.contact.closures import CLOSURE_CODES
+from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
 from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.neighbours import candidate_pairs, swept_reach
 from particle_erosion.engine.onset import _onset_constants
@@ -856,11 +858,11 @@ class PairPhase:
         from particle_erosion.restitution import parse_restitution
 
         col = cfg.collisions
-        self.closure = 1 if col.closure == "mp" else 0
+        self.closure = CLOSURE_CODES[col.closure]
         self.rest_kind, self.rest_tab = restitution_table(
             parse_restitution(col.restitution, "collisions.restitution"))
         self.overlap_frac = float(col.max_overlap_fraction)
-        self.rule = 0
+        self.rule = OVERLAP_RULE_CODES["elastic"]
         self.steps_per_contact = float(steps_per_contact)
         self.box = np.array([domain.xmin, domain.xmax, domain.ymin, domain.ymax])
         self.periodic = np.array([domain.left == "periodic", domain.bottom == "periodic"])

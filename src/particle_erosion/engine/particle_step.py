@@ -50,6 +50,8 @@ from particle_erosion.engine.layout import (
 from particle_erosion.engine.numerics import NO_REFCOUNT
 from particle_erosion.engine.onset import _concave_floor, _open_slot, _set_constants
 from particle_erosion.engine.pieces import (
+    INTEGRATOR_EXACT,
+    INTEGRATOR_PAPER,
     _best_new,
     _capped_stretch,
     _dissipation,
@@ -76,7 +78,6 @@ from particle_erosion.engine.wall_query import (
     _reevaluate,
     _swept,
 )
-from particle_erosion.gas.drag_laws import drag_factor
 from particle_erosion.particles import ACTIVE, ERROR
 
 CORNER_COLLISION_TIMES = 50.0
@@ -144,20 +145,18 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     ``-lead``. ``wsf``, ``wsi``: the workspace, from :func:`advance_workspace` (its values on
     entry do not matter).
     """
-    x, v, diam, mass, rho_p = parts.x, parts.v, parts.diam, parts.mass, parts.density
+    x, v, diam, mass = parts.x, parts.v, parts.diam, parts.mass
     status, remaining, drag_k = parts.status, parts.remaining, parts.drag_k
     in_contact, c_slots, c_element, c_wall = con.in_contact, con.slots, con.element, con.wall
     c_normal, c_stretch, c_v_in, c_n_in = con.normal, con.stretch, con.v_in, con.n_in
     c_x_in, c_steps, cf = con.x_in, con.steps, con.cf
-    gas_u, gas_eps, grav, rho_f, mu = gas.u, gas.eps, gas.grav, gas.density, gas.viscosity
+    gas_u, gas_eps, grav, rho_f = gas.u, gas.eps, gas.grav, gas.density
     drag_law, gas_uniform = gas.drag_law, gas.uniform
-    closure, rest_kind, rest_tab = model.closure, model.rest_kind, model.rest_tab
-    overlap_frac, t_col_fixed, rule = model.overlap_frac, model.t_col_fixed, model.overlap_rule
+    overlap_frac, t_col_fixed = model.overlap_frac, model.t_col_fixed
     steps_per_contact, integ = model.steps_per_contact, model.integrator
     a, tang, normal, length = walls.a, walls.tang, walls.normal, walls.length
     seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
     v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
-    element_of, wall_of = walls.element_of, walls.wall_of
     dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
     cg_lower, cg_cell, cg_nx, cg_ny = cells.lower, cells.cell, cells.nx, cells.ny
     cg_start, cg_items = cells.start, cells.items
@@ -212,7 +211,9 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     buf = wsi[o:o + n_seg]
     stamp = wsi[o + n_seg:o + 2 * n_seg]
     stamp[:] = -1
-    paper = integ == 1
+    sub_ws = (nrm, act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
+              endg)  # _substep's scratch
+    paper = integ == INTEGRATOR_PAPER
     query = 0
     gvx, gvy = grav[0], grav[1]
     for ii in range(idx.size):
@@ -243,12 +244,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 # hot path: sqrt for hypot and one expm1 for both exponentials
                 hit_known = (pieces == 1 and ii < known.shape[0]
                              and known[ii, KNOWN_FRAC] >= 0.0)
-                if rho_f > 0.0:
-                    sx, sy = ux - v[i, 0], uy - v[i, 1]
-                    re = math.sqrt(sx * sx + sy * sy) * drag_k[i, DRAG_K_RE]
-                    rate = drag_factor(re, gas_eps[g], drag_law) * drag_k[i, DRAG_K_STOKES]
-                else:
-                    rate = 0.0
+                rate = _drag_rate(ux - v[i, 0], uy - v[i, 1], drag_k[i, DRAG_K_RE],
+                                  drag_k[i, DRAG_K_STOKES], rho_f, gas_eps[g], drag_law)
                 x1, y1, v1x, v1y, reach = free_flight(x[i, 0], x[i, 1], v[i, 0], v[i, 1], ux, uy,
                                                       gvx, gvy, rate, h)
                 chx, chy = x1 - x[i, 0], y1 - x[i, 1]
@@ -292,15 +289,13 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 remaining[i] -= t_hit
                 hold = math.sqrt(HOLD_FACTOR * rate * overlap_frac * diam[i] * math.hypot(
                     ux - v[i, 0], uy - v[i, 1]))
-                _open_slot(i, slot0, nx, ny, seg, rate, t_end_step - remaining[i], 0.0, mass, diam,
-                           v, x, in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
-                           c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of, closure,
-                           rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, hold)
+                _open_slot(i, slot0, nx, ny, seg, rate, t_end_step - remaining[i], 0.0, hold,
+                           parts, con, walls, model)
                 cf[i, 0, CF_FACE] = face
                 if face >= 0 and t_col_fixed <= 0.0:  # a concave wall's stiffness floor
                     _concave_floor(i, face, nx, ny, v, mass, diam, cf, overlap_frac, tang,
                                    length, end_vertex, v_in)
-                if integ != 0:  # a second feature touched at the same moment: slot 1 too
+                if integ != INTEGRATOR_EXACT:  # a second feature touched at once: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]
                     nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey,
@@ -313,33 +308,27 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                            fcont)
                     bf = _best_new(fb, nf, fcont, r, touch_tol, no_over)
                     if bf >= 0:
-                        rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i],
-                                          rho_p, rho_f, mu, drag_law, gas_eps[g])
+                        rate = _drag_rate(ux - v[i, 0], uy - v[i, 1], drag_k[i, DRAG_K_RE],
+                                          drag_k[i, DRAG_K_STOKES], rho_f, gas_eps[g],
+                                          drag_law)
                         _open_slot(i, slot1, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
                                    int(fb[bf, FEAT_SEGMENT]), rate,
-                                   t_end_step - remaining[i], floor_frac, mass, diam, v, x,
-                                   in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
-                                   c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
-                                   closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
-                                   rule, 0.0)
-                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
-                                       c_n_in[i, 0, 1], floor_frac, mass, diam, cf, closure,
-                                       rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
+                                   t_end_step - remaining[i], floor_frac, 0.0, parts, con, walls,
+                                   model)
+                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1],
+                                       c_n_in[i, 0, 0], c_n_in[i, 0, 1], floor_frac, 0.0, parts,
+                                       con, model)
                 continue
             x0x, x0y = x[i, 0], x[i, 1]
             mi = mass[i]
-            if integ != 0:
+            if integ != INTEGRATOR_EXACT:
                 # -- paper / verlet: one sub-step with the forces of every slot summed -------
                 if c_slots[i] == 2 and min(c_steps[i, 0], c_steps[i, 1]) > (
                         CORNER_COLLISION_TIMES * steps_per_contact):
                     jam = True
                     break
-                hs = _substep(i, paper, h, t_end_step - remaining[i], steps_per_contact, r, ux,
-                              uy, gvx, gvy, x, v, mass, diam, c_slots, c_steps, c_normal,
-                              c_stretch, c_v_in, c_n_in, c_x_in, cf, nrm, act, forced, y0p, w0p,
-                              y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p, endg,
-                              closure, rest_kind, rest_tab, overlap_frac, t_col_fixed, rule,
-                              floor_frac)
+                hs = _substep(i, paper, h, t_end_step - remaining[i], ux, uy, gvx, gvy, parts,
+                              con, model, sub_ws)
                 remaining[i] -= hs
                 ex, ey = x[i, 0], x[i, 1]
                 query += 1
@@ -359,16 +348,12 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                                   c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in,
                                   c_x_in, c_steps, cf, ev, n_ev)
                 if bf >= 0 and c_slots[i] < 2:  # touched during the sub-step: a new contact
-                    rate = _drag_rate(math.hypot(ux - v[i, 0], uy - v[i, 1]), diam[i], rho_p,
-                                      rho_f, mu, drag_law, gas_eps[g])
+                    rate = _drag_rate(ux - v[i, 0], uy - v[i, 1], drag_k[i, DRAG_K_RE],
+                                      drag_k[i, DRAG_K_STOKES], rho_f, gas_eps[g], drag_law)
                     sn = c_slots[i]
                     _open_slot(i, sn, fb[bf, FEAT_NX], fb[bf, FEAT_NY],
-                               int(fb[bf, FEAT_SEGMENT]), rate,
-                               t_end_step - remaining[i], floor_frac, mass, diam, v, x,
-                               in_contact, c_slots, c_element, c_wall, c_normal, c_stretch,
-                               c_v_in, c_n_in, c_x_in, c_steps, cf, element_of, wall_of,
-                               closure, rest_kind, rest_tab, overlap_frac, t_col_fixed,
-                               rule, 0.0)
+                               int(fb[bf, FEAT_SEGMENT]), rate, t_end_step - remaining[i],
+                               floor_frac, 0.0, parts, con, walls, model)
                     cf[i, sn, CF_OVERLAP] = fb[bf, FEAT_OVERLAP]
                 continue
             if c_slots[i] == 1:
@@ -475,20 +460,16 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                         dd = math.hypot(rx, ry)
                         if dd > 0.0:
                             snx, sny = rx / dd, ry / dd
-                    sx, sy = ux - v[i, 0], uy - v[i, 1]
-                    rate = _drag_rate(math.hypot(sx, sy), diam[i], rho_p, rho_f, mu, drag_law,
-                                      gas_eps[g])
+                    rate = _drag_rate(ux - v[i, 0], uy - v[i, 1], drag_k[i, DRAG_K_RE],
+                                      drag_k[i, DRAG_K_STOKES], rho_f, gas_eps[g], drag_law)
                     _open_slot(i, slot1, snx, sny, t_seg, rate, t_end_step - remaining[i],
-                               floor_frac, mass, diam, v, x, in_contact, c_slots, c_element,
-                               c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf,
-                               element_of, wall_of, closure, rest_kind, rest_tab,
-                               overlap_frac, t_col_fixed, rule, 0.0)
+                               floor_frac, 0.0, parts, con, walls, model)
                     # touching it already where slot 0 began: a hit on two walls at once
                     if _gap(c_x_in[i, 0, 0], c_x_in[i, 0, 1], t_vertex, t_px, t_py, t_nx, t_ny,
                             r) <= touch_tol * r:
-                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1], c_n_in[i, 0, 0],
-                                       c_n_in[i, 0, 1], floor_frac, mass, diam, cf, closure,
-                                       rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
+                        _set_constants(i, slot0, c_v_in[i, 0, 0], c_v_in[i, 0, 1],
+                                       c_n_in[i, 0, 0], c_n_in[i, 0, 1], floor_frac, 0.0, parts,
+                                       con, model)
                 ended[0], ended[1] = 0, 0
                 if ending:
                     ended[0] = 1

@@ -47,6 +47,14 @@ from particle_erosion.engine.numerics import NO_REFCOUNT, _expm
 from particle_erosion.engine.onset import _set_constants
 from particle_erosion.engine.wall_query import _before
 
+INTEGRATOR_EXACT, INTEGRATOR_PAPER, INTEGRATOR_VERLET = 0, 1, 2
+"""Codes of the contact integrators in the kernels (``Model.integrator``): the exact
+propagators, or the sub-steps of :func:`_substep` (``paper``, ``verlet``)."""
+
+INTEGRATOR_CODES = {"exact": INTEGRATOR_EXACT, "paper": INTEGRATOR_PAPER,
+                    "verlet": INTEGRATOR_VERLET}
+"""``contact.integrator``'s choices by their kernel code (the ``Stepper`` picks it)."""
+
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _keep_energy(i, s, y_old, y_new, v, mass, cf):
@@ -425,14 +433,14 @@ def _best_new(fb, nf, fcont, r, touch_tol, need_over):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x, v, mass,
-             diam, c_slots, c_steps, c_normal, c_stretch, c_v_in, c_n_in, c_x_in, cf, nrm,
-             act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
-             endg, closure, rest_kind, rest_tab, overlap_frac, t_col_fixed, rule,
-             floor_frac):
-    """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i``: moves it,
+def _substep(i, paper, h_left, t_now, ux, uy, gvx, gvy, parts, con, model, ws):
+    """One sub-step of the ``paper`` or ``verlet`` contact of particle ``i`` (of ``parts``
+    and ``con``, the containers of :mod:`~particle_erosion.engine.state`, in the gas
+    ``(ux, uy)`` under gravity ``(gvx, gvy)``, ``model`` the contact model): moves it,
     updates its slots' works, overlaps and stretches, sets ``endg[s]`` for slots whose overlap
     returned to zero, returns the sub-step's length. The features are found again by the caller.
+    ``ws``: ``advance``'s per-contact scratch arrays (``nrm``, a 2 x 2 of normals, then the
+    2-vectors ``act`` .. ``endg`` in the order below).
 
     The scheme's law is :mod:`particle_erosion.contact.substep`'s (the single-impact
     integrators call it too); this driver's own choices: the sub-step ``t_col / N`` from the
@@ -440,7 +448,13 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
     (their forces, and for ``verlet`` their dashpots in the 2x2 velocity solve), the ``verlet``
     contact ending at the drift's zero overlap (:func:`verlet_exit_time`), the ``paper``
     contact's constants set at its first sub-step with ``delta_n > 0``."""
-    mi = mass[i]
+    (nrm, act, forced, y0p, w0p, y1p, w1p, knp, enp, ktp, etp, vn0p, vt0p, fn0p, ft0p,
+     endg) = ws
+    x, v = parts.x, parts.v
+    c_slots, c_steps, c_normal, c_stretch = con.slots, con.steps, con.normal, con.stretch
+    c_v_in, c_n_in, c_x_in, cf = con.v_in, con.n_in, con.x_in, con.cf
+    steps_per_contact = model.steps_per_contact
+    mi = parts.mass[i]
     ns = c_slots[i]
     for s in range(2):
         act[s] = 1 if s < ns else 0
@@ -449,8 +463,7 @@ def _substep(i, paper, h_left, t_now, steps_per_contact, r, ux, uy, gvx, gvy, x,
         for s in range(ns):
             if c_steps[i, s] == 0 and cf[i, s, CF_OVERLAP] > 0.0:
                 _set_constants(i, s, v[i, 0], v[i, 1], c_normal[i, s, 0], c_normal[i, s, 1],
-                               floor_frac if ns == 2 else 0.0, mass, diam, cf, closure,
-                               rest_kind, rest_tab, overlap_frac, t_col_fixed, rule, 0.0)
+                               model.onset_floor if ns == 2 else 0.0, 0.0, parts, con, model)
                 c_v_in[i, s, 0], c_v_in[i, s, 1] = v[i, 0], v[i, 1]
                 c_n_in[i, s, 0], c_n_in[i, s, 1] = c_normal[i, s, 0], c_normal[i, s, 1]
                 c_x_in[i, s, 0], c_x_in[i, s, 1] = x[i, 0], x[i, 1]

@@ -25,11 +25,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from particle_erosion.contact.closures import CLOSURE_CODES
+from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine import state as es
 from particle_erosion.engine.build import RunParts
 from particle_erosion.gas.drag import drag_rate
+from particle_erosion.gas.drag_laws import rate_factors
 from particle_erosion.gas.field import Carrier, kernel_fields
 from particle_erosion.geometry.query import contact_features
 from particle_erosion.particles import ACTIVE, ERROR, EXITED, ParticleArrays
@@ -66,10 +69,6 @@ EXPM_MAX_SQUARINGS = 64
 ONSET_NORMAL_FLOOR = 0.05
 """Least normal speed, as a fraction of the speed, from which the constants of a contact in a
 corner are set (a grazing touch still gets a finite impact angle)."""
-
-INTEGRATOR_CODES = {"exact": 0, "paper": 1, "verlet": 2}
-"""Contact integrators as the kernels number them."""
-
 
 def corner_reason(kn) -> str:
     """The reason a particle the compiled engine ``kn`` (``engine.kernels``) found jammed is
@@ -173,9 +172,9 @@ class Stepper:
         g = self.gas
         d = self.p.diameter
         self.drag_k = np.empty((n, lay.DRAG_K_FIELDS))  # the factors of the drag rate
-        self.drag_k[:, lay.DRAG_K_RE] = g.density * d / g.viscosity
-        self.drag_k[:, lay.DRAG_K_STOKES] = (kn.STOKES_RATE_FACTOR * g.viscosity
-                                             / (self.plan.density * d * d))
+        rate_factors(float(g.density), float(g.viscosity), np.full(n, float(self.plan.density)),
+                     np.ascontiguousarray(d, dtype=float), self.drag_k[:, lay.DRAG_K_RE],
+                     self.drag_k[:, lay.DRAG_K_STOKES])
         self.act_buf = np.zeros(n, dtype=np.int64)
         self.no_known = np.empty((0, lay.KNOWN_FIELDS))  # advance's hits: none (Stepper.step)
         self.no_grid = (np.zeros(lay.GRID_PARAMS), np.zeros((1, 1)))  # GasGrid off
@@ -230,12 +229,12 @@ class Stepper:
         rest_kind, rest_tab = kn.restitution_table(m.restitution)
         mu_f = self.cfg.contact.friction_coefficient
         self.model_k = es.Model(
-            closure=1 if m.closure == "mp" else 0, rest_kind=int(rest_kind), rest_tab=rest_tab,
+            closure=CLOSURE_CODES[m.closure], rest_kind=int(rest_kind), rest_tab=rest_tab,
             overlap_frac=float(m.max_overlap_fraction or 0.0),
             t_col_fixed=float(m.collision_time or 0.0),
-            overlap_rule=1 if m.overlap_rule == "general" else 0,
+            overlap_rule=OVERLAP_RULE_CODES[m.overlap_rule],
             steps_per_contact=float(self.steps_per_contact),
-            integrator=INTEGRATOR_CODES[self.integrator], cos_same=COS_SAME_CONTACT,
+            integrator=kn.INTEGRATOR_CODES[self.integrator], cos_same=COS_SAME_CONTACT,
             touch_tol=TOUCH_TOLERANCE, bisections=BISECTIONS, onset_floor=ONSET_NORMAL_FLOOR,
             expm_degree=EXPM_TAYLOR_DEGREE, expm_norm=EXPM_SCALED_NORM,
             expm_squarings=EXPM_MAX_SQUARINGS,

@@ -43,7 +43,9 @@ Schiller-Naumann, as its Numba kernel does.
 
 Each law is computed by its one compiled scalar function in
 :mod:`particle_erosion.gas.drag_laws` (the registry of laws, which the engine's kernels call
-too); this module is their NumPy API and the relaxation-rate arithmetic around them.
+too); this module is their NumPy API. The rate ``f / tau_p`` is composed by that module's
+compiled ``reynolds_per_speed``, ``stokes_rate`` and ``relaxation_rate`` (the engine's
+kernels compose it by the same functions: the same bits).
 """
 
 from __future__ import annotations
@@ -68,6 +70,10 @@ from particle_erosion.gas.drag_laws import (
     TENNETI_D,
     WEN_YU_EXPONENT,
     factor_array,
+    rate_array,
+    relaxation_rate,
+    reynolds_per_speed,
+    stokes_rate,
 )
 
 __all__ = [
@@ -156,9 +162,9 @@ def drag_rate(law: str, slip_speed, diameter, density, gas_density: float, visco
         return _scalar_drag_rate(law, float(slip_speed), float(diameter), float(density),
                                  float(gas_density), float(viscosity), float(eps_f))
     require_choice("drag_law", law, sorted(DRAG_LAWS))
-    re = particle_reynolds(slip_speed, diameter, gas_density, viscosity)
-    tau = stokes_relaxation_time(diameter, density, viscosity)
-    return DRAG_LAWS[law](re, eps_f) / tau
+    if DRAG_LAW_REGISTRY[law].reads_eps:
+        eps_f = _volume_fraction(eps_f)
+    return rate_array(law, slip_speed, diameter, density, gas_density, viscosity, eps_f)
 
 
 _SCALAR_TYPES = frozenset((float, int, np.float64))
@@ -167,7 +173,7 @@ _SCALAR_TYPES = frozenset((float, int, np.float64))
 
 def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
                       gas_density: float, viscosity: float, eps: float) -> float:
-    """:func:`drag_rate` of floats: the same arithmetic in the same order, without arrays.
+    """:func:`drag_rate` of floats: the same compiled functions, without arrays.
 
     One particle at a time (the single-impact integrators call this ~10^5 times per table),
     where building 0-d arrays and broadcasting them cost 100 times the arithmetic.
@@ -175,6 +181,5 @@ def _scalar_drag_rate(law: str, slip: float, diameter: float, density: float,
     entry = DRAG_LAW_REGISTRY[law]
     if entry.reads_eps and not (math.isfinite(eps) and 0.0 < eps <= 1.0):
         _volume_fraction(eps)  # raises the InputError naming eps_f
-    re = gas_density * slip * diameter / viscosity
-    tau = density * (diameter * diameter) / (STOKES_RATE_FACTOR * viscosity)
-    return entry.factor(re, eps) / tau
+    re = slip * reynolds_per_speed(gas_density, viscosity, diameter)
+    return relaxation_rate(entry.factor(re, eps), stokes_rate(viscosity, density, diameter))

@@ -116,6 +116,39 @@ def tenneti(re, eps):
     return eps * (schiller_naumann(re_eps, 1.0) / eps**3 + f_phi + f_phi_re)
 
 
+# -- the relaxation rate f / tau_p, composed once -------------------------------------------
+@njit(**LAW_OPTIONS)
+def reynolds_per_speed(gas_density, viscosity, diameter):
+    """``Re_p / |u - v| = rho_f d / mu`` (s/m): the particle Reynolds number is the slip speed
+    times this (the engine keeps it per particle, ``DRAG_K_RE``)."""
+    return gas_density * diameter / viscosity
+
+
+@njit(**LAW_OPTIONS)
+def stokes_rate(viscosity, density, diameter):
+    """``1 / tau_p = 18 mu / (rho_p d^2)`` (1/s), the Stokes relaxation rate (the engine keeps
+    it per particle, ``DRAG_K_STOKES``)."""
+    return STOKES_RATE_FACTOR * viscosity / (density * diameter * diameter)
+
+
+@njit(**LAW_OPTIONS)
+def relaxation_rate(factor, stokes):
+    """The drag relaxation rate ``f / tau_p`` (1/s) from a law's correction ``factor``
+    (``f(Re_p, eps_f)``) and the Stokes rate ``stokes`` (:func:`stokes_rate`): the one
+    composition, in the engine's flight (scalar and vectorised), its contact onsets and time
+    step, and in :func:`particle_erosion.gas.drag.drag_rate`."""
+    return factor * stokes
+
+
+@njit(**LAW_OPTIONS)
+def rate_factors(gas_density, viscosity, density, diameter, re_out, stokes_out):
+    """``re_out[k]``, ``stokes_out[k]``: :func:`reynolds_per_speed` and :func:`stokes_rate`
+    of particle ``k`` (the columns of the engine's ``drag_k``)."""
+    for k in range(re_out.shape[0]):
+        re_out[k] = reynolds_per_speed(gas_density, viscosity, diameter[k])
+        stokes_out[k] = stokes_rate(viscosity, density[k], diameter[k])
+
+
 # -- the registry ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class DragLaw:
@@ -219,6 +252,35 @@ def factor_array(name: str, reynolds, eps_f) -> np.ndarray:
     _filler()(np.ascontiguousarray(re).reshape(-1), np.ascontiguousarray(eps).reshape(-1),
               code, out.reshape(-1))
     return out
+
+
+def _fill_rates(slip, diameter, density, eps, gas_density, viscosity, code, out):
+    """``out[k]``: the relaxation rate of particle ``k`` (compiled by :func:`_rate_filler`)."""
+    for k in range(out.size):
+        re = slip[k] * reynolds_per_speed(gas_density, viscosity, diameter[k])
+        out[k] = relaxation_rate(drag_factor(re, eps[k], code),
+                                 stokes_rate(viscosity, density[k], diameter[k]))
+
+
+_rate_fillers: dict[int, object] = {}
+
+
+def rate_array(name: str, slip, diameter, density, gas_density: float, viscosity: float,
+               eps_f) -> np.ndarray:
+    """The relaxation rate ``f(Re_p, eps_f) / tau_p`` (1/s) of the registered law ``name``
+    over arrays (broadcast together), element by element by the compiled
+    :func:`reynolds_per_speed`, the law, :func:`stokes_rate` and :func:`relaxation_rate`."""
+    code = DRAG_LAW_REGISTRY[name].code
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float)
+                                   for a in (slip, diameter, density, eps_f)))
+    out = np.empty(arrays[0].shape)
+    flat = [np.array(a, dtype=float).reshape(-1) for a in arrays]  # (writable copies)
+    key = id(drag_factor)
+    if key not in _rate_fillers:
+        _rate_fillers.clear()
+        _rate_fillers[key] = njit(error_model="numpy")(_fill_rates)
+    _rate_fillers[key](*flat, float(gas_density), float(viscosity), code, out.reshape(-1))
+    return out if out.ndim else out[()]
 
 
 def _filler():
