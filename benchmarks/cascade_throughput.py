@@ -15,7 +15,8 @@ Optionally runs the LAMMPS peer (``../shared/peers/lammps/bench.py``: dilute sph
 two planar walls, dt = t_col/60) in the same sitting, if its venv exists.
 
     taskset -c 0 .venv/bin/python benchmarks/cascade_throughput.py [--parcels 100000]
-        [--no-peer] [--profile] [--no-blades] [--set KEY=VALUE] [--json out.json]
+        [--no-peer] [--profile] [--no-blades | --flat-wall] [--set KEY=VALUE]
+        [--json out.json]
 """
 
 from __future__ import annotations
@@ -40,14 +41,18 @@ FAR_WALL = {"type": "polyline", "name": "far", "points": [[5e-3, -0.1e-3], [5e-3
 """``--no-blades``: the cascade's blades replaced by one wall outside the domain (a case needs a
 wall): the same particles and flight, no wall within reach."""
 
+FLAT_WALL = {"type": "polyline", "name": "plate", "points": [[0.0, -1.0e-3], [0.6e-3, 1.0e-3]]}
+"""``--flat-wall``: the blades replaced by one straight plate across the stream (73 deg to it):
+most particles hit its face once and leave through the inlet; no corner, no concave wall."""
+
 
 def measure(parcels: int, profile: bool = False, blades: bool = True,
-            sets: tuple[str, ...] = ()) -> dict:
+            sets: tuple[str, ...] = (), flat: bool = False) -> dict:
     cfg, _ = load_run_config("cascade", [f"injection.parcels={parcels}",
                                          "injection.parcel_rate=1e11", "run.trajectories=0",
                                          *sets])
-    if not blades:
-        cfg = cfg.model_validate({**cfg.model_dump(), "walls": [FAR_WALL]})
+    if not blades or flat:
+        cfg = cfg.model_validate({**cfg.model_dump(), "walls": [FLAT_WALL if flat else FAR_WALL]})
     t0 = time.perf_counter()
     sim = Simulation(cfg)
     setup = time.perf_counter() - t0
@@ -103,13 +108,15 @@ def main() -> None:
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--no-blades", action="store_true",
                     help="blades removed (flight only, no wall within reach)")
+    ap.add_argument("--flat-wall", action="store_true",
+                    help="blades replaced by one flat plate (impacts on a face only)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case key changed, as `run --set` (e.g. walls.1.row_offset=0: the "
                          "rows level, as before issue 14)")
     ap.add_argument("--json")
     args = ap.parse_args()
     blades = not args.no_blades
-    rows = [measure(args.parcels, args.profile, blades, tuple(args.set))]
+    rows = [measure(args.parcels, args.profile, blades, tuple(args.set), args.flat_wall)]
     print(f"{'backend':<8}{'parcels':>9}{'wall s':>9}{'steps':>8}{'particle-steps':>16}"
           f"{'impacts':>9}{'Mpsteps/s':>11}{'impacts/s':>11}{'psteps/impact':>15}"
           f"{'pieces/impact':>15}{'Mpsteps/cpu-s':>15}")
