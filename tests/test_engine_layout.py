@@ -114,3 +114,34 @@ def test_restitution_table_rows_are_the_named_rows():
     np.testing.assert_array_equal(tab[lay.REST_ANGLE], table.angle_deg)
     np.testing.assert_array_equal(tab[lay.REST_E_N], table.e_n)
     np.testing.assert_array_equal(tab[lay.REST_E_T], table.e_t)
+
+
+@pytest.mark.parametrize("integrator, closure", [("exact", "mp"), ("paper", "cd"),
+                                                 ("verlet", "mp")])
+def test_the_model_s_codes_are_the_named_constants(integrator, closure):
+    """The ``Model`` container's integrator, closure and overlap-rule codes are the named
+    constants the kernels compare with (``engine.pieces.INTEGRATOR_*``,
+    ``contact.closures.CLOSURE_CODES``, ``contact.collision_time.OVERLAP_RULE_CODES``), and
+    every choice of ``contact.integrator`` has one."""
+    from typing import get_args
+
+    pytest.importorskip("numba")
+    from particle_erosion.config import ContactConfig, load_run_config
+    from particle_erosion.contact.closures import CLOSURE_CODES
+    from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
+    from particle_erosion.engine import kernels as kn
+    from particle_erosion.simulation import Simulation
+
+    choices = get_args(ContactConfig.model_fields["integrator"].annotation)
+    assert set(kn.INTEGRATOR_CODES) == set(choices)
+    assert (kn.INTEGRATOR_CODES["exact"], kn.INTEGRATOR_CODES["paper"],
+            kn.INTEGRATOR_CODES["verlet"]) == (kn.INTEGRATOR_EXACT, kn.INTEGRATOR_PAPER,
+                                               kn.INTEGRATOR_VERLET)
+    cfg, _ = load_run_config("cascade", ["injection.parcels=20",
+                                         f"contact.integrator={integrator}",
+                                         f"contact.closure={closure}"])
+    sim = Simulation(cfg)
+    m = sim.stepper.model_k
+    assert m.integrator == kn.INTEGRATOR_CODES[integrator]
+    assert m.closure == CLOSURE_CODES[closure]
+    assert m.overlap_rule == OVERLAP_RULE_CODES[sim.stepper.model.overlap_rule]
