@@ -40,12 +40,17 @@ from particle_erosion.engine.numerics import NO_REFCOUNT
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _end_slots(i, ended, t_now, x, v, in_contact, c_slots, c_element, c_wall, c_normal,
-               c_stretch, c_v_in, c_n_in, c_x_in, c_steps, cf, ev, n_ev):
-    """Write the events of particle ``i``'s slots with ``ended[s] == 1`` and close them; a
-    remaining slot 1 moves to slot 0. Event ``k`` is ``ev[k // B, :, k % B]`` (``B`` =
-    ``ev.shape[2]``, :data:`EVENT_BLOCK`: blocks of events, a row per field in each); ``x[i]``
-    is the centre at the contact's end (``EV_X_END``). Returns the new event count."""
+def _end_slots(i, ended, t_now, parts, con, ev, n_ev):
+    """Write the events of particle ``i``'s slots (of ``con``, the
+    :class:`~particle_erosion.engine.state.Contacts`) with ``ended[s] == 1`` and close them;
+    a remaining slot 1 moves to slot 0. Event ``k`` is ``ev[k // B, :, k % B]`` (``B`` =
+    ``ev.shape[2]``, :data:`EVENT_BLOCK`: blocks of events, a row per field in each);
+    ``parts.x[i]`` is the centre at the contact's end (``EV_X_END``), ``parts.v[i]`` the
+    velocity. Returns the new event count."""
+    x, v = parts.x, parts.v
+    in_contact, c_slots, c_element, c_wall = con.in_contact, con.slots, con.element, con.wall
+    c_normal, c_stretch, c_v_in, c_n_in = con.normal, con.stretch, con.v_in, con.n_in
+    c_x_in, c_steps, cf = con.x_in, con.steps, con.cf
     n_end = 0
     for s in range(ended.shape[0]):
         if ended[s] == 0:

@@ -147,7 +147,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     """
     x, v, diam, mass = parts.x, parts.v, parts.diam, parts.mass
     status, remaining, drag_k = parts.status, parts.remaining, parts.drag_k
-    in_contact, c_slots, c_element, c_wall = con.in_contact, con.slots, con.element, con.wall
+    in_contact, c_slots = con.in_contact, con.slots
     c_normal, c_stretch, c_v_in, c_n_in = con.normal, con.stretch, con.v_in, con.n_in
     c_x_in, c_steps, cf = con.x_in, con.steps, con.cf
     gas_u, gas_eps, grav, rho_f = gas.u, gas.eps, gas.grav, gas.density
@@ -344,9 +344,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost)
                 for s in range(2):
                     ended[s] = 1 if (act[s] == 1 and (lost[s] == 1 or endg[s] == 1)) else 0
-                n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact, c_slots,
-                                  c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in,
-                                  c_x_in, c_steps, cf, ev, n_ev)
+                n_ev = _end_slots(i, ended, t_end_step - remaining[i], parts, con, ev, n_ev)
                 if bf >= 0 and c_slots[i] < 2:  # touched during the sub-step: a new contact
                     rate = _drag_rate(ux - v[i, 0], uy - v[i, 1], drag_k[i, DRAG_K_RE],
                                       drag_k[i, DRAG_K_STOKES], rho_f, gas_eps[g], drag_law)
@@ -490,9 +488,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 _keep_energy(i, slot0, y1, 0.0 if ended[0] == 1 else cf[i, 0, CF_OVERLAP], v, mass,
                              cf)
                 if ended[0] == 1:
-                    n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact,
-                                      c_slots, c_element, c_wall, c_normal, c_stretch, c_v_in,
-                                      c_n_in, c_x_in, c_steps, cf, ev, n_ev)
+                    n_ev = _end_slots(i, ended, t_end_step - remaining[i], parts, con, ev, n_ev)
                 continue
             # -- two contacts: the exact flow of the linear pair --------------------------
             if min(c_steps[i, 0], c_steps[i, 1]) > CORNER_COLLISION_TIMES * steps_per_contact:
@@ -588,14 +584,10 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 ended[s] = 1 if (ended[s] == 1 or lost[s] == 1) else 0
                 _keep_energy(i, s, y1p[s], 0.0 if ended[s] == 1 else cf[i, s, CF_OVERLAP], v,
                              mass, cf)
-            n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact, c_slots,
-                              c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
-                              c_steps, cf, ev, n_ev)
+            n_ev = _end_slots(i, ended, t_end_step - remaining[i], parts, con, ev, n_ev)
         if jam:  # its contacts end here, with their works so far; then it is flagged
             for s in range(2):
                 ended[s] = 1 if s < c_slots[i] else 0
-            n_ev = _end_slots(i, ended, t_end_step - remaining[i], x, v, in_contact, c_slots,
-                              c_element, c_wall, c_normal, c_stretch, c_v_in, c_n_in, c_x_in,
-                              c_steps, cf, ev, n_ev)
+            n_ev = _end_slots(i, ended, t_end_step - remaining[i], parts, con, ev, n_ev)
             status[i], in_contact[i], c_slots[i], remaining[i] = ERROR, False, 0, JAMMED
     return n_ev - ev0
