@@ -206,7 +206,9 @@ def test_the_single_impact_onset_is_the_flight_law_s_touch(monkeypatch):
         t = integ.onset_time(st, h, rate)
         assert t is not None and 0.0 < t < h
         z = law(st.s, st.z, st.vs, st.vz, 3.0, 12.0, 0.0, 0.0, rate, t)[1]
-        assert z - particle.radius == pytest.approx(0.0, abs=1e-15 * particle.radius)
+        # brentq's bracket (ROOT_RTOL t) at the approach speed, and z's round-off
+        bound = 2.0 * abs(st.vz) * base.ROOT_RTOL * t + 8.0 * np.finfo(float).eps * st.z
+        assert abs(z - particle.radius) <= bound
         return t
 
     t_law = touch(free_flight)
