@@ -63,6 +63,8 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
+from particle_erosion.contact.closures import CLOSURE_CODES
+from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
 from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.layout import (
     EV_E_N_TARGET,
@@ -1607,9 +1609,10 @@ class PairPhase:
         col = cfg.collisions
         rest_kind, rest_tab = restitution_table(
             parse_restitution(col.restitution, "collisions.restitution"))
-        self.law = PairLaw(closure=1 if col.closure == "mp" else 0, rest_kind=int(rest_kind),
+        self.law = PairLaw(closure=CLOSURE_CODES[col.closure], rest_kind=int(rest_kind),
                            rest_tab=np.ascontiguousarray(rest_tab, dtype=float),
-                           overlap_frac=float(col.max_overlap_fraction), rule=0,
+                           overlap_frac=float(col.max_overlap_fraction),
+                           rule=OVERLAP_RULE_CODES["elastic"],
                            tangential=TANGENTIAL_KINDS[col.tangential],
                            friction=float(col.friction_coefficient or 0.0))
         """The contact law the kernels take (:class:`PairLaw`)."""
