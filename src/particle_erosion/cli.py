@@ -537,6 +537,55 @@ def sweep(angles: str, speeds: str, target: str, particle: str, diameter: float,
     click.echo(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in files.values())))
 
 
+@cli.command("loading-sweep")
+@click.option("--case", default="dense-jet", show_default=True,
+              help="The jet's case: a built-in name or a .toml file.")
+@click.option("--loadings", default="0.001,0.003,0.01,0.03,0.1", show_default=True,
+              help="Jet loadings, the particles' area fraction in the jet: a comma list in "
+                   "(0, 0.5].")
+@click.option("--collisions", "settings", default="off,on", show_default=True,
+              help="Particle-particle collisions: off, on or off,on.")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Override a case value in every run, e.g. --set injection.parcels=200.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("loading_sweep_out"), show_default=True,
+              callback=_checked(creatable_folder), help="Output folder.")
+@click.option("--no-figures", is_flag=True, help="Skip the PNG figure.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object (loading_sweep.json and the files written).")
+@click.option("--quiet", is_flag=True, help="No progress lines.")
+def loading_sweep(case: str, loadings: str, settings: str, overrides: tuple[str, ...],
+                  out: Path, no_figures: bool, as_json: bool, quiet: bool) -> None:
+    """A jet's erosion per kg of particles against its loading, collisions off and on.
+
+    Runs CASE's jet (default the built-in dense-jet: sand onto a flat plate) at each loading
+    with each collisions setting; the mass flow rate of area fraction phi is
+    (2/3) phi rho d w U. Writes loading_sweep.csv, loading_sweep.json, loading_sweep.png and
+    each run's outputs under runs/.
+    """
+    from particle_erosion.loading_sweep import (
+        parse_collisions,
+        parse_loadings,
+        run_loading_sweep,
+        summary_text,
+        sweep_data,
+        write_sweep,
+    )
+
+    phis = parse_loadings(loadings)
+    modes = parse_collisions(settings)
+    res = run_loading_sweep(case, phis, modes, overrides, out,
+                            echo=None if quiet else (lambda line: click.echo(line, err=True)))
+    files = write_sweep(res, out, figures=not no_figures)
+    if as_json:
+        from particle_erosion.io.jsonout import dumps
+
+        click.echo(dumps({**sweep_data(res), "outputs": {k: str(p) for k, p in files.items()}}))
+        return
+    click.echo(summary_text(res))
+    click.echo(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in files.values())))
+
+
 @cli.command()
 def cases() -> None:
     """List the built-in cases."""

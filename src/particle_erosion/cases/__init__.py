@@ -8,8 +8,10 @@ from pathlib import Path
 
 
 def case_path(name: str) -> Path:
-    """Path of the built-in case ``name`` (file name without ``.toml``)."""
-    return Path(str(resources.files(__package__).joinpath(f"{name}.toml")))
+    """Path of the built-in case ``name`` (file name without ``.toml``; a ``-`` in the name
+    stands for ``_``: ``dense-jet`` is ``dense_jet.toml``)."""
+    file = name.replace("-", "_")
+    return Path(str(resources.files(__package__).joinpath(f"{file}.toml")))
 
 
 def load_case(name_or_path: str | Path) -> dict:

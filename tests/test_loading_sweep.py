@@ -1,0 +1,155 @@
+"""The `dense-jet` case and `particle-erosion loading-sweep` (issue 15: the shielding effect).
+
+Small runs only (40 particles a run): the loading formula by hand, the built-in case found by
+its hyphenated name, the sweep with collisions off on two loadings (no particle touches
+another, so each particle erodes the same and the erosion per kg cannot depend on the
+loading), and the one-line errors of bad options and of a setting the engine refuses.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+
+from particle_erosion.cases import case_path, list_cases
+from particle_erosion.cli import main
+from particle_erosion.config import load_run_config
+from particle_erosion.errors import InputError
+from particle_erosion.loading_sweep import (
+    CSV_FILE,
+    FIGURE_FILE,
+    JSON_FILE,
+    jet_loading,
+    mass_flow_rate_for_loading,
+    parse_collisions,
+    parse_loadings,
+    run_loading_sweep,
+)
+from tests.test_run_cli import one_line_error
+
+SMALL = ["injection.parcels=40"]
+
+
+def test_dense_jet_is_a_built_in_case_by_either_name():
+    assert "dense_jet" in list_cases()
+    assert case_path("dense-jet") == case_path("dense_jet")
+    cfg, path = load_run_config("dense-jet")
+    assert path.name == "dense_jet.toml"
+    assert cfg.collisions.enabled is False
+    assert cfg.injection.parcel_rate is None   # one particle per parcel
+    assert [w.name for w in cfg.walls] == ["plate"]
+
+
+def test_loading_formula_by_hand():
+    """phi = 3 mdot / (2 rho d w U): the case's 1.06e-4 kg/s of 100 um quartz (2650 kg/m^3)
+    in a 2 mm jet at 30 m/s covers 1 % of the jet's plane."""
+    cfg, _ = load_run_config("dense_jet")
+    by_hand = 2.0 / 3.0 * 0.01 * 2650.0 * 100e-6 * 2e-3 * 30.0
+    assert mass_flow_rate_for_loading(0.01, cfg) == pytest.approx(by_hand, rel=1e-14)
+    assert jet_loading(cfg) == pytest.approx(0.01, rel=1e-12)
+    # the same fraction from the particles counted: N (pi d^2 / 4) / (w U)
+    n_per_s = cfg.injection.mass_flow_rate / (2650.0 * math.pi / 6.0 * 100e-6**3)
+    assert n_per_s * math.pi / 4.0 * 100e-6**2 / (2e-3 * 30.0) == pytest.approx(0.01, rel=1e-12)
+
+
+def test_loading_formula_takes_the_velocity_across_the_injector():
+    """An oblique jet sweeps w |U_n|: at 60 deg from the injector's normal, half the speed."""
+    cfg, _ = load_run_config("dense_jet", ["injection.velocity=[15.0, 25.980762113533157]",
+                                           "injection.orientation='vertical'"])
+    normal, _ = load_run_config("dense_jet", ["injection.velocity=[15.0, 0.0]"])
+    assert mass_flow_rate_for_loading(0.02, cfg) == pytest.approx(
+        mass_flow_rate_for_loading(0.02, normal), rel=1e-12)
+
+
+def test_sweep_with_collisions_off_on_two_loadings(tmp_path, capsys):
+    """No pair contacts with collisions off: every particle strikes the plate once at the
+    same speed, so the erosion per kg is the same at both loadings, and the CSV, JSON and the
+    figure hold both runs."""
+    rc = main(["loading-sweep", "--loadings", "0.03,0.01", "--collisions", "off",
+               "--set", SMALL[0], "--out", str(tmp_path), "--json"])
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    data = json.loads(captured.out)
+    runs = data["runs"]
+    assert [r["loading"] for r in runs] == [0.01, 0.03]
+    assert [r["collisions"] for r in runs] == ["off", "off"]
+    assert "[2/2] loading 0.03, collisions off" in captured.err
+    for r in runs:
+        assert r["status"] == "complete"
+        assert r["wall_impacts"] == 40 and r["particles_reached_wall"] == 40
+        assert r["pair_contacts"] == 0 and r["particles_in_error"] == 0
+        assert r["erosion_kg"] > 0.0
+        assert r["erosion_per_kg_reached"] == pytest.approx(r["erosion_per_kg_injected"],
+                                                            rel=1e-12)
+        assert 25.0 < r["mean_first_impact_speed_m_s"] < 30.0   # drag in still air
+    assert runs[1]["mass_flow_rate_kg_s"] == pytest.approx(3.0 * runs[0]["mass_flow_rate_kg_s"])
+    assert runs[1]["erosion_per_kg_injected"] == pytest.approx(
+        runs[0]["erosion_per_kg_injected"], rel=1e-12)
+    # the denser jet injects the same particles in a third of the time
+    assert runs[1]["simulated_time_s"] < runs[0]["simulated_time_s"]
+    with (tmp_path / CSV_FILE).open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["loading"]) for r in rows] == [0.01, 0.03]
+    assert float(rows[0]["erosion_per_kg_injected"]) == pytest.approx(
+        runs[0]["erosion_per_kg_injected"], rel=1e-5)
+    assert json.loads((tmp_path / JSON_FILE).read_text())["runs"] == runs
+    assert (tmp_path / FIGURE_FILE).stat().st_size > 10_000
+    assert (tmp_path / "runs" / "phi_0.01_off" / "run.h5").is_file()
+
+
+@pytest.mark.parametrize(("text", "ok"), [
+    ("0.1,0.001", (0.001, 0.1)), ("0.5", (0.5,)),
+    ("0", None), ("0.6", None), ("-0.1", None), ("abc", None), ("", None), ("nan", None),
+    ("0.01,0.01", None)])
+def test_parse_loadings(text, ok):
+    if ok is None:
+        with pytest.raises(InputError, match="--loadings"):
+            parse_loadings(text)
+    else:
+        assert parse_loadings(text) == ok
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--loadings", "0.7"], ["--loadings", "0.7", "(0, 0.5]"]),
+    (["--loadings", "dense"], ["--loadings", "dense"]),
+    (["--collisions", "maybe"], ["--collisions", "maybe", "off", "on"]),
+    (["--collisions", "on,on"], ["--collisions", "each once"]),
+    (["--case", "no_such_case"], ["CASE", "no_such_case", "dense_jet"]),
+    (["--set", "injection.parcels=0"], ["injection.parcels", "0"]),
+    (["--set", "particles.diameter={distribution='lognormal', median=1e-4, sigma=0.3}",
+      "--collisions", "off"], ["particles.diameter", "constant"]),
+])
+def test_bad_options_are_one_line(capsys, tmp_path, argv, words):
+    line = one_line_error(capsys, ["loading-sweep", *argv, "--out", str(tmp_path / "x")])
+    for w in words:
+        assert w in line, line
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_refused_setting_stops_the_sweep_before_any_run(capsys, tmp_path):
+    """With collisions on, a parcel weight other than one is refused: the sweep says so in
+    one line naming --collisions and the case's reason, and runs nothing (not even the
+    collisions-off runs that come first)."""
+    line = one_line_error(capsys, [
+        "loading-sweep", "--loadings", "0.01", "--collisions", "off,on", "--set", SMALL[0],
+        "--set", "injection.parcel_rate=1e3", "--out", str(tmp_path / "x")])
+    assert "--collisions: 'on' is not allowed" in line
+    assert "injection.parcel_rate" in line and "one particle per parcel" in line
+    assert not (tmp_path / "x").exists()
+
+
+def test_parse_collisions():
+    assert parse_collisions("off,on") == ("off", "on")
+    assert parse_collisions("on") == ("on",)
+    with pytest.raises(InputError, match="--collisions"):
+        parse_collisions("")
+
+
+def test_run_loading_sweep_from_python(tmp_path):
+    res = run_loading_sweep("dense_jet", [0.02], ["off"], SMALL, tmp_path)
+    (run,) = res.runs
+    assert run.parcels == 40 and run.wall_impacts_per_particle == 1.0
+    assert res.diameter_m == pytest.approx(100e-6) and res.speed_m_s == 30.0
