@@ -12,18 +12,21 @@ import csv
 import json
 import math
 
+import numpy as np
 import pytest
 
 from particle_erosion.cases import case_path, list_cases
 from particle_erosion.cli import main
 from particle_erosion.config import load_run_config
 from particle_erosion.errors import InputError
+from particle_erosion.injection import plan_injection
 from particle_erosion.loading_sweep import (
     CSV_FILE,
     FIGURE_FILE,
     JSON_FILE,
     jet_loading,
     mass_flow_rate_for_loading,
+    overlap_free_loading,
     parse_collisions,
     parse_loadings,
     run_loading_sweep,
@@ -44,15 +47,15 @@ def test_dense_jet_is_a_built_in_case_by_either_name():
 
 
 def test_loading_formula_by_hand():
-    """phi = 3 mdot / (2 rho d w U): the case's 1.06e-4 kg/s of 100 um quartz (2650 kg/m^3)
-    in a 2 mm jet at 30 m/s covers 1 % of the jet's plane."""
+    """phi = 3 mdot / (2 rho d w U): the case's 5.3e-5 kg/s of 100 um quartz (2650 kg/m^3)
+    in a 1 mm jet at 30 m/s covers 1 % of the jet's plane."""
     cfg, _ = load_run_config("dense_jet")
-    by_hand = 2.0 / 3.0 * 0.01 * 2650.0 * 100e-6 * 2e-3 * 30.0
+    by_hand = 2.0 / 3.0 * 0.01 * 2650.0 * 100e-6 * 1e-3 * 30.0
     assert mass_flow_rate_for_loading(0.01, cfg) == pytest.approx(by_hand, rel=1e-14)
     assert jet_loading(cfg) == pytest.approx(0.01, rel=1e-12)
     # the same fraction from the particles counted: N (pi d^2 / 4) / (w U)
     n_per_s = cfg.injection.mass_flow_rate / (2650.0 * math.pi / 6.0 * 100e-6**3)
-    assert n_per_s * math.pi / 4.0 * 100e-6**2 / (2e-3 * 30.0) == pytest.approx(0.01, rel=1e-12)
+    assert n_per_s * math.pi / 4.0 * 100e-6**2 / (1e-3 * 30.0) == pytest.approx(0.01, rel=1e-12)
 
 
 def test_loading_formula_takes_the_velocity_across_the_injector():
@@ -62,6 +65,29 @@ def test_loading_formula_takes_the_velocity_across_the_injector():
     normal, _ = load_run_config("dense_jet", ["injection.velocity=[15.0, 0.0]"])
     assert mass_flow_rate_for_loading(0.02, cfg) == pytest.approx(
         mass_flow_rate_for_loading(0.02, normal), rel=1e-12)
+
+
+def _closest_start(phi: float) -> float:
+    """Smallest distance (m) between a particle at its injection and any particle injected
+    before it (flown straight at the injection velocity), 400 particles of the case."""
+    base, _ = load_run_config("dense_jet")
+    cfg, _ = load_run_config("dense_jet", [
+        f"injection.mass_flow_rate={mass_flow_rate_for_loading(phi, base)!r}"])
+    plan = plan_injection(cfg.injection, cfg.particles, cfg.run.seed)
+    t, x, v = plan.time, plan.position, plan.velocity
+    gaps = [np.min(np.hypot(*(x[i] - x[:i] - v[:i] * (t[i] - t[:i])[:, None]).T))
+            for i in range(1, t.size)]
+    return float(np.min(gaps))
+
+
+def test_overlap_free_loading_by_hand_and_from_the_injection():
+    """pi d / (4 w) = 0.0785 for 100 um in 1 mm: at it no particle starts closer than one
+    diameter to another; at 1.5 times it some do."""
+    cfg, _ = load_run_config("dense_jet")
+    assert overlap_free_loading(cfg) == pytest.approx(math.pi * 100e-6 / 4e-3, rel=1e-14)
+    limit = overlap_free_loading(cfg)
+    assert _closest_start(limit) >= 100e-6 * (1.0 - 1e-9)
+    assert _closest_start(1.5 * limit) < 0.8 * 100e-6
 
 
 def test_sweep_with_collisions_off_on_two_loadings(tmp_path, capsys):
@@ -126,6 +152,14 @@ def test_bad_options_are_one_line(capsys, tmp_path, argv, words):
     line = one_line_error(capsys, ["loading-sweep", *argv, "--out", str(tmp_path / "x")])
     for w in words:
         assert w in line, line
+    assert not (tmp_path / "x").exists()
+
+
+def test_collisions_on_above_the_overlap_free_loading_is_one_line(capsys, tmp_path):
+    line = one_line_error(capsys, ["loading-sweep", "--loadings", "0.01,0.1", "--collisions",
+                                   "on", "--out", str(tmp_path / "x")])
+    assert "--loadings: 0.1 is not allowed" in line and "at most 0.07854" in line
+    assert "injection.width" in line
     assert not (tmp_path / "x").exists()
 
 

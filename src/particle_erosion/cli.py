@@ -540,9 +540,9 @@ def sweep(angles: str, speeds: str, target: str, particle: str, diameter: float,
 @cli.command("loading-sweep")
 @click.option("--case", default="dense-jet", show_default=True,
               help="The jet's case: a built-in name or a .toml file.")
-@click.option("--loadings", default="0.001,0.003,0.01,0.03,0.1", show_default=True,
+@click.option("--loadings", default="0.001,0.003,0.01,0.03,0.07", show_default=True,
               help="Jet loadings, the particles' area fraction in the jet: a comma list in "
-                   "(0, 0.5].")
+                   "(0, 0.5]; with collisions on at most pi d / (4 w).")
 @click.option("--collisions", "settings", default="off,on", show_default=True,
               help="Particle-particle collisions: off, on or off,on.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",

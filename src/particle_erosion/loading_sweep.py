@@ -61,7 +61,7 @@ from particle_erosion.units import MG_PER_KG
 PathLike = str | os.PathLike[str]
 
 DEFAULT_CASE = "dense_jet"
-DEFAULT_LOADINGS = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
+DEFAULT_LOADINGS = (1e-3, 3e-3, 1e-2, 3e-2, 7e-2)
 """Area fractions of the default sweep: dilute to dense."""
 
 MAX_LOADING = 0.5
@@ -109,6 +109,20 @@ def jet_loading(cfg: CaseConfig) -> float:
     """Area fraction ``phi`` (1) of the case's jet: the inverse of
     :func:`mass_flow_rate_for_loading`."""
     return cfg.injection.mass_flow_rate / mass_flow_rate_for_loading(1.0, cfg)
+
+
+def overlap_free_loading(cfg: CaseConfig) -> float:
+    """Largest area fraction (1) at which the case's injector starts no particle overlapping
+    another: ``pi d / (4 w)``.
+
+    The injector places the particles at evenly spaced times ``1 / N`` at random points of
+    its line; two particles ``k / N`` apart are at least ``U_n k / N`` apart across the line,
+    which is at least ``d`` for every ``k`` when ``phi = N (pi d^2 / 4) / (w U_n)`` is at most
+    ``pi d / (4 w)``. Above it consecutive particles may enter overlapping, a state a
+    soft-sphere contact does not start from.
+    """
+    d2, _ = _mean_square_and_cube(cfg)
+    return math.pi * math.sqrt(d2) / (4.0 * cfg.injection.width)
 
 
 def parse_loadings(text: str, field: str = "--loadings") -> tuple[float, ...]:
@@ -208,10 +222,19 @@ def plan_sweep(case: str, loadings: Sequence[float], collisions: Sequence[str],
     ------
     InputError
         The first case that is not allowed, with the setting that made it
-        (``--collisions on``, a loading) and the case's own one-line reason.
+        (``--collisions on``, a loading) and the case's own one-line reason; a loading above
+        :func:`overlap_free_loading` with collisions on.
     """
     base, _ = load_run_config(case, list(overrides))
     plan = []
+    limit = overlap_free_loading(base)
+    dense = [phi for phi in loadings if phi > limit]
+    if "on" in collisions and dense:
+        raise InputError("--loadings", dense[0], (
+            f"with --collisions on at most {limit:.4g}, pi d / (4 w) of this jet "
+            f"(d = {math.sqrt(_mean_square_and_cube(base)[0]):g} m, "
+            f"injection.width = {base.injection.width:g} m): denser, the injector "
+            "starts particles overlapping; a narrower jet allows more"))
     for setting in collisions:
         for phi in loadings:
             items = [*overrides, *_overrides(base, phi, setting)]
