@@ -107,6 +107,8 @@ def test_sweep_with_collisions_off_on_two_loadings(tmp_path, capsys):
         assert r["status"] == "complete"
         assert r["wall_impacts"] == 40 and r["particles_reached_wall"] == 40
         assert r["pair_contacts"] == 0 and r["particles_in_error"] == 0
+        assert r["exited_right"] == 0   # behind the plate
+        assert r["exited_left"] + r["exited_bottom"] + r["exited_top"] == 40
         assert r["erosion_kg"] > 0.0
         assert r["erosion_per_kg_reached"] == pytest.approx(r["erosion_per_kg_injected"],
                                                             rel=1e-12)
@@ -187,3 +189,23 @@ def test_run_loading_sweep_from_python(tmp_path):
     (run,) = res.runs
     assert run.parcels == 40 and run.wall_impacts_per_particle == 1.0
     assert res.diameter_m == pytest.approx(100e-6) and res.speed_m_s == 30.0
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "engine/pairs with walls (w7 a794542): a pair contact that pushes a particle lying close "
+    "to the plate toward it sends it through the plate, with no wall contact and more kinetic "
+    "energy than before; the dense jet loses particles through its plate so"))
+def test_a_particle_struck_toward_the_plate_does_not_pass_through_it():
+    """A (20 um) 0.5 um above contact with the plate y = 0, B coming down onto it at 10 m/s:
+    A must hit the plate and stay above it, and the kinetic energy must not grow (the pair
+    contact has e = 0.9, the plate's e_N = 0.6)."""
+    from tests.test_engine_pairs_walls import D, _plate, _run
+
+    y_a = D / 2 + 0.5e-6
+    x = np.array([[0.0, y_a], [0.0, y_a + D + 1e-6]])
+    v = np.array([[0.0, 0.5], [0.0, -10.0]])
+    sim = _run(_plate(True, parcels=2), x, v, 60e-6)
+    energy = float(np.sum(v**2)), float(np.sum(sim.p.v**2))   # equal masses
+    assert energy[1] <= energy[0]
+    assert 0 in sim.events.columns()["particle"]
+    assert sim.p.x[0, 1] > 0.0

@@ -174,6 +174,12 @@ class SweepRun:
     mean_first_impact_speed_m_s: float
     """Mean speed of each particle's first wall impact."""
     pair_contacts: int
+    exited_left: int
+    exited_right: int
+    exited_bottom: int
+    exited_top: int
+    """Particles that left by each side of the domain (``dense_jet``: ``right`` lies behind
+    the plate, which no particle should reach)."""
     particles_in_error: int
     simulated_time_s: float
     elapsed_s: float
@@ -273,6 +279,8 @@ def _collect(phi: float, setting: str, result) -> SweepRun:
         wall_impacts=int(np.sum(weight)), particles_reached_wall=int(np.sum(weight[first])),
         mean_first_impact_speed_m_s=float(np.mean(speed)) if speed.size else math.nan,
         pair_contacts=0 if pairs is None else int(len(pairs)),
+        **{f"exited_{side}": int(n)
+           for side, n in summary["ledger_parcels"]["exited_by_boundary"].items()},
         particles_in_error=int(summary["ledger_parcels"]["error"]),
         simulated_time_s=float(summary["time_s"]), elapsed_s=result.elapsed_s,
         folder=str(result.folder))
@@ -330,7 +338,8 @@ CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "statu
                "particles_kg", "reached_wall_kg", "erosion_kg", "erosion_per_kg_injected",
                "erosion_per_kg_reached", "wall_impacts", "wall_impacts_per_particle",
                "particles_reached_wall", "mean_first_impact_speed_m_s", "pair_contacts",
-               "pair_contacts_per_particle", "particles_in_error", "simulated_time_s",
+               "pair_contacts_per_particle", "exited_left", "exited_right", "exited_bottom",
+               "exited_top", "particles_in_error", "simulated_time_s",
                "elapsed_s")
 """Columns of ``loading_sweep.csv`` (SI units; erosion per kg in kg/kg)."""
 
