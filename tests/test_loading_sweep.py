@@ -209,3 +209,21 @@ def test_a_particle_struck_toward_the_plate_does_not_pass_through_it():
     assert energy[1] <= energy[0]
     assert 0 in sim.events.columns()["particle"]
     assert sim.p.x[0, 1] > 0.0
+
+
+def test_sweep_with_collisions_on_counts_the_pair_contacts_of_the_run(tmp_path):
+    """Collisions on (walls with pairs, w7): the row counts the run's own /pair_events rows
+    and the engine's counts of approximate contacts; particles rebounding from the plate meet
+    the incoming jet, so a 3 % jet has pair contacts."""
+    import h5py
+
+    res = run_loading_sweep("dense_jet", [0.03], ["off", "on"], SMALL, tmp_path)
+    off, on = res.runs
+    assert (off.collisions, on.collisions) == ("off", "on")
+    assert off.pair_contacts == 0 and on.pair_contacts > 0
+    with h5py.File(tmp_path / "runs" / "phi_0.03_on" / "run.h5", "r") as f:
+        g = f["pair_events"]
+        assert on.pair_contacts == len(g["particle_a"])
+        assert on.pair_late_onsets == int(g.attrs["late_onsets"])
+        assert on.pair_near_wall == int(g.attrs["near_wall"])
+    assert on.exited_left + on.exited_right + on.exited_bottom + on.exited_top == 40

@@ -174,6 +174,11 @@ class SweepRun:
     mean_first_impact_speed_m_s: float
     """Mean speed of each particle's first wall impact."""
     pair_contacts: int
+    pair_late_onsets: int
+    """Pair contacts the engine found already overlapping (opened late)."""
+    pair_near_wall: int
+    """Binary pair contacts whose bodies could reach a wall before they end (the wall does not
+    act in a pair contact yet)."""
     exited_left: int
     exited_right: int
     exited_bottom: int
@@ -257,6 +262,15 @@ def _summary(result) -> dict:
     return json.loads(Path(result.files["summary_json"]).read_text())
 
 
+def _pair_counts(result) -> dict:
+    """The engine's counts of approximate pair contacts (attributes of ``/pair_events``)."""
+    import h5py
+
+    with h5py.File(result.files["hdf5"], "r") as f:
+        attrs = f["pair_events"].attrs if "pair_events" in f else {}
+        return {f"pair_{k}": int(attrs.get(k, 0)) for k in ("late_onsets", "near_wall")}
+
+
 def _collect(phi: float, setting: str, result) -> SweepRun:
     summary = _summary(result)
     ev = result.events
@@ -278,7 +292,7 @@ def _collect(phi: float, setting: str, result) -> SweepRun:
         erosion_per_kg_reached=erosion / reached_kg if reached_kg > 0.0 else math.nan,
         wall_impacts=int(np.sum(weight)), particles_reached_wall=int(np.sum(weight[first])),
         mean_first_impact_speed_m_s=float(np.mean(speed)) if speed.size else math.nan,
-        pair_contacts=0 if pairs is None else int(len(pairs)),
+        pair_contacts=0 if pairs is None else int(len(pairs)), **_pair_counts(result),
         **{f"exited_{side}": int(n)
            for side, n in summary["ledger_parcels"]["exited_by_boundary"].items()},
         particles_in_error=int(summary["ledger_parcels"]["error"]),
@@ -338,9 +352,9 @@ CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "statu
                "particles_kg", "reached_wall_kg", "erosion_kg", "erosion_per_kg_injected",
                "erosion_per_kg_reached", "wall_impacts", "wall_impacts_per_particle",
                "particles_reached_wall", "mean_first_impact_speed_m_s", "pair_contacts",
-               "pair_contacts_per_particle", "exited_left", "exited_right", "exited_bottom",
-               "exited_top", "particles_in_error", "simulated_time_s",
-               "elapsed_s")
+               "pair_contacts_per_particle", "pair_late_onsets", "pair_near_wall",
+               "exited_left", "exited_right", "exited_bottom", "exited_top",
+               "particles_in_error", "simulated_time_s", "elapsed_s")
 """Columns of ``loading_sweep.csv`` (SI units; erosion per kg in kg/kg)."""
 
 
@@ -388,6 +402,13 @@ def plot_loading_sweep(res: LoadingSweep, path: PathLike) -> Path:
         if phi.size == 0:
             continue
         top.plot(phi, e * MG_PER_KG, label=f"collisions {setting}", **styles[setting])
+        _, late = res.curve(setting, "pair_late_onsets")
+        _, near = res.curve(setting, "pair_near_wall")
+        flagged = (late + near) > 0
+        if np.any(flagged):
+            top.plot(phi[flagged], e[flagged] * MG_PER_KG, linestyle="none", marker="o",
+                     markersize=13, markerfacecolor="none", markeredgecolor="black",
+                     label="with pair contacts at a wall or opened late (approximate)")
         phi, n = res.curve(setting, "wall_impacts_per_particle")
         bottom.plot(phi, n, label=f"wall impacts, collisions {setting}", **styles[setting])
         if setting == "on":
