@@ -227,3 +227,13 @@ def test_sweep_with_collisions_on_counts_the_pair_contacts_of_the_run(tmp_path):
         assert on.pair_late_onsets == int(g.attrs["late_onsets"])
         assert on.pair_near_wall == int(g.attrs["near_wall"])
     assert on.exited_left + on.exited_right + on.exited_bottom + on.exited_top == 40
+
+
+def test_counts_per_particle_are_per_real_particle(tmp_path):
+    """With collisions off a parcel may stand for several particles: the impacts per
+    particle stay one (each real particle strikes the plate once)."""
+    (run,) = run_loading_sweep("dense_jet", [0.01], ["off"],
+                               [*SMALL, "injection.parcel_rate=1e4"], tmp_path).runs
+    real_rate = run.mass_flow_rate_kg_s / (2650.0 * math.pi / 6.0 * 100e-6**3)   # 38 197 1/s
+    assert run.particles_injected == pytest.approx(40 * real_rate / 1e4, rel=1e-12)
+    assert run.wall_impacts_per_particle == pytest.approx(1.0, rel=1e-9)

@@ -160,6 +160,8 @@ class SweepRun:
     collisions: str
     mass_flow_rate_kg_s: float
     parcels: int
+    particles_injected: float
+    """Real particles injected (``parcels`` times the particles per parcel)."""
     status: str
     particles_kg: float
     """Mass of the particles injected."""
@@ -169,8 +171,9 @@ class SweepRun:
     """Mass eroded from the walls (the work model)."""
     erosion_per_kg_injected: float
     erosion_per_kg_reached: float
-    wall_impacts: int
-    particles_reached_wall: int
+    wall_impacts: float
+    """Wall impacts of real particles (each parcel's impacts times its weight)."""
+    particles_reached_wall: float
     mean_first_impact_speed_m_s: float
     """Mean speed of each particle's first wall impact."""
     pair_contacts: int
@@ -192,11 +195,11 @@ class SweepRun:
 
     @property
     def wall_impacts_per_particle(self) -> float:
-        return self.wall_impacts / self.parcels
+        return self.wall_impacts / self.particles_injected
 
     @property
     def pair_contacts_per_particle(self) -> float:
-        return self.pair_contacts / self.parcels
+        return self.pair_contacts / self.particles_injected
 
 
 @dataclass(frozen=True)
@@ -286,11 +289,13 @@ def _collect(phi: float, setting: str, result) -> SweepRun:
     return SweepRun(
         loading=phi, collisions=setting,
         mass_flow_rate_kg_s=result.config.injection.mass_flow_rate,
-        parcels=result.config.injection.parcels, status=result.status,
+        parcels=result.config.injection.parcels,
+        particles_injected=result.config.injection.parcels * summary["particles_per_parcel"],
+        status=result.status,
         particles_kg=injected_kg, reached_wall_kg=reached_kg, erosion_kg=erosion,
         erosion_per_kg_injected=erosion / injected_kg,
         erosion_per_kg_reached=erosion / reached_kg if reached_kg > 0.0 else math.nan,
-        wall_impacts=int(np.sum(weight)), particles_reached_wall=int(np.sum(weight[first])),
+        wall_impacts=float(np.sum(weight)), particles_reached_wall=float(np.sum(weight[first])),
         mean_first_impact_speed_m_s=float(np.mean(speed)) if speed.size else math.nan,
         pair_contacts=0 if pairs is None else int(len(pairs)), **_pair_counts(result),
         **{f"exited_{side}": int(n)
@@ -348,7 +353,8 @@ def run_loading_sweep(case: str = DEFAULT_CASE, loadings: Sequence[float] = DEFA
                         jet_width_m=base.injection.width, runs=tuple(runs))
 
 
-CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "status",
+CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "particles_injected",
+               "status",
                "particles_kg", "reached_wall_kg", "erosion_kg", "erosion_per_kg_injected",
                "erosion_per_kg_reached", "wall_impacts", "wall_impacts_per_particle",
                "particles_reached_wall", "mean_first_impact_speed_m_s", "pair_contacts",
