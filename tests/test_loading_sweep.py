@@ -237,3 +237,32 @@ def test_counts_per_particle_are_per_real_particle(tmp_path):
     real_rate = run.mass_flow_rate_kg_s / (2650.0 * math.pi / 6.0 * 100e-6**3)   # 38 197 1/s
     assert run.particles_injected == pytest.approx(40 * real_rate / 1e4, rel=1e-12)
     assert run.wall_impacts_per_particle == pytest.approx(1.0, rel=1e-9)
+
+
+def test_ctrl_c_writes_the_runs_done_and_exits_130(tmp_path, capsys, monkeypatch):
+    """A run that Ctrl-C stopped ends the sweep: the rows so far are written (the stopped
+    one marked), the figure leaves it out, and the command exits 130."""
+    import dataclasses
+
+    from particle_erosion import api
+
+    real = api.run_case
+    calls = []
+
+    def stopped_second(*args, **kwargs):
+        result = real(*args, **kwargs)
+        calls.append(1)
+        return dataclasses.replace(result, status="interrupted") if len(calls) == 2 else result
+
+    monkeypatch.setattr(api, "run_case", stopped_second)
+    rc = main(["loading-sweep", "--loadings", "0.01,0.02,0.03", "--collisions", "off",
+               "--set", SMALL[0], "--out", str(tmp_path), "--quiet"])
+    captured = capsys.readouterr()
+    assert rc == 130
+    assert len(calls) == 2
+    assert captured.err.strip().endswith(f"interrupted; the runs done are in {tmp_path}/")
+    with (tmp_path / CSV_FILE).open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["loading"], r["status"]) for r in rows] == [("0.01", "complete"),
+                                                           ("0.02", "interrupted")]
+    assert json.loads((tmp_path / JSON_FILE).read_text())["interrupted"] is True

@@ -558,10 +558,10 @@ def loading_sweep(case: str, loadings: str, settings: str, overrides: tuple[str,
                   out: Path, no_figures: bool, as_json: bool, quiet: bool) -> None:
     """A jet's erosion per kg of particles against its loading, collisions off and on.
 
-    Runs CASE's jet (default the built-in dense-jet: sand onto a flat plate) at each loading
-    with each collisions setting; the mass flow rate of area fraction phi is
+    Runs the jet of --case (default the built-in dense-jet: sand onto a flat plate) at each
+    loading with each collisions setting; the mass flow rate of area fraction phi is
     (2/3) phi rho d w U. Writes loading_sweep.csv, loading_sweep.json, loading_sweep.png and
-    each run's outputs under runs/.
+    each run's outputs under runs/; Ctrl-C writes the runs done and exits 130.
     """
     from particle_erosion.loading_sweep import (
         parse_collisions,
@@ -581,9 +581,12 @@ def loading_sweep(case: str, loadings: str, settings: str, overrides: tuple[str,
         from particle_erosion.io.jsonout import dumps
 
         click.echo(dumps({**sweep_data(res), "outputs": {k: str(p) for k, p in files.items()}}))
-        return
-    click.echo(summary_text(res))
-    click.echo(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in files.values())))
+    else:
+        click.echo(summary_text(res))
+        click.echo(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in files.values())))
+    if res.interrupted:
+        click.echo(f"{PROG}: interrupted; the runs done are in {out}/", err=True)
+        raise SystemExit(startup_guard.EXIT_INTERRUPTED)
 
 
 @cli.command()

@@ -211,10 +211,12 @@ class LoadingSweep:
     speed_m_s: float
     jet_width_m: float
     runs: tuple[SweepRun, ...]
+    interrupted: bool = False
+    """Ctrl-C stopped the sweep: ``runs`` holds the runs done, the last one stopped."""
 
     def curve(self, collisions: str, attr: str) -> tuple[np.ndarray, np.ndarray]:
-        """``(loadings, values)`` of one collisions setting."""
-        rows = [r for r in self.runs if r.collisions == collisions]
+        """``(loadings, values)`` of one collisions setting, its complete runs."""
+        rows = [r for r in self.runs if r.collisions == collisions and r.status == "complete"]
         return (np.array([r.loading for r in rows]),
                 np.array([float(getattr(r, attr)) for r in rows]))
 
@@ -329,6 +331,7 @@ def run_loading_sweep(case: str = DEFAULT_CASE, loadings: Sequence[float] = DEFA
     Returns
     -------
     LoadingSweep
+        Ctrl-C during a run stops the sweep after it (``interrupted``).
     """
     from particle_erosion.api import run_case
 
@@ -347,10 +350,13 @@ def run_loading_sweep(case: str = DEFAULT_CASE, loadings: Sequence[float] = DEFA
             echo(f"[{k}/{len(plan)}] loading {phi:g}, collisions {setting}: {row.status}, "
                  f"{row.erosion_per_kg_injected * MG_PER_KG:.4g} mg/kg, "
                  f"{row.pair_contacts} pair contacts, {row.elapsed_s:.1f} s")
+        if row.status == "interrupted":
+            break
     d2, _ = _mean_square_and_cube(base)
     return LoadingSweep(case=base.name, diameter_m=math.sqrt(d2),
                         speed_m_s=float(math.hypot(*base.injection.velocity)),
-                        jet_width_m=base.injection.width, runs=tuple(runs))
+                        jet_width_m=base.injection.width, runs=tuple(runs),
+                        interrupted=bool(runs) and runs[-1].status == "interrupted")
 
 
 CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "particles_injected",
@@ -388,7 +394,7 @@ def write_csv(res: LoadingSweep, path: PathLike) -> Path:
 def sweep_data(res: LoadingSweep) -> dict:
     """The sweep as one JSON-ready dict (SI units in the keys)."""
     return {"case": res.case, "diameter_m": res.diameter_m, "speed_m_s": res.speed_m_s,
-            "jet_width_m": res.jet_width_m,
+            "jet_width_m": res.jet_width_m, "interrupted": res.interrupted,
             "loading": "area fraction of the jet: 3 mdot / (2 rho d w U)",
             "runs": [_row(r) for r in res.runs]}
 
