@@ -192,9 +192,10 @@ def test_run_loading_sweep_from_python(tmp_path):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "engine/pairs with walls (w7 a794542): a pair contact that pushes a particle lying close "
-    "to the plate toward it sends it through the plate, with no wall contact and more kinetic "
-    "energy than before; the dense jet loses particles through its plate so"))
+    "engine/pairs with walls (w7 a794542): the onset falls after the wall horizon of the "
+    "body next to the plate, the step's flight overlaps the two, the late onset's spring "
+    "gives back more energy than came in and the body pushed into the plate gets no wall "
+    "contact; the dense jet loses particles through its plate so"))
 def test_a_particle_struck_toward_the_plate_does_not_pass_through_it():
     """A (20 um) 0.5 um above contact with the plate y = 0, B coming down onto it at 10 m/s:
     A must hit the plate and stay above it, and the kinetic energy must not grow (the pair
