@@ -18,6 +18,7 @@ from particle_erosion.contact.pair import PairContactLaw
 from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.build import contact_model_of
 from particle_erosion.restitution import ConstantRestitution
+from particle_erosion.verification import observed_order
 
 D = 20e-6
 RHO = 2650.0
@@ -179,21 +180,18 @@ def test_a_pair_handed_back_to_the_wall_and_back_against_solve_ivp(fraction, lin
 
 def test_a_wall_rebound_and_a_pair_contact_in_one_step_open_late_against_a_small_step():
     """Four diameters per step: B's rebound from the plate (the engine's flight) takes it into
-    A within one step, unseen by the pair phase; the next step finds the pair overlapping and
-    opens the contact there, with its overlap, sub-stepped, counted."""
+    A within one step, unseen by the pair phase; the next step finds the pair overlapping,
+    counts it, and opens the binary contact at the onset it missed (back along the straight
+    lines): the outcome is the small step's (before, opened with its overlap there, 0.21 of
+    the speed off)."""
     small, big = _line_in_engine(0.25), _line_in_engine(4.0)
     assert small.stepper.pairs.late_onsets == 0
     assert big.stepper.pairs.late_onsets == 1
-    t = big.stepper.pairs.table()
-    assert list(t["sub_stepped"]) == [0, 1]   # the second contact opened late
-    n = np.array([t["normal_x"][1], t["normal_y"][1]])
-    w_in = np.array([t["w_in_x"][1], t["w_in_y"][1]])
-    assert abs(n @ np.array([0.0, 1.0])) == pytest.approx(1.0, abs=1e-12)
-    assert w_in @ n < 0.0   # found approaching
-    # the overlap found late (a fraction of the steps' travel) is pushed out by the spring:
-    # measured 0.206 of the speed against the small step (0.20 of B's, 0.21 of A's)
-    err = np.abs(big.p.v[:, 1] - small.p.v[:, 1]).max() / 10.0
-    assert 0.05 <= err <= 0.3
+    a, b = small.stepper.pairs.table(), big.stepper.pairs.table()
+    assert list(b["sub_stepped"]) == [0, 0]
+    for name in ("t_onset", "t_end", "w_out_y", "work_normal", "max_overlap"):
+        assert b[name] == pytest.approx(a[name], rel=1e-11), name
+    assert np.abs(big.p.v[:, 1] - small.p.v[:, 1]).max() <= 1e-12 * 10.0
     assert np.all(big.p.v[:, 0] == 0.0)
 
 
@@ -236,21 +234,23 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
         return gr.pair_simulation(_plate(parcels=40), x, v)
 
     whole = fresh()
-    for _ in range(150):
+    for _ in range(160):
         whole.step()
+    assert whole.stepper.pairs.n_w == 1   # a wall member open at the checkpoint
     with h5py.File(tmp_path / "c.h5", "w") as f:
         ckpt.write_group(f, whole.snapshot())
-    for _ in range(150):
+    for _ in range(140):
         whole.step()
     resumed = fresh()
     with h5py.File(tmp_path / "c.h5", "r") as f:
         resumed.restore(ckpt.read_group(f))
-    for _ in range(150):
+    for _ in range(140):
         resumed.step()
     assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
-    assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 10   # pairs and wall impacts
+    assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 50   # pairs and wall impacts
+    assert a.late_onsets == 2
     for name in ta:
         assert np.array_equal(ta[name], tb[name]), name
     assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)
@@ -262,3 +262,80 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     with h5py.File(tmp_path / "r.h5", "r") as f:
         assert f["pair_events"].attrs["late_onsets"] == a.late_onsets
         assert f["pair_events"].attrs["near_wall"] == a.near_wall
+
+
+# -- a wall member: B pressed onto the plate by A -----------------------------------------------
+
+PRESS_Y = np.array([0.5 * D + 0.6e-6, 1.5 * D + 1.0e-6])   # B's surface 0.6 um over the plate
+PRESS_V = np.array([-1.0, -3.0])                            # A 0.4 um over B, faster
+PRESS_END = 20e-6
+
+
+def _pressed(spc):
+    cfg = _plate()
+    cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+        update={"steps_per_contact": spc})})
+    x = np.column_stack([np.zeros(2), PRESS_Y])
+    v = np.column_stack([np.zeros(2), PRESS_V])
+    return _run(cfg, x, v, PRESS_END)
+
+
+def test_a_body_pressed_onto_the_plate_is_a_wall_member_second_order_against_solve_ivp():
+    """A at 3 m/s reaches B (1 m/s) 0.2 us in; B touches the plate while A still presses on it:
+    the binary contact becomes a cluster with a wall member (velocity Verlet with the pair and
+    the wall forces), recorded as a wall impact event. Measured against solve_ivp:
+    8.5e-4, 2.0e-4, 5.0e-5, 1.2e-5 of A's speed at 15 to 120 steps per contact (order 2.0)."""
+    cfg = _plate()
+    mass = np.full(2, RHO * math.pi / 6.0 * D**3)
+    law = PairContactLaw(closure=cfg.collisions.closure,
+                         restitution=ConstantRestitution(PAIR_E, PAIR_E),
+                         max_overlap_fraction=0.1)
+    v_ref, contacts = _line_reference(PRESS_Y, PRESS_V, mass, np.full(2, D), law,
+                                      contact_model_of(cfg), PRESS_END)
+    assert [c[0] for c in contacts] == ["pair", "wall"]
+    assert contacts[1][2] < contacts[0][3]   # the wall contact begins inside the pair's
+    steps = (15.0, 30.0, 60.0, 120.0)
+    errs = []
+    for spc in steps:
+        sim = _pressed(spc)
+        pairs, walls = sim.stepper.pairs.table(), sim.events.columns()
+        assert list(pairs["sub_stepped"]) == [1] and sim.stepper.pairs.late_onsets == 0
+        assert len(walls["t_onset"]) == 1 and walls["particle"][0] == 0
+        assert walls["steps"][0] >= 2 * spc / 3   # sub-stepped
+        assert walls["t_onset"][0] == pytest.approx(contacts[1][2], rel=1e-9)
+        assert walls["t_end"][0] == pytest.approx(contacts[1][3], rel=3.0 / spc**2)
+        assert (walls["ny"][0], walls["e_n_target"][0]) == pytest.approx((1.0, 0.6))
+        # the works are the energy the contacts removed
+        ke0 = 0.5 * mass[0] * (PRESS_V**2).sum()
+        ke1 = 0.5 * mass[0] * (sim.p.v**2).sum()
+        lost = walls["work_normal"][0] + walls["work_tangential"][0] + pairs["work_normal"][0] \
+            + pairs["work_tangential"][0]
+        assert lost == pytest.approx(ke0 - ke1, rel=5.0 / spc**2)
+        assert np.all(sim.p.v[:, 0] == 0.0)
+        errs.append(np.abs(sim.p.v[:, 1] - v_ref).max() / 3.0)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.9 <= order <= 2.2, (errs, order)
+    assert errs[-1] <= 2e-5
+
+
+@pytest.mark.parametrize(("slide", "offset"), [(0.0, 0.0), (1.0, 0.3)])
+def test_the_pressed_case_against_the_wall_cluster_reference(slide, offset):
+    """V12's reference (``wall_cluster_reference``, 2D, branch v12; skipped where it is not
+    there yet): the pressed case head-on and oblique (a common slide along the plate, A off
+    B's line). Measured: 6.4e-4, 1.7e-4, 4.3e-5, 1.1e-5 (head-on) and 3.8e-4, 9.5e-5, 2.4e-5,
+    6.1e-6 (slide 1 m/s, offset 0.3) of A's speed at 15 to 120 steps per contact."""
+    wcr = pytest.importorskip("particle_erosion.wall_cluster_reference")
+    case = wcr.pressed_against_wall_case((0.0, 0.0), slide, offset)
+    ref = wcr.pressed_against_wall_reference((0.0, 0.0), slide, offset)
+    steps = (15.0, 30.0, 60.0, 120.0)
+    errs = []
+    for spc in steps:
+        cfg = _plate()
+        cfg = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+            update={"steps_per_contact": spc})})
+        sim = _run(cfg, case.x0, case.v0, wcr.PRESSED_END_TIME)
+        assert len(sim.events) == 1 and sim.stepper.pairs.late_onsets == 0
+        errs.append(np.abs(sim.p.v - ref).max() / wcr.PRESSED_SPEED_A)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.9 <= order <= 2.1, (errs, order)
+    assert errs[-1] <= 2e-5
