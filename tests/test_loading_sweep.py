@@ -191,15 +191,12 @@ def test_run_loading_sweep_from_python(tmp_path):
     assert res.diameter_m == pytest.approx(100e-6) and res.speed_m_s == 30.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "engine/pairs with walls (w7 a794542): the onset falls after the wall horizon of the "
-    "body next to the plate, the step's flight overlaps the two, the late onset's spring "
-    "gives back more energy than came in and the body pushed into the plate gets no wall "
-    "contact; the dense jet loses particles through its plate so"))
 def test_a_particle_struck_toward_the_plate_does_not_pass_through_it():
     """A (20 um) 0.5 um above contact with the plate y = 0, B coming down onto it at 10 m/s:
     A must hit the plate and stay above it, and the kinetic energy must not grow (the pair
-    contact has e = 0.9, the plate's e_N = 0.6)."""
+    contact has e = 0.9, the plate's e_N = 0.6). Failed with w7's a794542 (A passed through
+    the plate and the energy grew 3.2-fold); passes with its wall members and late onsets
+    opened at the onset they missed (b769222, 922c984)."""
     from tests.test_engine_pairs_walls import D, _plate, _run
 
     y_a = D / 2 + 0.5e-6
