@@ -224,6 +224,9 @@ def test_sweep_with_collisions_on_counts_the_pair_contacts_of_the_run(tmp_path):
         assert on.pair_contacts == len(g["particle_a"])
         assert on.pair_late_onsets == int(g.attrs["late_onsets"])
         assert on.pair_near_wall == int(g.attrs["near_wall"])
+        assert on.max_pair_overlap_m == float(np.max(g["max_overlap"][()])) > 0.0
+        assert on.wall_impacts_e_n_above_1 == int(np.sum(f["events"]["e_n"][()] > 1.0))
+    assert off.max_pair_overlap_m == 0.0 and off.wall_impacts_e_n_above_1 == 0
     assert on.exited_left + on.exited_right + on.exited_bottom + on.exited_top == 40
 
 

@@ -180,8 +180,12 @@ class SweepRun:
     pair_late_onsets: int
     """Pair contacts the engine found already overlapping (opened late)."""
     pair_near_wall: int
-    """Binary pair contacts whose bodies could reach a wall before they end (the wall does not
-    act in a pair contact yet)."""
+    """Binary pair contacts whose bodies could reach a wall before they end."""
+    max_pair_overlap_m: float
+    """Largest overlap of a pair contact (0 without any)."""
+    wall_impacts_e_n_above_1: int
+    """Wall impacts that left faster along their normal than they came (``e_n > 1``: a body
+    pushed off the wall by another, or energy the numerics made)."""
     exited_left: int
     exited_right: int
     exited_bottom: int
@@ -288,6 +292,8 @@ def _collect(phi: float, setting: str, result) -> SweepRun:
     injected_kg = float(summary["exposure"]["particles_kg"])
     speed = np.asarray(ev["speed"])[first]
     pairs = result.pair_events.get("particle_a")
+    overlaps = result.pair_events.get("max_overlap", np.zeros(0))
+    e_n = np.asarray(ev["e_n"])
     return SweepRun(
         loading=phi, collisions=setting,
         mass_flow_rate_kg_s=result.config.injection.mass_flow_rate,
@@ -300,6 +306,8 @@ def _collect(phi: float, setting: str, result) -> SweepRun:
         wall_impacts=float(np.sum(weight)), particles_reached_wall=float(np.sum(weight[first])),
         mean_first_impact_speed_m_s=float(np.mean(speed)) if speed.size else math.nan,
         pair_contacts=0 if pairs is None else int(len(pairs)), **_pair_counts(result),
+        max_pair_overlap_m=float(np.max(overlaps)) if len(overlaps) else 0.0,
+        wall_impacts_e_n_above_1=int(np.sum(e_n > 1.0)),
         **{f"exited_{side}": int(n)
            for side, n in summary["ledger_parcels"]["exited_by_boundary"].items()},
         particles_in_error=int(summary["ledger_parcels"]["error"]),
@@ -365,6 +373,7 @@ CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "parti
                "erosion_per_kg_reached", "wall_impacts", "wall_impacts_per_particle",
                "particles_reached_wall", "mean_first_impact_speed_m_s", "pair_contacts",
                "pair_contacts_per_particle", "pair_late_onsets", "pair_near_wall",
+               "max_pair_overlap_m", "wall_impacts_e_n_above_1",
                "exited_left", "exited_right", "exited_bottom", "exited_top",
                "particles_in_error", "simulated_time_s", "elapsed_s")
 """Columns of ``loading_sweep.csv`` (SI units; erosion per kg in kg/kg)."""
@@ -415,12 +424,11 @@ def plot_loading_sweep(res: LoadingSweep, path: PathLike) -> Path:
             continue
         top.plot(phi, e * MG_PER_KG, label=f"collisions {setting}", **styles[setting])
         _, late = res.curve(setting, "pair_late_onsets")
-        _, near = res.curve(setting, "pair_near_wall")
-        flagged = (late + near) > 0
+        flagged = late > 0
         if np.any(flagged):
             top.plot(phi[flagged], e[flagged] * MG_PER_KG, linestyle="none", marker="o",
                      markersize=13, markerfacecolor="none", markeredgecolor="black",
-                     label="with pair contacts at a wall or opened late (approximate)")
+                     label="with pairs found overlapping (late onsets)")
         phi, n = res.curve(setting, "wall_impacts_per_particle")
         bottom.plot(phi, n, label=f"wall impacts, collisions {setting}", **styles[setting])
         if setting == "on":
