@@ -254,7 +254,7 @@ def _three_body(spc, e=0.8):
 def test_a_three_body_contact_is_second_order_against_solve_ivp():
     errs = []
     ref = None
-    steps = (15.0, 30.0, 60.0)
+    steps = (30.0, 60.0, 120.0)
     for spc in steps:
         sim, x, v, d, t_end = _three_body(spc)
         if ref is None:
@@ -296,9 +296,9 @@ def test_newtons_cradle_passes_the_momentum_along():
     assert np.all(sim.p.v[:, 1] == 0.0)
 
 
-def test_haff_cooling_in_a_periodic_box():
+def _haff_ratios(seed):
     box, d, n = 1e-3, 20e-6, 400
-    x, v = gr.granular_gas_state(n, box, d, 1.0, seed=3)
+    x, v = gr.granular_gas_state(n, box, d, 1.0, seed=seed)
     sim = gr.pair_simulation("granular_gas", x, v)
     m = sim.p.mass
     phi = n * math.pi * d * d / 4 / box**2
@@ -306,12 +306,18 @@ def test_haff_cooling_in_a_periodic_box():
     tau = gr.haff_time_2d(0.9, n / box**2, d, t0, m[0], phi)
     recs = gr.run_to(sim, tau, tau / 4, lambda s: (s.state.time,
                                                   gr.granular_temperature(s.p.v, m)))
-    ratio = [T / float(gr.haff_temperature(t, t0, tau)) for t, T in recs]
-    assert abs(ratio[-1] - 1.0) <= 0.1
-    assert ratio[2] < 1.05
     assert not sim.state.errors
     p = (m[:, None] * sim.p.v).sum(axis=0)
     assert np.abs(p).max() <= 1e-12 * m[0] * 1.0 * n
+    return [T / float(gr.haff_temperature(t, t0, tau)) for t, T in recs]
+
+
+def test_haff_cooling_in_a_periodic_box():
+    # T / T_Haff of one gas of 400 disks scatters by +-4 % between seeds (0.96 to 1.06 at
+    # tau / 2 over seeds 1-8): the early cooling is checked on the mean of four
+    ratios = np.array([_haff_ratios(seed) for seed in (1, 2, 3, 4)])
+    assert np.all(np.abs(ratios[:, -1] - 1.0) <= 0.1)
+    assert ratios[:, 2].mean() < 1.05
 
 
 def test_pair_events_in_run_h5_and_run_case(tmp_path):

@@ -69,7 +69,9 @@ def _line_reference(y0, v0, mass, diam, pair_law, wall_law, t_end):
     """``solve_ivp`` (DOP853, rtol 1e-12) of bodies on one vertical line above the plate
     ``y = 0`` with the pair force between neighbours and the plate's spring-dashpot on each,
     constants closed at each onset (the pair law's with ``m*``, the wall model's with the
-    body's own mass and diameter), a contact ending where its overlap is back to zero.
+    body's own mass and diameter) from its normal speed, in a cluster (a contact opening with
+    a body in an open contact) at least the largest speed the cluster's open contacts were
+    closed from, a contact ending where its overlap is back to zero.
     Returns the final velocities and the (kind, body, t_onset, t_end) of each contact."""
     from scipy.integrate import solve_ivp
 
@@ -124,13 +126,28 @@ def _line_reference(y0, v0, mass, diam, pair_law, wall_law, t_end):
         if key in open_c:
             done.append((key[0], key[1], open_c.pop(key)[1], t))
             continue
+        # in a cluster (linked to open contacts through their bodies) at least its speed
+        members = set(key[1]) if key[0] == "pair" else {key[1]}
+        linked, grew = set(), True
+        while grew:
+            grew = False
+            for other in open_c:
+                ends = set(other[1]) if other[0] == "pair" else {other[1]}
+                if other not in linked and ends & members:
+                    linked.add(other)
+                    members |= ends
+                    grew = True
+        floor = max((open_c[other][0]["v_c"] for other in linked), default=0.0)
         if key[0] == "pair":
             i, j = key[1]
-            c = pair_law.constants(mass[i], mass[j], diam[i], diam[j], v[i] - v[j], 0.0)
+            v_c = max(v[i] - v[j], floor)
+            c = pair_law.constants(mass[i], mass[j], diam[i], diam[j], v_c, 0.0)
         else:
             i = key[1]
-            c = wall_law.constants_arrays(mass[i], diam[i], -v[i], 0.0)
-        open_c[key] = ({k: float(np.asarray(c[k])) for k in ("k_n", "eta_n")}, t)
+            v_c = max(-v[i], floor)
+            c = wall_law.constants_arrays(mass[i], diam[i], v_c, 0.0)
+        open_c[key] = ({**{k: float(np.asarray(c[k])) for k in ("k_n", "eta_n")},
+                        "v_c": v_c}, t)
     return s[n:], sorted(done, key=lambda r: r[2])
 
 
@@ -250,7 +267,7 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
     assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 50   # pairs and wall impacts
-    assert a.late_onsets == 2
+    assert a.late_onsets == 4   # 2 before the cluster onset rule (issue 15)
     for name in ta:
         assert np.array_equal(ta[name], tb[name]), name
     assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)
@@ -323,11 +340,14 @@ def test_the_pressed_case_against_the_wall_cluster_reference(slide, offset):
     """V12's reference (``wall_cluster_reference``, 2D, branch v12; skipped where it is not
     there yet): the pressed case head-on and oblique (a common slide along the plate, A off
     B's line). Measured: 6.4e-4, 1.7e-4, 4.3e-5, 1.1e-5 (head-on) and 3.8e-4, 9.5e-5, 2.4e-5,
-    6.1e-6 (slide 1 m/s, offset 0.3) of A's speed at 15 to 120 steps per contact."""
+    6.1e-6 (slide 1 m/s, offset 0.3) of A's speed at 15 to 120 steps per contact before the
+    cluster floor (the wall member closed from at least the pair contact's speed); with it
+    1.4e-4, 3.5e-5, 8.8e-6, 2.2e-6 and 1.5e-4, 3.2e-5, 8.5e-6, 2.2e-6 at 30 to 240 (at 15 the
+    oblique case is not yet in the asymptotic range: 6.8e-4, a fit from 15 gives 2.12)."""
     wcr = pytest.importorskip("particle_erosion.wall_cluster_reference")
     case = wcr.pressed_against_wall_case((0.0, 0.0), slide, offset)
     ref = wcr.pressed_against_wall_reference((0.0, 0.0), slide, offset)
-    steps = (15.0, 30.0, 60.0, 120.0)
+    steps = (30.0, 60.0, 120.0, 240.0)
     errs = []
     for spc in steps:
         cfg = _plate()
@@ -339,3 +359,37 @@ def test_the_pressed_case_against_the_wall_cluster_reference(slide, offset):
     order = observed_order([1.0 / s for s in steps], errs)
     assert 1.9 <= order <= 2.1, (errs, order)
     assert errs[-1] <= 2e-5
+
+
+# -- a dense jet onto the plate (issue 15) ------------------------------------------------------
+
+DENSE_JET_FLOW = 1e-5
+"""Mass flow (kg/s) of the dense jet: area fraction 0.14 in a jet 0.2 mm wide at 10 m/s."""
+
+
+def _dense_jet(parcels: int) -> CaseConfig:
+    """``benchmarks/pairs_jet_plate.py``'s jet: 20 um quartz at 10 m/s, 0.2 mm wide, 0.4 mm
+    above the plate, at :data:`DENSE_JET_FLOW`."""
+    d = _plate(parcels=parcels).model_dump()
+    d["injection"].update({"position": [0.0, 0.4e-3], "width": 0.2e-3,
+                           "mass_flow_rate": DENSE_JET_FLOW})
+    return CaseConfig.model_validate(d)
+
+
+def test_a_dense_jet_makes_no_energy_in_its_pair_contacts_and_nobody_passes_the_plate():
+    """150 particles at area fraction 0.14. Before the cluster onset rule (a contact opening
+    in a cluster closed from at least the cluster's speed, measured from where it is found)
+    4 pair contacts made energy and 10 particles passed through the plate; with the rule
+    alone 0 and 13: a body touching the plate inside a binary contact was taken as leaving
+    it (now a wall member where the contact drives it in), docs/pair_contacts.md."""
+    from particle_erosion.simulation import Simulation
+
+    sim = Simulation(_dense_jet(150))
+    sim.run()
+    tab = sim.stepper.pairs.table()
+    assert int(tab["sub_stepped"].sum()) >= 500   # dense: most contacts in clusters
+    mass = RHO * math.pi / 6.0 * D**3
+    scale = 0.5 * mass * 10.0**2                   # one particle's kinetic energy in
+    assert tab["work_normal"].min() >= -1e-12 * scale
+    assert sim.state.exits.get("bottom", 0) == 0   # out by the bottom: through the plate
+    assert not sim.state.errors

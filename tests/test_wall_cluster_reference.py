@@ -217,8 +217,10 @@ def test_the_wall_cluster_check_says_in_one_line_that_the_engine_refuses(monkeyp
 
 def _verlet(case: wcr.WallClusterCase, steps_per_contact: float) -> np.ndarray:
     """Velocities at ``case.t_end`` by a plain velocity Verlet written apart from the
-    reference (same laws and onset rule), its sub-steps ``min t_col / N`` of the open contacts,
-    cut by bisection where a contact opens or ends; the dashpots at the predicted velocity."""
+    reference (same laws and onset rule, a contact opening in a cluster closed from at least
+    the largest speed its open contacts were closed from), its sub-steps ``min t_col / N`` of
+    the open contacts, cut by bisection where a contact opens or ends; the dashpots at the
+    predicted velocity."""
     x, v = case.x0.copy(), case.v0.copy()
     m, rad, walls = case.mass, case.radius, case.walls
     keys = [("pair", 0, 1)] + [("wall", i, k) for i in range(2) for k in range(len(walls))]
@@ -279,12 +281,21 @@ def _verlet(case: wcr.WallClusterCase, steps_per_contact: float) -> np.ndarray:
             else:
                 n, w, anchor = walls[b].normal, v[a], x[a].copy()
             tang = np.array([-n[1], n[0]])
+            # its cluster: the open contacts linked to its bodies through open contacts
+            members, linked = {a, b} if kind == "pair" else {a}, set()
+            for _ in range(len(contacts)):
+                for other in contacts:
+                    ends = {other[1], other[2]} if other[0] == "pair" else {other[1]}
+                    if ends & members:
+                        linked.add(other)
+                        members |= ends
+            v_c = max([-(w @ n), *(contacts[o][0]["v_c"] for o in linked)])
             if kind == "pair":
-                c = case.pair_law.constants(m[a], m[b], 2 * rad[a], 2 * rad[b], -(w @ n),
-                                            w @ tang)
+                c = case.pair_law.constants(m[a], m[b], 2 * rad[a], 2 * rad[b], v_c, w @ tang)
             else:
-                c = case.wall_law.constants_arrays(m[a], 2 * rad[a], -(w @ n), abs(w @ tang))
-            contacts[key] = ({q: float(np.asarray(z)) for q, z in c.items()}, n, tang, anchor)
+                c = case.wall_law.constants_arrays(m[a], 2 * rad[a], v_c, abs(w @ tang))
+            contacts[key] = ({**{q: float(np.asarray(z)) for q, z in c.items()}, "v_c": v_c},
+                             n, tang, anchor)
     return v
 
 

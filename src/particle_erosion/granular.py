@@ -195,7 +195,10 @@ def three_body_reference(x: np.ndarray, v: np.ndarray, diameter: float, mass: fl
     increasing ``x``), each neighbouring pair in contact while its overlap is positive, by
     ``solve_ivp`` (DOP853, :data:`REFERENCE_RTOL`): the spring-dashpot of Eq. (12) with the
     constants of :meth:`~particle_erosion.contact.pair.PairContactLaw.constants` closed at each
-    contact's onset from its approach speed (the engine's rule), onsets and ends as events."""
+    contact's onset from its approach speed ``v0n``, or, where it opens while the other
+    contact is open (its bodies in a cluster), from ``max(v0n, v_c)`` with ``v_c`` the speed
+    the open one was closed from (the model's rule, ``docs/pair_contacts.md``); onsets and
+    ends as events."""
     y = np.concatenate([np.asarray(x, dtype=float), np.asarray(v, dtype=float)])
     t = 0.0
     consts: list[dict | None] = [None, None]
@@ -231,8 +234,12 @@ def three_body_reference(x: np.ndarray, v: np.ndarray, diameter: float, mass: fl
         for k in hit:
             if consts[k] is None:
                 v0n = y[3 + k] - y[4 + k]
+                other = consts[1 - k]
+                if other is not None:  # in a cluster: at least the open contact's speed
+                    v0n = max(v0n, other["v_closed"])
                 consts[k] = law.constants(mass, mass, diameter, diameter, v0n, 0.0)
                 consts[k] = {key: float(np.asarray(val)) for key, val in consts[k].items()}
+                consts[k]["v_closed"] = v0n
             else:
                 consts[k] = None
     raise RuntimeError("three_body_reference: too many contact changes")

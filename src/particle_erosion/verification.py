@@ -797,7 +797,7 @@ def _check_cluster_order(quick: bool, out: Path | None) -> list[CheckResult]:
     x = np.array([[0.0, 0.0], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.0]]) + centre
     v = np.array([[2.0, 0.0], [0.0, 0.0], [-1.0, 0.0]])
     t_end = 30e-6
-    steps = (15.0, 30.0, 60.0) if quick else (15.0, 30.0, 60.0, 120.0, 240.0)
+    steps = (30.0, 60.0, 120.0) if quick else (15.0, 30.0, 60.0, 120.0, 240.0)
     errs = []
     ref = None
     for spc in steps:

@@ -9,7 +9,8 @@ each surface onset and at each contact's end, where the contact's constants are 
   fixed at the onset; the constants of
   :meth:`~particle_erosion.contact.pair.PairContactLaw.constants` (reduced mass, the overlap
   limit of ``min(d_a, d_b)``, the pair's targets and closure) from the normal approach speed
-  ``v_0n = -(v_b - v_a) . n_ab`` and the tangential relative speed at the onset; the force of
+  ``v_0n = -(v_b - v_a) . n_ab`` (in a cluster at least the cluster's speed, below) and the
+  tangential relative speed at the onset; the force of
   :func:`~particle_erosion.contact.pair.pair_force` (Eqs. 12-13, overlap along the onset normal,
   tangential stretch from the onset point); the end where that overlap is back to zero.
 * **Wall contact** of body ``i`` with a flat wall (an infinite line, :class:`FlatWall`: a
@@ -21,6 +22,11 @@ each surface onset and at each contact's end, where the contact's constants are 
   force of :func:`~particle_erosion.contact.substep.contact_force` along the wall normal and
   tangent ``t = (-n_y, n_x)``, with the overlap ``R_i - (x_i - p) . n`` and the tangential
   stretch ``(x_i - x_onset) . t``; the end where the overlap is back to zero.
+
+* **In a cluster** (a contact opening where one of its bodies has an open contact, the
+  cluster the open contacts linked to its bodies): the constants are closed from
+  ``max(v_0n, v_c)``, ``v_c`` the largest normal speed the cluster's open contacts were closed
+  from, so that a contact opening at ``v_0n ~ 0`` among stiffer ones is as stiff as they are.
 
 This is the rule the engine's contacts follow (``docs/pair_contacts.md``,
 ``docs/integrators.md``), taken from the laws' definitions (``contact/pair.py``,
@@ -150,6 +156,9 @@ class ContactRecord:
     work_normal: float = 0.0
     work_tangential: float = 0.0
     max_overlap: float = 0.0
+    v_closed: float = math.nan
+    """Normal speed (m/s) the constants were closed from: ``v0n``, or in a cluster at least
+    the largest ``v_closed`` of its open contacts (:func:`_cluster_speed`)."""
 
     @property
     def e_n(self) -> float:
@@ -194,6 +203,25 @@ def _pair_constants(pair_law: PairContactLaw, m_a: float, m_b: float, d_a: float
                     v0n: float, v0t: float) -> dict:
     c = pair_law.constants(m_a, m_b, d_a, d_b, v0n, v0t)
     return {k: float(np.asarray(val)) for k, val in c.items()}
+
+
+def _cluster_speed(open_contacts: list[ContactRecord], bodies: tuple[int, ...]) -> float:
+    """Largest ``v_closed`` (m/s) of the open contacts linked to ``bodies`` through open
+    contacts (their cluster; 0 where none is open): a contact opening in a cluster is closed
+    from at least this normal speed (the model's rule, ``docs/pair_contacts.md``), so that
+    one opening at ``v0n ~ 0`` is not far softer than those pressing its bodies together."""
+    members = set(bodies)
+    linked: dict[int, ContactRecord] = {}
+    grew = True
+    while grew:
+        grew = False
+        for c in open_contacts:
+            ends = {c.body, c.other} if c.kind == "pair" else {c.body}
+            if id(c) not in linked and ends & members:
+                linked[id(c)] = c
+                members |= ends
+                grew = True
+    return max((c.v_closed for c in linked.values()), default=0.0)
 
 
 def _wall_force(c: dict, wall: FlatWall, radius: float, x: np.ndarray, v: np.ndarray,
@@ -302,13 +330,16 @@ def integrate(x0: ArrayLike, v0: ArrayLike, mass: ArrayLike, radius: ArrayLike,
         if not v0n > 0.0:
             raise ValueError(f"integrate: a {kind} contact ({a}, {b}) at t = {t!r} s begins "
                              f"with normal speed {v0n!r} m/s; the closures need > 0")
+        v_closed = max(v0n, _cluster_speed([*open_pair.values(), *open_wall.values()],
+                                           (a, b) if kind == "pair" else (a,)))
         if kind == "pair":
-            c = _pair_constants(pair_law, m[a], m[b], diameter[a], diameter[b], v0n, v0t)
+            c = _pair_constants(pair_law, m[a], m[b], diameter[a], diameter[b], v_closed, v0t)
         else:
-            c = _wall_constants(wall_law, m[a], diameter[a], v0n, v0t)
+            c = _wall_constants(wall_law, m[a], diameter[a], v_closed, v0t)
         rec = ContactRecord(kind=kind, body=a, other=b, t_onset=t, normal=n, tangent=tang,
                             w_in=w.copy(), v0n=v0n, v0t=v0t, e_n_target=c["e_n"],
-                            e_t_target=c["e_t"], constants=c, anchor=anchor)
+                            e_t_target=c["e_t"], constants=c, anchor=anchor,
+                            v_closed=v_closed)
         records.append(rec)
         (open_pair if kind == "pair" else open_wall)[(a, b)] = rec
 

@@ -102,8 +102,8 @@ if TYPE_CHECKING:
  PC_VCM_Y, PC_WIN_X, PC_WIN_Y, PC_V0N, PC_V0T, PC_E_N, PC_E_T, PC_T_COL, PC_K_N, PC_ETA_N,
  PC_K_T, PC_ETA_T, PC_PSI_N, PC_OMEGA_N, PC_PSI_T, PC_MASS, PC_REACH, PC_WORK_N, PC_WORK_T,
  PC_MAX_OVERLAP, PC_FN, PC_FT, PC_COULOMB, PC_MU, PC_T_STICK, PC_SLIP,
- PC_SLIP_SAVE, PC_WT0) = range(37)
-PC_FIELDS = 37
+ PC_SLIP_SAVE, PC_WT0, PC_V0N_CLOSED) = range(38)
+PC_FIELDS = 38
 # -- contact state: ints ---------------------------------------------------------------------
 PI_A, PI_B, PI_MODE, PI_CLUSTER = range(4)
 PI_FIELDS = 4
@@ -380,7 +380,7 @@ def _in_contact(ci, n_c, i, j):
 
 @njit(cache=True, error_model="numpy")
 def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diameter, law,
-          at_onset):
+          at_onset, v_floor):
     """A new contact of ``i`` (a) and ``j`` (b) at ``t``, relative state ``r``, ``w`` (the
     contact plane along ``r``) under ``law`` (:class:`PairLaw`; the targets at the impact
     angle ``atan2(v0n, |v0t|)`` between ``w`` and the contact plane); ``at_onset``: the
@@ -389,7 +389,16 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     ``e_T`` target is Eq. (14)'s closed form over the contact,
     ``max(0, 1 - mu_f _normal_impulse(pi / Omega_n) / |v0t|)`` (1 head-on), as
     ``contact.pair.PairContactLaw.constants`` has it. Returns its slot, -1 where the table is
-    full."""
+    full.
+
+    The constants are closed at the normal speed ``v_c = max(v0n, v_floor)``, ``v_floor`` in
+    a cluster the largest ``v_c`` of its open contacts and wall members
+    (:func:`_cluster_speed`), 0 for a binary contact (exact, from its own ``v0n``): by the
+    overlap limit the stiffness goes as ``v_c^2``, and a contact opened at ``v0n ~ 0`` among
+    stiffer ones would let the cluster's other forces drive its bodies through each other
+    (``docs/pair_contacts.md``). The targets' impact angle is then ``atan2(v_c, |v0t|)``; the
+    motion starts from the true ``w``. A linear spring-dashpot's ``e_N`` does not depend on
+    its approach speed: the floor only shortens the contact and lowers its overlap."""
     if n_c >= ci.shape[0]:
         return -1
     c = n_c
@@ -399,8 +408,9 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     v0t = wx * (-ny) + wy * nx
     m = mass[i] * mass[j] / (mass[i] + mass[j])
     d = min(diameter[i], diameter[j])
+    v_c = max(v0n, v_floor)
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t = _onset_constants(
-        m, d, v0n, abs(v0t), law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
+        m, d, v_c, abs(v0t), law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
         law.rule)
     coulomb = law.tangential == TANGENTIAL_COULOMB
     t_stick = math.inf
@@ -422,6 +432,7 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     cs[c, PC_VCM_Y] = (mass[i] * v[i, 1] + mass[j] * v[j, 1]) / big
     cs[c, PC_WIN_X], cs[c, PC_WIN_Y] = wx, wy
     cs[c, PC_V0N], cs[c, PC_V0T] = v0n, v0t
+    cs[c, PC_V0N_CLOSED] = v_c
     cs[c, PC_E_N], cs[c, PC_E_T], cs[c, PC_T_COL] = e_n, e_t, t_col
     cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T] = k_n, eta_n, k_t, eta_t
     cs[c, PC_PSI_N], cs[c, PC_OMEGA_N], cs[c, PC_PSI_T] = psi_n, omega_n, psi_t
@@ -816,8 +827,8 @@ WI_BODY, WI_CLUSTER, WI_SEG = range(3)
 WI_FIELDS = 3
 (WS_T_ON, WS_NX, WS_NY, WS_PX, WS_PY, WS_XON_X, WS_XON_Y, WS_VIN_X, WS_VIN_Y, WS_E_N, WS_E_T,
  WS_T_COL, WS_K_N, WS_ETA_N, WS_K_T, WS_ETA_T, WS_WORK_N, WS_WORK_T, WS_MAX_OVERLAP, WS_FN,
- WS_FT, WS_XPREV_X, WS_XPREV_Y, WS_STEPS) = range(24)
-WS_FIELDS = 24
+ WS_FT, WS_XPREV_X, WS_XPREV_Y, WS_STEPS, WS_V0N_CLOSED) = range(25)
+WS_FIELDS = 25
 WALL_SAMPLES = 16
 """Points at which a binary contact's bodies are placed on its closed form, to its end, to
 find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` times)."""
@@ -964,10 +975,21 @@ def _binary_wall_onset(ci, cs, c, now, x, v, radius, tp, bin_of, mass, wl):
     if t_end <= now:
         return math.inf, -1
     best, who = math.inf, -1
-    for body in (ci[c, PI_A], ci[c, PI_B]):
+    a, b = ci[c, PI_A], ci[c, PI_B]
+    for body in (a, b):
         xb, yb = _position_at(body, now, x, v, tp, bin_of, ci, cs, mass)
         if _wall_gap(xb, yb, radius[body], wl) <= 0.0:
-            continue  # (touching already: leaving the wall)
+            # touching already (e.g. just rebounded): a wall member now if the contact moves
+            # it into the wall, else the samples below find where it comes back
+            _, _, wx, wy, _, _, _ = _binary_state(
+                cs, c, min(max(now - cs[c, PC_T_ON], 0.0), math.pi / cs[c, PC_OMEGA_N]))
+            f = -mass[b] / (mass[a] + mass[b]) if body == a else mass[a] / (mass[a] + mass[b])
+            _, qx, qy, _ = _nearest_wall(xb, yb, wl)
+            if ((xb - qx) * (cs[c, PC_VCM_X] + f * wx)
+                    + (yb - qy) * (cs[c, PC_VCM_Y] + f * wy)) < 0.0:
+                if now < best:
+                    best, who = now, body
+                continue
         lo = now
         for q in range(1, WALL_SAMPLES + 1):
             hi = now + (t_end - now) * q / WALL_SAMPLES
@@ -988,11 +1010,27 @@ def _binary_wall_onset(ci, cs, c, now, x, v, radius, tp, bin_of, mass, wl):
 
 
 @njit(cache=True, error_model="numpy")
-def _open_wall(i, cl, t, x, v, mass, diameter, wl):
+def _cluster_speed(ci, cs, n_c, cl, wl):
+    """The largest normal speed (m/s) from which the open contacts of cluster ``cl`` (pair
+    contacts and wall members) were closed: the least one a contact opening in it is closed
+    from (:func:`_open`, :func:`_open_wall`)."""
+    speed = 0.0
+    for q in range(n_c):
+        if ci[q, PI_CLUSTER] == cl and ci[q, PI_MODE] == MODE_CLUSTER:
+            speed = max(speed, cs[q, PC_V0N_CLOSED])
+    for w in range(wl.counts[COUNT_WALL_OPEN]):
+        if wl.wi[w, WI_CLUSTER] == cl:
+            speed = max(speed, wl.ws[w, WS_V0N_CLOSED])
+    return speed
+
+
+@njit(cache=True, error_model="numpy")
+def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor):
     """A wall member of cluster ``cl``: body ``i`` touching its nearest wall at ``t`` (the
     normal from the wall point to the centre, fixed; the constants of the wall's closure,
-    overlap rule and targets at the onset angle, with the body's own mass and diameter).
-    Returns its row, -1 where the table is full."""
+    overlap rule and targets at the onset angle, with the body's own mass and diameter,
+    closed from ``max(-v.n, onset floor |v|, v_floor)``, ``v_floor`` the cluster's speed,
+    :func:`_cluster_speed`). Returns its row, -1 where the table is full."""
     w = wl.counts[COUNT_WALL_OPEN]
     if w >= wl.wi.shape[0]:
         return -1
@@ -1000,7 +1038,7 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl):
     nx, ny = (x[i, 0] - qx) / dist, (x[i, 1] - qy) / dist
     vn = v[i, 0] * nx + v[i, 1] * ny
     vt = v[i, 0] * (-ny) + v[i, 1] * nx
-    v0n = max(-vn, wl.onset_floor * math.sqrt(vn * vn + vt * vt))
+    v0n = max(-vn, wl.onset_floor * math.sqrt(vn * vn + vt * vt), v_floor)
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, _, _, _ = _onset_constants(
         mass[i], diameter[i], v0n, abs(vt), wl.closure, wl.rest_kind, wl.rest_tab,
         wl.overlap_frac, wl.t_col_fixed, wl.rule)
@@ -1015,6 +1053,7 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl):
     ws[w, WS_E_N], ws[w, WS_E_T], ws[w, WS_T_COL] = e_n, e_t, t_col
     ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T] = k_n, eta_n, k_t, eta_t
     ws[w, WS_MAX_OVERLAP] = max(0.5 * diameter[i] - dist, 0.0)
+    ws[w, WS_V0N_CLOSED] = v0n
     wl.counts[COUNT_WALL_OPEN] = w + 1
     return w
 
@@ -1218,8 +1257,9 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                                        ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
                 continue
             pk[k] = math.inf
-            # found overlapping (the engine's flight took a body into the other unseen): the
-            # contact opens with its overlap, sub-stepped
+            # found overlapping (the engine's flight took a body into the other unseen): two
+            # free bodies at the onset they missed, else a cluster contact with its overlap
+            # measured from where it is found (no spring energy it never had)
             late = gap < -GAP_TOLERANCE * reach
             if late:
                 wl.counts[COUNT_LATE] += 1
@@ -1228,7 +1268,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             if nc[i] == 0 and nc[j] == 0:
                 back = _missed_onset(rx, ry, wx, wy, reach) if late else 0.0
                 c = _open(ci, cs, n_c, i, j, t_next - back, rx - wx * back, ry - wy * back,
-                          wx, wy, MODE_BINARY, -1, x, v, mass, diameter, law, True)
+                          wx, wy, MODE_BINARY, -1, x, v, mass, diameter, law, True, 0.0)
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
@@ -1267,7 +1307,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if cb >= 0:
                         _to_cluster(ci, cs, cb, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
-                          mass, diameter, law, not late)
+                          mass, diameter, law, True,
+                          _cluster_speed(ci, cs, n_c, cl, wl))
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 n_c += 1
@@ -1321,7 +1362,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             cl_t[cl] = t_next
             cl_h[cl] = math.inf
             _to_cluster(ci, cs, c, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
-            w = _open_wall(body, cl, t_next, x, v, mass, diameter, wl)
+            w = _open_wall(body, cl, t_next, x, v, mass, diameter, wl,
+                           _cluster_speed(ci, cs, n_c, cl, wl))
             if w < 0:
                 return n_c, n_cl, n_ev, ERR_CONTACTS
             nc[body] += 1
@@ -1486,7 +1528,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     continue
                 w += 1
             if w_on >= 0:  # a body reached a wall: a wall member from here on
-                w = _open_wall(w_on, cl, t_now, x, v, mass, diameter, wl)
+                w = _open_wall(w_on, cl, t_now, x, v, mass, diameter, wl,
+                               _cluster_speed(ci, cs, n_c, cl, wl))
                 if w < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 nc[w_on] += 1
@@ -1539,7 +1582,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         cl_h[cl] = min(cl_h[cl], cl_h[other])
                         cl_h[other] = 0.0
                     c = _open(ci, cs, n_c, i, j, t_now, rx, ry, wx, wy, MODE_CLUSTER, cl, x,
-                              v, mass, diameter, law, onset)
+                              v, mass, diameter, law, True,
+                              _cluster_speed(ci, cs, n_c, cl, wl))
                     if c < 0:
                         return n_c, n_cl, n_ev, ERR_CONTACTS
                     n_c += 1
