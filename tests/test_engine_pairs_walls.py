@@ -253,7 +253,11 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     whole = fresh()
     for _ in range(160):
         whole.step()
-    assert whole.stepper.pairs.n_w == 1   # a wall member open at the checkpoint
+    for _ in range(200):   # on to a step with a wall member open at the checkpoint
+        if whole.stepper.pairs.n_w:
+            break
+        whole.step()
+    assert whole.stepper.pairs.n_w == 1
     with h5py.File(tmp_path / "c.h5", "w") as f:
         ckpt.write_group(f, whole.snapshot())
     for _ in range(140):
@@ -267,7 +271,7 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
     assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 50   # pairs and wall impacts
-    assert a.late_onsets == 4   # 2 before the cluster onset rule (issue 15)
+    assert a.late_onsets == 2
     for name in ta:
         assert np.array_equal(ta[name], tb[name]), name
     assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)
@@ -379,9 +383,11 @@ def _dense_jet(parcels: int) -> CaseConfig:
 def test_a_dense_jet_makes_no_energy_in_its_pair_contacts_and_nobody_passes_the_plate():
     """150 particles at area fraction 0.14. Before the cluster onset rule (a contact opening
     in a cluster closed from at least the cluster's speed, measured from where it is found)
-    4 pair contacts made energy and 10 particles passed through the plate; with the rule
-    alone 0 and 13: a body touching the plate inside a binary contact was taken as leaving
-    it (now a wall member where the contact drives it in), docs/pair_contacts.md."""
+    4 pair contacts and 1 wall event made energy and 10 particles passed through the plate;
+    with the rule alone 0, 14 and 13: a body touching the plate inside a binary contact was
+    taken as leaving it (now a wall member where the contact drives it in), and a wall
+    member found overlapping began with spring energy (now measured from where it is found,
+    ending clear of the wall), docs/pair_contacts.md."""
     from particle_erosion.simulation import Simulation
 
     sim = Simulation(_dense_jet(150))
@@ -391,5 +397,7 @@ def test_a_dense_jet_makes_no_energy_in_its_pair_contacts_and_nobody_passes_the_
     mass = RHO * math.pi / 6.0 * D**3
     scale = 0.5 * mass * 10.0**2                   # one particle's kinetic energy in
     assert tab["work_normal"].min() >= -1e-12 * scale
+    walls = sim.events.columns()
+    assert walls["work_normal"].min() >= -1e-12 * scale   # the wall members' too
     assert sim.state.exits.get("bottom", 0) == 0   # out by the bottom: through the plate
     assert not sim.state.errors

@@ -102,8 +102,8 @@ if TYPE_CHECKING:
  PC_VCM_Y, PC_WIN_X, PC_WIN_Y, PC_V0N, PC_V0T, PC_E_N, PC_E_T, PC_T_COL, PC_K_N, PC_ETA_N,
  PC_K_T, PC_ETA_T, PC_PSI_N, PC_OMEGA_N, PC_PSI_T, PC_MASS, PC_REACH, PC_WORK_N, PC_WORK_T,
  PC_MAX_OVERLAP, PC_FN, PC_FT, PC_COULOMB, PC_MU, PC_T_STICK, PC_SLIP,
- PC_SLIP_SAVE, PC_WT0, PC_V0N_CLOSED) = range(38)
-PC_FIELDS = 38
+ PC_SLIP_SAVE, PC_WT0, PC_V0N_CLOSED, PC_END_REACH, PC_FOUND) = range(40)
+PC_FIELDS = 40
 # -- contact state: ints ---------------------------------------------------------------------
 PI_A, PI_B, PI_MODE, PI_CLUSTER = range(4)
 PI_FIELDS = 4
@@ -202,6 +202,8 @@ def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     wx = vpred[b, 0] - vpred[a, 0]
     wy = vpred[b, 1] - vpred[a, 1]
     delta = cs[c, PC_REACH] - (rx * nx + ry * ny)
+    if delta < 0.0 and cs[c, PC_FOUND] > 0.0:  # slack: found overlapping, not yet clear
+        return 0.0, 0.0, delta
     u = (rx - cs[c, PC_RON_X]) * (-ny) + (ry - cs[c, PC_RON_Y]) * nx
     f_n, f_t = contact_force(cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T],
                              delta, u, wx * nx + wy * ny, wx * (-ny) + wy * nx)
@@ -383,9 +385,12 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
           at_onset, v_floor):
     """A new contact of ``i`` (a) and ``j`` (b) at ``t``, relative state ``r``, ``w`` (the
     contact plane along ``r``) under ``law`` (:class:`PairLaw`; the targets at the impact
-    angle ``atan2(v0n, |v0t|)`` between ``w`` and the contact plane); ``at_onset``: the
-    surfaces meet there (the overlap is measured from ``|r|``), else they overlap already
-    (found late, from ``R_a + R_b``). With Eq. (14) the tangential spring is off and the
+    angle ``atan2(v0n, |v0t|)`` between ``w`` and the contact plane); the overlap is
+    measured from ``|r|`` there; ``at_onset``: the surfaces meet there, else they overlap
+    already (found late): no spring energy it never had, and the contact ends where the
+    surfaces are clear, ``|r.n| >= R_a + R_b``, with no force while ``r.n`` is between
+    (``PC_FOUND``; a contact found, ended and found again would sink deeper each time).
+    With Eq. (14) the tangential spring is off and the
     ``e_T`` target is Eq. (14)'s closed form over the contact,
     ``max(0, 1 - mu_f _normal_impulse(pi / Omega_n) / |v0t|)`` (1 head-on), as
     ``contact.pair.PairContactLaw.constants`` has it. Returns its slot, -1 where the table is
@@ -437,7 +442,9 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T] = k_n, eta_n, k_t, eta_t
     cs[c, PC_PSI_N], cs[c, PC_OMEGA_N], cs[c, PC_PSI_T] = psi_n, omega_n, psi_t
     cs[c, PC_MASS] = m
-    cs[c, PC_REACH] = dist if at_onset else 0.5 * (diameter[i] + diameter[j])
+    cs[c, PC_REACH] = dist
+    cs[c, PC_END_REACH] = dist if at_onset else max(dist, 0.5 * (diameter[i] + diameter[j]))
+    cs[c, PC_FOUND] = 0.0 if at_onset else 1.0
     cs[c, PC_WORK_N] = 0.0
     cs[c, PC_WORK_T] = 0.0
     cs[c, PC_MAX_OVERLAP] = max(cs[c, PC_REACH] - dist, 0.0)
@@ -827,8 +834,8 @@ WI_BODY, WI_CLUSTER, WI_SEG = range(3)
 WI_FIELDS = 3
 (WS_T_ON, WS_NX, WS_NY, WS_PX, WS_PY, WS_XON_X, WS_XON_Y, WS_VIN_X, WS_VIN_Y, WS_E_N, WS_E_T,
  WS_T_COL, WS_K_N, WS_ETA_N, WS_K_T, WS_ETA_T, WS_WORK_N, WS_WORK_T, WS_MAX_OVERLAP, WS_FN,
- WS_FT, WS_XPREV_X, WS_XPREV_Y, WS_STEPS, WS_V0N_CLOSED) = range(25)
-WS_FIELDS = 25
+ WS_FT, WS_XPREV_X, WS_XPREV_Y, WS_STEPS, WS_V0N_CLOSED, WS_SHIFT) = range(26)
+WS_FIELDS = 26
 WALL_SAMPLES = 16
 """Points at which a binary contact's bodies are placed on its closed form, to its end, to
 find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` times)."""
@@ -1030,7 +1037,10 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor):
     normal from the wall point to the centre, fixed; the constants of the wall's closure,
     overlap rule and targets at the onset angle, with the body's own mass and diameter,
     closed from ``max(-v.n, onset floor |v|, v_floor)``, ``v_floor`` the cluster's speed,
-    :func:`_cluster_speed`). Returns its row, -1 where the table is full."""
+    :func:`_cluster_speed`). Found overlapping the wall (late, or by the second-order
+    error of a sub-step's crossing), its plane is put through its surface there (no spring
+    energy it never had) and it ends where the body is clear of the wall, with no force on
+    the way (``WS_SHIFT``). Returns its row, -1 where the table is full."""
     w = wl.counts[COUNT_WALL_OPEN]
     if w >= wl.wi.shape[0]:
         return -1
@@ -1047,12 +1057,16 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor):
     ws[w, :] = 0.0
     ws[w, WS_T_ON] = t
     ws[w, WS_NX], ws[w, WS_NY] = nx, ny
-    ws[w, WS_PX], ws[w, WS_PY] = qx, qy
+    # found overlapping the wall: the plane through its surface there, the overlap measured
+    # from where it is found (no spring energy it never had); it ends clear of the wall
+    shift = max(0.5 * diameter[i] - dist, 0.0)
+    ws[w, WS_PX], ws[w, WS_PY] = qx - shift * nx, qy - shift * ny
+    ws[w, WS_SHIFT] = shift
     ws[w, WS_XON_X], ws[w, WS_XON_Y] = x[i, 0], x[i, 1]
     ws[w, WS_VIN_X], ws[w, WS_VIN_Y] = v[i, 0], v[i, 1]
     ws[w, WS_E_N], ws[w, WS_E_T], ws[w, WS_T_COL] = e_n, e_t, t_col
     ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T] = k_n, eta_n, k_t, eta_t
-    ws[w, WS_MAX_OVERLAP] = max(0.5 * diameter[i] - dist, 0.0)
+    ws[w, WS_MAX_OVERLAP] = max(0.5 * diameter[i] - dist - shift, 0.0)
     ws[w, WS_V0N_CLOSED] = v0n
     wl.counts[COUNT_WALL_OPEN] = w + 1
     return w
@@ -1075,6 +1089,8 @@ def _wall_force(w, x, vpred, radius, wl):
     ws = wl.ws
     nx, ny = ws[w, WS_NX], ws[w, WS_NY]
     delta = _wall_overlap(w, x, radius, wl)
+    if delta < 0.0 and ws[w, WS_SHIFT] > 0.0:  # slack: found overlapping, not yet clear
+        return 0.0, 0.0, delta
     u = (x[i, 0] - ws[w, WS_XON_X]) * (-ny) + (x[i, 1] - ws[w, WS_XON_Y]) * nx
     f_n, f_t = contact_force(ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T],
                              delta, u, vpred[i, 0] * nx + vpred[i, 1] * ny,
@@ -1307,7 +1323,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if cb >= 0:
                         _to_cluster(ci, cs, cb, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
                 c = _open(ci, cs, n_c, i, j, t_next, rx, ry, wx, wy, MODE_CLUSTER, cl, x, v,
-                          mass, diameter, law, True,
+                          mass, diameter, law, not late,
                           _cluster_speed(ci, cs, n_c, cl, wl))
                 if c < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
@@ -1408,11 +1424,11 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     a, b = ci[c, PI_A], ci[c, PI_B]
                     rx = _image(x[b, 0] - x[a, 0], lx, px)
                     ry = _image(x[b, 1] - x[a, 1], ly, py)
-                    d1 = cs[c, PC_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
+                    d1 = cs[c, PC_END_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
                     if d1 < 0.0:
                         ra = _image(xs[b, 0] - xs[a, 0], lx, px)
                         rb = _image(xs[b, 1] - xs[a, 1], ly, py)
-                        d0 = cs[c, PC_REACH] - (ra * cs[c, PC_NX] + rb * cs[c, PC_NY])
+                        d0 = cs[c, PC_END_REACH] - (ra * cs[c, PC_NX] + rb * cs[c, PC_NY])
                         f = d0 / (d0 - d1) if d0 > 0.0 else 0.0
                         if f < low:
                             low, ending = f, c
@@ -1446,9 +1462,9 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 for w in range(n_w):  # a wall member's overlap back to zero
                     if wl.wi[w, WI_CLUSTER] != cl:
                         continue
-                    d1 = _wall_overlap(w, x, radius, wl)
+                    d1 = _wall_overlap(w, x, radius, wl) + wl.ws[w, WS_SHIFT]
                     if d1 < 0.0:
-                        d0 = _wall_overlap(w, xs, radius, wl)
+                        d0 = _wall_overlap(w, xs, radius, wl) + wl.ws[w, WS_SHIFT]
                         f = d0 / (d0 - d1) if d0 > 0.0 else 0.0
                         if f < low:
                             low, ending, ti, tj, w_end, w_on = f, -1, -1, -1, w, -1
@@ -1501,7 +1517,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     a, b = ci[c, PI_A], ci[c, PI_B]
                     rx = _image(x[b, 0] - x[a, 0], lx, px)
                     ry = _image(x[b, 1] - x[a, 1], ly, py)
-                    d1 = cs[c, PC_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
+                    d1 = cs[c, PC_END_REACH] - (rx * cs[c, PC_NX] + ry * cs[c, PC_NY])
                     if c == ending or d1 <= 0.0:
                         wx, wy = v[b, 0] - v[a, 0], v[b, 1] - v[a, 1]
                         n_ev = _record(pe, n_ev, ci, cs, c, t_now, wx, wy)
@@ -1517,7 +1533,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             w = 0
             while w < wl.counts[COUNT_WALL_OPEN]:  # wall members that ended
                 if (wl.wi[w, WI_CLUSTER] == cl
-                        and (w == w_end or _wall_overlap(w, x, radius, wl) <= 0.0)):
+                        and (w == w_end
+                             or _wall_overlap(w, x, radius, wl) + wl.ws[w, WS_SHIFT] <= 0.0)):
                     if not _record_wall(w, t_now, x, v, wl):
                         return n_c, n_cl, 0, ERR_RECORDS
                     if w_end == wl.counts[COUNT_WALL_OPEN] - 1:
@@ -1582,7 +1599,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                         cl_h[cl] = min(cl_h[cl], cl_h[other])
                         cl_h[other] = 0.0
                     c = _open(ci, cs, n_c, i, j, t_now, rx, ry, wx, wy, MODE_CLUSTER, cl, x,
-                              v, mass, diameter, law, True,
+                              v, mass, diameter, law, onset,
                               _cluster_speed(ci, cs, n_c, cl, wl))
                     if c < 0:
                         return n_c, n_cl, n_ev, ERR_CONTACTS
