@@ -271,7 +271,7 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
     assert len(ta["t_onset"]) >= 10 and len(whole.events) >= 50   # pairs and wall impacts
-    assert a.late_onsets == 2
+    assert a.late_onsets == 4
     for name in ta:
         assert np.array_equal(ta[name], tb[name]), name
     assert (a.late_onsets, a.near_wall) == (b.late_onsets, b.near_wall)

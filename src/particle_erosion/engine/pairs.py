@@ -202,8 +202,8 @@ def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     wx = vpred[b, 0] - vpred[a, 0]
     wy = vpred[b, 1] - vpred[a, 1]
     delta = cs[c, PC_REACH] - (rx * nx + ry * ny)
-    if delta < 0.0 and cs[c, PC_FOUND] > 0.0:  # slack: found overlapping, not yet clear
-        return 0.0, 0.0, delta
+    if cs[c, PC_FOUND] > 0.0 and delta < -GAP_TOLERANCE * cs[c, PC_REACH]:
+        return 0.0, 0.0, delta   # slack: found overlapping, apart on its plane, not yet clear
     u = (rx - cs[c, PC_RON_X]) * (-ny) + (ry - cs[c, PC_RON_Y]) * nx
     f_n, f_t = contact_force(cs[c, PC_K_N], cs[c, PC_ETA_N], cs[c, PC_K_T], cs[c, PC_ETA_T],
                              delta, u, wx * nx + wy * ny, wx * (-ny) + wy * nx)
@@ -1032,13 +1032,15 @@ def _cluster_speed(ci, cs, n_c, cl, wl):
 
 
 @njit(cache=True, error_model="numpy")
-def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor):
+def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor, at_onset):
     """A wall member of cluster ``cl``: body ``i`` touching its nearest wall at ``t`` (the
     normal from the wall point to the centre, fixed; the constants of the wall's closure,
     overlap rule and targets at the onset angle, with the body's own mass and diameter,
     closed from ``max(-v.n, onset floor |v|, v_floor)``, ``v_floor`` the cluster's speed,
-    :func:`_cluster_speed`). Found overlapping the wall (late, or by the second-order
-    error of a sub-step's crossing), its plane is put through its surface there (no spring
+    :func:`_cluster_speed`). ``at_onset``: its surface reaches the wall there (a sub-step
+    cut at the crossing); else it may overlap already (found at the start of a sub-step, or
+    a binary contact's body touching the wall at the contact's onset, where its bisected
+    touch is within round-off): then its plane is put through its surface there (no spring
     energy it never had) and it ends where the body is clear of the wall, with no force on
     the way (``WS_SHIFT``). Returns its row, -1 where the table is full."""
     w = wl.counts[COUNT_WALL_OPEN]
@@ -1059,7 +1061,9 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor):
     ws[w, WS_NX], ws[w, WS_NY] = nx, ny
     # found overlapping the wall: the plane through its surface there, the overlap measured
     # from where it is found (no spring energy it never had); it ends clear of the wall
-    shift = max(0.5 * diameter[i] - dist, 0.0)
+    shift = 0.5 * diameter[i] - dist
+    if at_onset or shift <= GAP_TOLERANCE * diameter[i]:
+        shift = 0.0
     ws[w, WS_PX], ws[w, WS_PY] = qx - shift * nx, qy - shift * ny
     ws[w, WS_SHIFT] = shift
     ws[w, WS_XON_X], ws[w, WS_XON_Y] = x[i, 0], x[i, 1]
@@ -1089,8 +1093,8 @@ def _wall_force(w, x, vpred, radius, wl):
     ws = wl.ws
     nx, ny = ws[w, WS_NX], ws[w, WS_NY]
     delta = _wall_overlap(w, x, radius, wl)
-    if delta < 0.0 and ws[w, WS_SHIFT] > 0.0:  # slack: found overlapping, not yet clear
-        return 0.0, 0.0, delta
+    if ws[w, WS_SHIFT] > 0.0 and delta < -GAP_TOLERANCE * radius[i]:
+        return 0.0, 0.0, delta   # slack: found overlapping, back on its plane, not yet clear
     u = (x[i, 0] - ws[w, WS_XON_X]) * (-ny) + (x[i, 1] - ws[w, WS_XON_Y]) * nx
     f_n, f_t = contact_force(ws[w, WS_K_N], ws[w, WS_ETA_N], ws[w, WS_K_T], ws[w, WS_ETA_T],
                              delta, u, vpred[i, 0] * nx + vpred[i, 1] * ny,
@@ -1379,7 +1383,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             cl_h[cl] = math.inf
             _to_cluster(ci, cs, c, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
             w = _open_wall(body, cl, t_next, x, v, mass, diameter, wl,
-                           _cluster_speed(ci, cs, n_c, cl, wl))
+                           _cluster_speed(ci, cs, n_c, cl, wl), False)
             if w < 0:
                 return n_c, n_cl, n_ev, ERR_CONTACTS
             nc[body] += 1
@@ -1546,7 +1550,7 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 w += 1
             if w_on >= 0:  # a body reached a wall: a wall member from here on
                 w = _open_wall(w_on, cl, t_now, x, v, mass, diameter, wl,
-                               _cluster_speed(ci, cs, n_c, cl, wl))
+                               _cluster_speed(ci, cs, n_c, cl, wl), low > 0.0)
                 if w < 0:
                     return n_c, n_cl, n_ev, ERR_CONTACTS
                 nc[w_on] += 1
