@@ -460,6 +460,18 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
 
 
 @njit(cache=True, error_model="numpy")
+def _new_cluster(cl_t, cl_h, t):
+    """A free cluster slot (``cl_h <= 0``) opened at ``t`` (its sub-step ``inf`` until its
+    contacts set it); -1 where every slot is taken."""
+    for q in range(cl_h.shape[0]):
+        if cl_h[q] <= 0.0:
+            cl_t[q] = t
+            cl_h[q] = math.inf
+            return q
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
 def _to_cluster(ci, cs, c, cluster, t, bin_of, cl_of, cl_h, steps_per_contact):
     """Binary contact ``c`` (its bodies placed at ``t``) goes on sub-stepped in ``cluster``:
     its works so far are the kinetic energy of the relative motion it removed (an Eq. 14
@@ -1315,15 +1327,10 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                     if cl_of[body] >= 0:
                         cl = cl_of[body]
                 if cl < 0:
-                    for q in range(cl_h.shape[0]):
-                        if cl_h[q] <= 0.0:
-                            cl = q
-                            break
+                    cl = _new_cluster(cl_t, cl_h, t_next)
                     if cl < 0:
                         return n_c, n_cl, n_ev, ERR_CONTACTS
                     n_cl = max(n_cl, cl + 1)
-                    cl_t[cl] = t_next
-                    cl_h[cl] = math.inf
                 for body in (i, j):
                     cb = bin_of[body]
                     if cb >= 0:
@@ -1373,16 +1380,10 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             wl.t_wall[a] = math.inf
             wl.t_wall[b] = math.inf
             _sync_binary(ci, cs, c, t_next, x, v, mass, tp)
-            cl = -1
-            for q in range(cl_h.shape[0]):
-                if cl_h[q] <= 0.0:
-                    cl = q
-                    break
+            cl = _new_cluster(cl_t, cl_h, t_next)
             if cl < 0:
                 return n_c, n_cl, n_ev, ERR_CONTACTS
             n_cl = max(n_cl, cl + 1)
-            cl_t[cl] = t_next
-            cl_h[cl] = math.inf
             _to_cluster(ci, cs, c, cl, t_next, bin_of, cl_of, cl_h, steps_per_contact)
             w = _open_wall(body, cl, t_next, x, v, mass, diameter, wl,
                            _cluster_speed(ci, cs, n_c, cl, wl), False)
