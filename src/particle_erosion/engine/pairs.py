@@ -1234,7 +1234,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     for q in range(act.shape[0]):
         i = act[q]
         wl.t_wall[i] = math.inf
-        wl.horizon[i] = (math.inf if nc[i] > 0
+        # only a body of a candidate pair is ever asked for its horizon
+        wl.horizon[i] = (math.inf if nc[i] > 0 or nb_start[i + 1] == nb_start[i]
                          else _wall_horizon(i, tp[i], t1, x, v, radius, tp, wl))
     for c in range(n_c):  # the binary contacts carried: their bodies' first touch of a wall
         if ci[c, PI_MODE] == MODE_BINARY and _near_wall(ci, cs, c, x, radius, wl):
