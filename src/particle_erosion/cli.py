@@ -127,15 +127,8 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
     if max_overlap is not None and collision_time is not None:
         raise click.UsageError("--max-overlap and --collision-time exclude each other; "
                                "give one")
-    try:
-        check_steps_per_contact("--steps-per-contact", integrator, steps_per_contact)
-    except InputError as err:
-        raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
-                                 param_hint="'--steps-per-contact'") from None
-    e_n_target = float(restitution.targets(math.radians(angle))[0])
-    warning = steps_per_contact_warning(integrator, steps_per_contact, e_n_target)
-    if warning:
-        click.echo(f"{PROG} impact: warning: --steps-per-contact: {warning}", err=True)
+    _check_steps_per_contact("impact", integrator, steps_per_contact,
+                             float(restitution.targets(math.radians(angle))[0]))
     model = ContactModel(
         closure=closure,
         restitution=restitution,
@@ -159,6 +152,21 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
         click.echo(json.dumps(summary, indent=2))
         return
     _print_impact(summary)
+
+
+def _check_steps_per_contact(command: str, integrator: str, steps_per_contact: float,
+                             e_n_target: float) -> None:
+    """``--steps-per-contact`` of ``impact`` and ``collide``: refused (a usage error) where
+    the integrator does not allow it; a warning line where it is allowed but coarse for the
+    target ``e_n_target``."""
+    try:
+        check_steps_per_contact("--steps-per-contact", integrator, steps_per_contact)
+    except InputError as err:
+        raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
+                                 param_hint="'--steps-per-contact'") from None
+    warning = steps_per_contact_warning(integrator, steps_per_contact, e_n_target)
+    if warning:
+        click.echo(f"{PROG} {command}: warning: --steps-per-contact: {warning}", err=True)
 
 
 def _print_impact(s: dict) -> None:
@@ -260,16 +268,9 @@ def collide(diameters, densities, speed, offset, closure, restitution, tangentia
         raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
                                  "coulomb is solved by the exact integrator only",
                                  param_hint="'--integrator'")
-    try:
-        check_steps_per_contact("--steps-per-contact", integrator, steps_per_contact)
-    except InputError as err:
-        raise click.BadParameter(f"{err.value!r} is not allowed; {err.allowed}",
-                                 param_hint="'--steps-per-contact'") from None
     # the impact angle between the relative velocity and the contact plane is acos(offset)
-    e_n_target = float(restitution.targets(math.acos(offset))[0])
-    warning = steps_per_contact_warning(integrator, steps_per_contact, e_n_target)
-    if warning:
-        click.echo(f"{PROG} collide: warning: --steps-per-contact: {warning}", err=True)
+    _check_steps_per_contact("collide", integrator, steps_per_contact,
+                             float(restitution.targets(math.acos(offset))[0]))
     law = PairContactLaw(closure=closure, restitution=restitution, tangential=tangential,
                          friction=0.0 if friction is None else friction,
                          max_overlap_fraction=max_overlap, overlap_rule=overlap_rule)
