@@ -495,9 +495,24 @@ def test_two_way_coupled_gas_with_pair_contacts_keeps_the_momentum():
     assert abs((p1 + g1) - (p0 + g0)) <= 1e-13 * abs(p0)
 
 
-def test_a_checkpoint_carries_the_open_pair_contacts(tmp_path):
+def run_on_from_a_checkpoint(tmp_path, whole, fresh, steps: int):
+    """Write ``whole``'s checkpoint, run it ``steps`` steps on, and return a ``fresh()`` run
+    resumed from that checkpoint and run the same steps."""
     from particle_erosion.io import checkpoint as ckpt
 
+    with h5py.File(tmp_path / "c.h5", "w") as f:
+        ckpt.write_group(f, whole.snapshot())
+    for _ in range(steps):
+        whole.step()
+    resumed = fresh()
+    with h5py.File(tmp_path / "c.h5", "r") as f:
+        resumed.restore(ckpt.read_group(f))
+    for _ in range(steps):
+        resumed.step()
+    return resumed
+
+
+def test_a_checkpoint_carries_the_open_pair_contacts(tmp_path):
     x, v = gr.granular_gas_state(200, 1e-3, 20e-6, 1.0, seed=7)
 
     def fresh():
@@ -507,15 +522,7 @@ def test_a_checkpoint_carries_the_open_pair_contacts(tmp_path):
     for _ in range(60):
         whole.step()
     assert whole.stepper.pairs.n_c > 0   # contacts open at the checkpoint
-    with h5py.File(tmp_path / "c.h5", "w") as f:
-        ckpt.write_group(f, whole.snapshot())
-    for _ in range(60):
-        whole.step()
-    resumed = fresh()
-    with h5py.File(tmp_path / "c.h5", "r") as f:
-        resumed.restore(ckpt.read_group(f))
-    for _ in range(60):
-        resumed.step()
+    resumed = run_on_from_a_checkpoint(tmp_path, whole, fresh, 60)
     assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
     a, b = whole.stepper.pairs.table(), resumed.stepper.pairs.table()
     assert all(np.array_equal(a[k], b[k]) for k in a) and a["t_onset"].size > 10

@@ -19,6 +19,7 @@ from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.build import contact_model_of
 from particle_erosion.restitution import ConstantRestitution
 from particle_erosion.verification import observed_order
+from tests.test_engine_pairs import run_on_from_a_checkpoint
 
 D = 20e-6
 RHO = 2650.0
@@ -242,7 +243,6 @@ def _jet():
 
 
 def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_path):
-    from particle_erosion.io import checkpoint as ckpt
     from particle_erosion.io.hdf5 import write_pair_events
 
     x, v = _jet()
@@ -258,15 +258,7 @@ def test_a_jet_onto_the_plate_resumes_from_a_checkpoint_as_the_whole_run(tmp_pat
             break
         whole.step()
     assert whole.stepper.pairs.n_w == 1
-    with h5py.File(tmp_path / "c.h5", "w") as f:
-        ckpt.write_group(f, whole.snapshot())
-    for _ in range(140):
-        whole.step()
-    resumed = fresh()
-    with h5py.File(tmp_path / "c.h5", "r") as f:
-        resumed.restore(ckpt.read_group(f))
-    for _ in range(140):
-        resumed.step()
+    resumed = run_on_from_a_checkpoint(tmp_path, whole, fresh, 140)
     assert np.array_equal(whole.p.x, resumed.p.x) and np.array_equal(whole.p.v, resumed.p.v)
     a, b = whole.stepper.pairs, resumed.stepper.pairs
     ta, tb = a.table(), b.table()
