@@ -228,10 +228,6 @@ def test_collisions_section_defaults_and_choices():
     (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
     (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
     (["collisions.closure=hertz"], "collisions.closure"),
-    (["collisions.enabled=true", "walls=[]", "domain.top=wall", "domain.bottom=wall"],
-     "domain.bottom = 'wall' is not allowed with collisions.enabled = true"),
-    (["collisions.enabled=true", "walls=[]", "domain.top=symmetry", "domain.bottom=symmetry"],
-     "domain.bottom = 'symmetry'"),
     (["collisions.enabled=true", "injection.parcel_rate=1e12"], "injection: a parcel weight of"),
 ])
 def test_collisions_section_refusals(sets, needle):
@@ -247,6 +243,15 @@ def test_collisions_without_walls_are_accepted():
 
     cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true", "walls=[]"])
     assert cfg.collisions.enabled and cfg.walls == []
+
+
+@pytest.mark.parametrize("kind", ["wall", "symmetry"])
+def test_collisions_with_wall_and_symmetry_sides_are_accepted(kind):
+    from particle_erosion.config import load_run_config_from_dict
+
+    cfg = load_run_config_from_dict(_case(), ["collisions.enabled=true", "walls=[]",
+                                              f"domain.top={kind}", f"domain.bottom={kind}"])
+    assert cfg.domain.top == kind and cfg.domain.bottom == kind
 
 
 def test_pair_targets_take_what_the_wall_targets_take_and_coulomb_runs_in_the_engine(tmp_path):

@@ -807,7 +807,9 @@ class CollisionsConfig(Strict):
     in the closures (``contact/pair.py``, ``docs/pair_contacts.md``). Off by default. Soft-sphere
     contacts are between real particles: a case with collisions needs one particle per parcel
     (``injection.parcel_rate`` unset). In the ensemble engine with or without ``[[walls]]``
-    (``engine/pairs.py``): a side of kind ``wall`` or ``symmetry`` is refused for now."""
+    (``engine/pairs.py``), sides of every kind: a ``wall`` side is a wall as ``[[walls]]``
+    are; a ``symmetry`` side mirrors a centre that crossed it after the step, once the
+    body's pair contacts have ended (``docs/pair_contacts.md``)."""
 
     enabled: bool = False
     """Particle-particle contacts on or off."""
@@ -901,13 +903,6 @@ class CaseConfig(Strict):
                 f"{real_rate:.6g} 1/s) is not allowed with collisions.enabled = true; "
                 "soft-sphere contacts are between real particles: leave "
                 "injection.parcel_rate unset (one particle per parcel)")
-        sides = [side for side in ("left", "right", "bottom", "top")
-                 if getattr(self.domain, side) in ("wall", "symmetry")]
-        if sides:
-            raise ValueError(f"domain.{sides[0]} = {getattr(self.domain, sides[0])!r} is not "
-                             "allowed with collisions.enabled = true: a side's reflection "
-                             "does not reach the pair contacts; give the sides as periodic, "
-                             "inlet or outlet and the walls as [[walls]]")
         return self
 
     @model_validator(mode="after")

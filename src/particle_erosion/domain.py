@@ -49,8 +49,12 @@ class Domain:
             out.append(np.array([0.0, ly]))
         return out
 
-    def apply(self, x: np.ndarray, v: np.ndarray, idx: np.ndarray) -> dict[str, np.ndarray]:
+    def apply(self, x: np.ndarray, v: np.ndarray, idx: np.ndarray,
+              hold: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Apply the side conditions to particles ``idx`` (in place on ``x``, ``v``).
+        ``hold`` (a flag per particle, or None): particles whose ``symmetry`` mirroring waits
+        (bodies of an open pair contact, whose carried contact state the mirror would break;
+        they are mirrored at the end of the first step after their contacts end).
 
         Returns, for each side whose kind removes particles (inlet/outlet), the indices of the
         particles that left through it.
@@ -76,6 +80,8 @@ class Domain:
                 if sel.size == 0:
                     continue
                 if side == "symmetry":
+                    if hold is not None:
+                        sel = sel[~hold[sel]]
                     x[sel, axis] = 2.0 * bound - x[sel, axis]
                     v[sel, axis] = -v[sel, axis]
                 elif side in ("inlet", "outlet"):

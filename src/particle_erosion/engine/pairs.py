@@ -1766,6 +1766,15 @@ class PairPhase:
     n_w = 0
     """Wall members open (rows of the wall-member tables, made at the first step)."""
 
+    def open_bodies(self, n: int) -> np.ndarray:
+        """A flag per particle (``n``): in a pair contact or a wall member open now."""
+        out = np.zeros(n, dtype=bool)
+        out[self.ci[:self.n_c, PI_A]] = True
+        out[self.ci[:self.n_c, PI_B]] = True
+        if self.n_w:
+            out[self._wall_tables(n)[0][:self.n_w, WI_BODY]] = True
+        return out
+
     def _wall_tables(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The wall members' tables (ints, floats, works saved, ended rows), made once."""
         if getattr(self, "_wt", None) is None:

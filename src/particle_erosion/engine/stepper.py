@@ -477,7 +477,8 @@ class Stepper:
         p = self.p
         act = self.active_indices()
         idx = act[~p.in_contact[act]]
-        gone = self.domain.apply(p.x, p.v, idx)
+        hold = None if self.pairs is None else self.pairs.open_bodies(p.n)
+        gone = self.domain.apply(p.x, p.v, idx, hold)
         for side, sel in gone.items():
             p.status[sel] = EXITED
             p.exit_side[sel] = SIDES.index(side)
