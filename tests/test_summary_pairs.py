@@ -11,7 +11,9 @@ from tests.test_engine_pairs import RHO, _binary_in_engine
 def test_summary_counts_the_pair_contacts_and_hides_the_stand_in_wall():
     sim, *_ = _binary_in_engine(0.25, 20e-6, 20e-6, RHO, 0.3, 0.9, 0.9)
     data = summary_data(sim, 1.0, "complete")
+    temp = data["pair_contacts"].pop("granular_temperature_J")
     assert data["pair_contacts"] == {"contacts": 1, "sub_stepped": 0, "dropped": 0}
+    assert temp["end"] > 0.0
     assert all(row["wall"] != OUT_OF_REACH_WALL for row in data["walls"])
     text = format_summary(data)
     assert "pair contacts: 1 (0 sub-stepped" in text

@@ -230,6 +230,9 @@ def _toml(value: object) -> str:
 
 
 def _default(info: FieldInfo) -> str:
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    if "required_with" in extra:  # required for one form of its table only
+        return f"required with {extra['required_with']}"
     if info.is_required():
         return "required"
     if info.default is None:

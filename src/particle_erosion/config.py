@@ -118,32 +118,90 @@ InjectorOrientation = Literal["across", "vertical", "horizontal", "perpendicular
 """How the injector line is laid (:func:`injector_direction`)."""
 
 
-class InjectionConfig(Strict):
-    """Particles injected along a line segment of ``width`` centred on ``position``, across
-    the inlet side (``orientation``), with ``velocity``. ``mass_flow_rate`` (kg/s) sets how many
-    real particles per second enter; ``parcels`` computational particles are injected at
-    ``parcel_rate`` per second (default: the real rate), each standing for ``weight`` real
-    particles."""
+InjectionKind = Literal["line", "fill"]
+"""How the parcels enter (:class:`InjectionConfig`)."""
 
+LINE_ONLY_KEYS = ("position", "width", "velocity", "orientation", "mass_flow_rate",
+                  "parcel_rate")
+"""Keys of ``[injection]`` that only the ``line`` kind uses."""
+
+LINE_KIND = {"required_with": "`kind = 'line'`"}
+"""The case reference's default column of a key the ``line`` kind needs."""
+
+
+def _shown(value) -> str:
+    """A key's value as a case file writes it (a pair as ``[x, y]``)."""
+    return repr(list(value)) if isinstance(value, tuple) else repr(value)
+
+
+class InjectionConfig(Strict):
+    """How the particles enter. ``kind = 'line'`` (default): along a line segment of ``width``
+    centred on ``position``, across the inlet side (``orientation``), with ``velocity``;
+    ``mass_flow_rate`` (kg/s) sets how many real particles per second enter; ``parcels``
+    computational particles are injected at ``parcel_rate`` per second (default: the real
+    rate), each standing for ``weight`` real particles. ``kind = 'fill'``: ``parcels`` real
+    particles fill the whole domain at time 0, at random and none overlapping (each in its own
+    cell of a lattice over the domain, at a random place in it; the area fraction is ``parcels``
+    times a disk's area over the domain's), with Gaussian (Maxwellian) velocities of
+    ``rms_speed`` per axis and no net momentum, drawn with ``run.seed``: a granular gas
+    (``granular_gas``)."""
+
+    kind: InjectionKind = "line"
+    """``line``: a stream through an injector line; ``fill``: the domain filled at time 0 (a
+    granular gas)."""
     mass_flow_rate: Positive = Field(5e-6, json_schema_extra={"unit": "kg/s"})
-    """Mass of real particles entering per second (per ``erosion.span`` of depth)."""
-    position: Vec2 = Field(json_schema_extra={"unit": "m"})
-    """Centre ``[x, y]`` of the injector line; the line must lie inside the domain."""
-    width: Positive = Field(json_schema_extra={"unit": "m"})
-    """Length of the injector line (laid as ``orientation`` says)."""
+    """Mass of real particles entering per second (per ``erosion.span`` of depth); ``line``
+    only."""
+    position: Vec2 | None = Field(None, json_schema_extra={"unit": "m",
+                                                         **LINE_KIND})
+    """Centre ``[x, y]`` of the injector line; the line must lie inside the domain. Needed with
+    ``kind = 'line'``, not used with ``fill``."""
+    width: Positive | None = Field(None, json_schema_extra={"unit": "m",
+                                                         **LINE_KIND})
+    """Length of the injector line (laid as ``orientation`` says). Needed with ``kind =
+    'line'``."""
     orientation: InjectorOrientation = "across"
     """Direction of the injector line. ``across`` (default): across the inlet the velocity
     enters by, whatever its angle: vertical (along ``y``) when ``|vx| >= |vy|`` (an inlet on
     the left or right), horizontal (along ``x``) otherwise (top or bottom). ``vertical`` and
     ``horizontal`` name it; ``perpendicular`` lays it perpendicular to the velocity (it then
     leaves an inlet side for an oblique velocity)."""
-    velocity: Vec2 = Field(json_schema_extra={"unit": "m/s"})
-    """Velocity ``[vx, vy]`` of the injected particles."""
+    velocity: Vec2 | None = Field(None, json_schema_extra={"unit": "m/s",
+                                                         **LINE_KIND})
+    """Velocity ``[vx, vy]`` of the injected particles. Needed with ``kind = 'line'``."""
     parcels: Annotated[int, Field(gt=0)] = Field(2000, json_schema_extra={"unit": "1"})
-    """Computational particles (parcels) injected over the run."""
+    """Computational particles (parcels) injected over the run (``fill``: the particles
+    filling the domain)."""
     parcel_rate: Positive | None = Field(None, json_schema_extra={"unit": "1/s"})
     """Parcels injected per second, uniformly in time; unset: the real particles' rate (one
-    real particle per parcel)."""
+    real particle per parcel). ``line`` only."""
+    rms_speed: NonNegative | None = Field(None, json_schema_extra={
+        "unit": "m/s", "required_with": "`kind = 'fill'`"})
+    """Root mean square of each velocity component of the particles filling the domain
+    (``granular temperature = m rms_speed^2``); needed with ``kind = 'fill'``, not used with
+    ``line``."""
+
+    @model_validator(mode="after")
+    def _keys_of_the_kind(self) -> InjectionConfig:
+        if self.kind == "line":
+            missing = [k for k in ("position", "width", "velocity") if getattr(self, k) is None]
+            if missing:
+                raise ValueError(f"injection.{missing[0]}: needed with injection.kind = 'line' "
+                                 "(the injector line's centre [x, y] in m, its width in m and "
+                                 "the velocity [vx, vy] in m/s)")
+            if self.rms_speed is not None:
+                raise ValueError(f"injection.rms_speed: {self.rms_speed!r} m/s is used only "
+                                 "with injection.kind = 'fill'")
+            return self
+        given = [k for k in LINE_ONLY_KEYS if k in self.model_fields_set]
+        if given:
+            raise ValueError(f"injection.{given[0]}: {_shown(getattr(self, given[0]))} is not used "
+                             "with injection.kind = 'fill' (the particles fill the domain at "
+                             "time 0); allowed keys: kind, parcels, rms_speed")
+        if self.rms_speed is None:
+            raise ValueError("injection.rms_speed: needed with injection.kind = 'fill' (the "
+                             "r.m.s. of each velocity component, m/s, >= 0)")
+        return self
 
 
 # -- domain --------------------------------------------------------------------------------------
@@ -982,7 +1040,10 @@ def injector_ends(inj: InjectionConfig) -> tuple[tuple[float, float], tuple[floa
 
 def check_injector_inside(inj: InjectionConfig, dom: DomainConfig) -> None:
     """Raise ``ValueError`` naming the end and the bound where the injector line leaves the
-    domain; a line on the domain's boundary (an inlet side) is inside."""
+    domain; a line on the domain's boundary (an inlet side) is inside. A ``fill`` injection
+    has no line: nothing to check."""
+    if inj.kind == "fill":
+        return
     (x0, x1), (y0, y1) = dom.x, dom.y
     tol = INSIDE_TOL_REL * max(x1 - x0, y1 - y0)
     for which, (ex, ey) in zip(("first", "second"), injector_ends(inj), strict=True):

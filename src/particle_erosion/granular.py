@@ -99,6 +99,30 @@ def pair_simulation(case: str | CaseConfig, x: np.ndarray, v: np.ndarray,
     else:
         cfg, _ = load_run_config(case, [f"injection.parcels={n}", *overrides])
     sim = Simulation(cfg)
+    _start_at(sim, x, v, diameter, mass)
+    return sim
+
+
+def filled_simulation(cfg: CaseConfig):
+    """A :class:`~particle_erosion.simulation.Simulation` of a case of ``injection.kind =
+    'fill'`` with its particles already in the domain at time 0, where its plan puts them
+    (:func:`~particle_erosion.injection.fill_state`): the state its first step would inject,
+    there to be measured before that step."""
+    from particle_erosion.simulation import Simulation
+
+    if cfg.injection.kind != "fill":
+        raise ValueError(f"filled_simulation: injection.kind is {cfg.injection.kind!r}, not "
+                         "'fill'")
+    sim = Simulation(cfg)
+    _start_at(sim, sim.plan.position, sim.plan.velocity)
+    return sim
+
+
+def _start_at(sim, x: np.ndarray, v: np.ndarray, diameter: np.ndarray | None = None,
+              mass: np.ndarray | None = None) -> None:
+    """All particles of ``sim`` in the domain at time 0 at ``x``, ``v`` (and, in a vacuum,
+    of the ``diameter`` and ``mass`` given)."""
+    n = x.shape[0]
     p, stp = sim.p, sim.stepper
     p.status[:] = ACTIVE
     p.x[:] = x
@@ -115,27 +139,18 @@ def pair_simulation(case: str | CaseConfig, x: np.ndarray, v: np.ndarray,
     stp.next_inject = n
     stp.active = np.arange(n, dtype=np.int64)
     stp.adapt_dt()
-    return sim
 
 
 def granular_gas_state(n: int, box: float, diameter: float, rms_speed: float,
                        seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` disks in a periodic square box of side ``box`` (m), none overlapping: a square
-    lattice with random jitter (the disks stay ``diameter`` apart), and Gaussian velocities of
-    r.m.s. ``rms_speed`` per axis with no net momentum."""
-    rng = np.random.default_rng(seed)
-    k = math.ceil(math.sqrt(n))
-    pitch = box / k
-    if pitch <= diameter:
-        raise ValueError(f"{n} disks of {diameter:g} m do not fit a lattice in {box:g} m")
-    cells = rng.permutation(k * k)[:n]
-    jitter = (pitch - diameter) * 0.5
-    x = np.stack([(cells % k + 0.5) * pitch, (cells // k + 0.5) * pitch], axis=1)
-    x += rng.uniform(-jitter, jitter, size=(n, 2)) * 0.999
-    v = rng.normal(0.0, rms_speed, size=(n, 2))
-    v -= v.mean(axis=0)
-    v *= rms_speed / math.sqrt((v ** 2).sum(axis=1).mean() / 2.0)
-    return x, v
+    """``n`` disks in a periodic square box ``[0, box]^2`` (m), none overlapping, with Gaussian
+    velocities of r.m.s. ``rms_speed`` per axis and no net momentum: the state an
+    ``injection.kind = 'fill'`` case starts from (:func:`~particle_erosion.injection.
+    fill_state` with ``run.seed = seed``)."""
+    from particle_erosion.injection import fill_state
+
+    return fill_state(n, (0.0, 0.0), (box, box), np.full(n, float(diameter)), rms_speed,
+                      np.random.default_rng(seed))
 
 
 def run_to(sim, t_end: float, every: float, record=None) -> list:
@@ -305,8 +320,7 @@ def engine_binary_sweep(closure: str, e_n: float, e_t: float, bodies, offsets: S
         mass[2 * q: 2 * q + 2] = m_a, m_b
     sets = ["domain.left=outlet", "domain.right=outlet", "domain.bottom=outlet",
             "domain.top=outlet", f"domain.x=[0.0, {pitch * (k + 2)!r}]",
-            f"domain.y=[0.0, {2.0 * pitch!r}]", f"injection.position=[{pitch!r}, {pitch!r}]",
-            f"injection.width={0.5 * pitch!r}",
+            f"domain.y=[0.0, {2.0 * pitch!r}]",
             f"collisions.closure={closure}", f"collisions.restitution={rest}", *coulomb,
             "collisions.max_overlap_fraction=0.1",
             f"run.diameter_fraction_per_step={fraction!r}"]

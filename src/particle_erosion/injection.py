@@ -10,6 +10,10 @@ of the size distribution; ``parcels`` computational particles enter at ``parcel_
 second, uniformly in time, each standing for ``weight`` real particles (the usual parcel
 approach of DPM codes). Positions along the injector and diameters come from one seeded
 random generator: the same seed gives the same particles.
+
+``injection.kind = 'fill'`` instead puts all ``parcels`` particles in the domain at time 0,
+one particle per parcel, none overlapping, with Gaussian velocities (:func:`fill_state`): a
+granular gas.
 """
 
 from __future__ import annotations
@@ -23,12 +27,13 @@ from scipy.special import gamma
 
 from particle_erosion.config import (
     ConstantDiameter,
+    DomainConfig,
     InjectionConfig,
     LogNormalDiameter,
     ParticlesConfig,
     injector_direction,
 )
-from particle_erosion.errors import require_fits_in_memory
+from particle_erosion.errors import InputError, require_fits_in_memory
 
 BYTES_PER_PARCEL = 2048
 """Memory a run takes per parcel (bytes), for the size check made before anything is
@@ -125,19 +130,68 @@ class InjectionPlan:
         return self.density * math.pi / 6.0 * self.diameter**3
 
 
-def plan_injection(inj: InjectionConfig, parts: ParticlesConfig, seed: int) -> InjectionPlan:
-    """Times, positions, velocities and diameters of every parcel.
+def fill_state(n: int, lower: tuple[float, float], upper: tuple[float, float],
+               diameter: np.ndarray, rms_speed: float, rng: np.random.Generator
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and velocities of ``n`` disks filling the rectangle ``lower``-``upper`` (m),
+    none overlapping: a lattice of ``kx`` by ``ky`` cells (``kx ky >= n``, cells as square as
+    the rectangle allows) of which ``n`` are drawn at random, each disk at a random place in
+    its cell with all of it inside the cell (so inside the rectangle, and apart from the
+    others across periodic sides too); velocities Gaussian of r.m.s. ``rms_speed`` (m/s) per
+    axis, with no mean velocity (no net momentum for equal masses), scaled to that r.m.s.
+    exactly.
+
+    Raises
+    ------
+    InputError
+        Naming ``injection.parcels`` when a cell is not wider than the largest ``diameter``.
+    """
+    lx, ly = upper[0] - lower[0], upper[1] - lower[1]
+    kx = math.ceil(math.sqrt(n * lx / ly))
+    ky = math.ceil(math.sqrt(n * ly / lx))
+    pitch = np.array([lx / kx, ly / ky])
+    d_max = float(np.max(diameter))
+    if pitch.min() <= d_max:
+        raise InputError("injection.parcels", n, f"{n} disks of up to {d_max:g} m do not fit "
+                         f"apart in a {kx} x {ky} lattice over the domain ({lx:g} x {ly:g} m; "
+                         f"area fraction {n * math.pi * d_max**2 / 4.0 / (lx * ly):.3g}): "
+                         "fewer parcels, a larger domain or smaller particles")
+    cells = rng.permutation(kx * ky)[:n]
+    jitter = (pitch - d_max) * 0.5
+    x = np.stack([(cells % kx + 0.5) * pitch[0], (cells // kx + 0.5) * pitch[1]], axis=1)
+    x += rng.uniform(-jitter, jitter, size=(n, 2)) * 0.999
+    x += np.asarray(lower, dtype=float)
+    v = rng.normal(0.0, rms_speed, size=(n, 2))
+    v -= v.mean(axis=0)
+    if rms_speed > 0.0:
+        v *= rms_speed / math.sqrt((v ** 2).sum(axis=1).mean() / 2.0)
+    return x, v
+
+
+def plan_injection(inj: InjectionConfig, parts: ParticlesConfig, seed: int,
+                   domain: DomainConfig | None = None) -> InjectionPlan:
+    """Times, positions, velocities and diameters of every parcel (``domain``: needed for
+    ``inj.kind = 'fill'``, whose particles fill it at time 0, :func:`fill_state`).
 
     Raises
     ------
     InputError
         Naming ``injection.parcels`` when the run would not fit in memory
-        (:func:`check_parcel_memory`), before anything is allocated.
+        (:func:`check_parcel_memory`), before anything is allocated, or the particles do not
+        fit apart in the domain (``fill``).
     """
     n = inj.parcels
     check_parcel_memory(n)
     rng = np.random.default_rng(seed)
     mean_mass = parts.density * math.pi / 6.0 * mean_cube(parts.diameter)
+    if inj.kind == "fill":
+        if domain is None:
+            raise ValueError("plan_injection: injection.kind = 'fill' needs the domain")
+        diam = sample_diameters(parts.diameter, n, rng)
+        pos, vel = fill_state(n, (domain.x[0], domain.y[0]), (domain.x[1], domain.y[1]),
+                              diam, float(inj.rms_speed), rng)
+        return InjectionPlan(time=np.zeros(n), position=pos, velocity=vel, diameter=diam,
+                             density=parts.density, weight=1.0, real_rate=0.0)
     real_rate = inj.mass_flow_rate / mean_mass
     rate = inj.parcel_rate if inj.parcel_rate is not None else real_rate
     weight = real_rate / rate

@@ -69,9 +69,17 @@ def headline_of(sim: Simulation) -> tuple[str, dict[str, str]]:
     return headline_model(*erosion_materials(sim.cfg.erosion))
 
 
+def mass_flow_of(sim: Simulation) -> float | None:
+    """The case's mass flow rate of particles (kg/s); ``None`` for a domain filled at time 0
+    (``injection.kind = 'fill'``), which has no inflow."""
+    inj = sim.cfg.injection
+    return None if inj.kind == "fill" else inj.mass_flow_rate
+
+
 def exposure_of(sim: Simulation) -> float:
-    """Time (s) the run stands for: the particles injected over the case's mass flow rate."""
-    return exposure_time(sim.injected_mass(), sim.cfg.injection.mass_flow_rate)
+    """Time (s) the run stands for: the particles injected over the case's mass flow rate
+    (NaN for a filled domain: no inflow, no rates)."""
+    return exposure_time(sim.injected_mass(), mass_flow_of(sim))
 
 
 def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
@@ -86,7 +94,7 @@ def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
     shares = event_shares(ev, WallChain.of(w), np.unique(sim.walls.shift, axis=0))
     out = element_erosion(ev, w.n_segments, np.asarray(w.length),
                           sim.cfg.erosion.target_density, sim.cfg.erosion.span,
-                          sim.injected_mass(), sim.cfg.injection.mass_flow_rate,
+                          sim.injected_mass(), mass_flow_of(sim),
                           erosion=per_event[headline_of(sim)[0]], shares=shares)
     el = np.asarray(ev["element"], dtype=np.int64)
     for name, eps in per_event.items():
@@ -99,7 +107,7 @@ def elements_of(sim: Simulation) -> dict[str, np.ndarray]:
 def element_attrs_of(sim: Simulation) -> dict:
     """Attributes of the element table in ``run.h5``: the headline model and the exposure."""
     return {"headline_model": headline_of(sim)[0], "exposure_s": exposure_of(sim),
-            "mass_flow_rate_kg_s": sim.cfg.injection.mass_flow_rate,
+            "mass_flow_rate_kg_s": mass_flow_of(sim) or float("nan"),
             "span_m": sim.cfg.erosion.span, "target_density_kg_m3": sim.cfg.erosion.target_density}
 
 
@@ -239,7 +247,7 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
         errors.append(f"{len(sim.state.errors)} particle(s) in an impossible state "
                       f"(ids {ids}{'...' if len(sim.state.errors) > 10 else ''}): "
                       f"{sim.state.errors[0][1]}")
-    if not exposure > 0.0:
+    if not exposure > 0.0 and mass_flow_of(sim) is not None:
         warnings.append("no particle injected yet: no exposure time, so no rates")
     warnings += contact_warnings(cfg.contact)
     weights = np.asarray(sim.events.columns()["weight"], dtype=float)
@@ -253,7 +261,7 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
             "exited_by_boundary": {k: int(v) for k, v in sim.state.exits.items()},
             "deposited": led.deposited, "error": led.error, "balanced": led.balanced},
         "particles_per_parcel": float(sim.plan.weight),
-        "exposure": {"particles_kg": mass, "mass_flow_rate_kg_s": cfg.injection.mass_flow_rate,
+        "exposure": {"particles_kg": mass, "mass_flow_rate_kg_s": mass_flow_of(sim),
                      "time_s": exposure},
         "impacts": {"parcels": len(sim.events), "particles": float(weights.sum())},
         "materials": {"target": target.name, "particle": particle.name,
@@ -273,13 +281,22 @@ def summary_data(sim: Simulation, elapsed: float, status: str,
 def _pair_contacts(sim: Simulation) -> dict | None:
     """The run's particle-particle contacts (``/pair_events``): ``contacts`` ended,
     ``sub_stepped`` of them in clusters of three or more bodies, ``dropped`` (open when a body
-    left the domain); ``None`` with collisions off."""
+    left the domain), ``granular_temperature_J`` (``start``: of a filled domain at time 0,
+    ``end``: of the particles in the domain, :func:`~particle_erosion.granular.
+    granular_temperature`; ``None`` where not known); ``None`` with collisions off."""
     pairs = sim.stepper.pairs
     if pairs is None:
         return None
+    from particle_erosion.granular import granular_temperature
+
     sub = pairs.table()["sub_stepped"]
+    act = sim.active_indices()
+    start = (granular_temperature(sim.plan.velocity, sim.p.mass)
+             if sim.cfg.injection.kind == "fill" else None)
+    end = granular_temperature(sim.p.v[act], sim.p.mass[act]) if act.size > 1 else None
     return {"contacts": int(sub.size), "sub_stepped": int(sub.sum()),
-            "dropped": int(pairs.dropped)}
+            "dropped": int(pairs.dropped),
+            "granular_temperature_J": {"start": start, "end": end}}
 
 
 def _mg(kg: float) -> str:
@@ -295,7 +312,9 @@ def format_summary(data: dict) -> str:
     why = (f"; {', '.join(head['passed_over'])} not applicable to {mat['particle']} on "
            f"{mat['target']}" if head["passed_over"] else "")
     at = head["largest_rate_at"]
-    rate_line = ("no rate (no particle injected)" if exp["time_s"] is None
+    filled = exp["mass_flow_rate_kg_s"] is None
+    rate_line = ("no rate (a domain filled at time 0 has no inflow)" if filled
+                 else "no rate (no particle injected)" if exp["time_s"] is None
                  or not exp["time_s"] > 0.0 else "no erosion" if at is None else
                  f"largest rate {head['max_erosion_rate_kg_per_m2_s']:.4e} kg/m^2/s = "
                  f"{head['max_recession_rate_mm_per_year']:.4e} mm/year of recession "
@@ -309,8 +328,10 @@ def format_summary(data: dict) -> str:
              f"erosion ({head['model']} model{why}): {_mg(head['erosion_kg'])} = "
              f"{head['erosion_kg_per_kg_particles'] * KG_TO_MG:.4e} mg per kg of particles; "
              + rate_line,
-             f"exposure: this run stands for {exp['time_s']:.4e} s of the case's "
-             f"{exp['mass_flow_rate_kg_s']:g} kg/s ({exp['particles_kg']:.4e} kg of particles)",
+             (f"exposure: the domain filled at time 0 with {exp['particles_kg']:.4e} kg of "
+              "particles (injection.kind = 'fill')" if filled else
+              f"exposure: this run stands for {exp['time_s']:.4e} s of the case's "
+              f"{exp['mass_flow_rate_kg_s']:g} kg/s ({exp['particles_kg']:.4e} kg of particles)"),
              f"particles: injected {led['injected']} parcels ({data['particles_per_parcel']:.4g}"
              f" particles each), in domain {led['active']} (stalled {led['stalled']}), "
              f"exited {led['exited']} (" + ", ".join(
@@ -326,6 +347,13 @@ def format_summary(data: dict) -> str:
         lines.append(f"pair contacts: {pc['contacts']} ({pc['sub_stepped']} sub-stepped in "
                      f"clusters of three or more bodies, {pc['dropped']} open when a body left "
                      "the domain); table /pair_events of run.h5")
+        temp = pc.get("granular_temperature_J") or {}
+        if temp.get("end") is not None:
+            cooled = (f"{temp['start']:.4e} J at the start, " if temp.get("start") else "")
+            ratio = (f" (T / T0 = {temp['end'] / temp['start']:.4f})" if temp.get("start")
+                     else "")
+            lines.append(f"granular temperature of the particles in the domain: {cooled}"
+                         f"{temp['end']:.4e} J at the end{ratio}")
     if data["walls"]:
         lines.append(f"{'wall':<14}{'side':<15}{'impacts':>9}{'erosion (mg)':>15}"
                      f"{'max depth (um)':>16}{'max mm/year':>13}")

@@ -726,14 +726,12 @@ def haff_cooling(n: int, box: float, periods: float, seed: int = 3) -> dict:
     ``loss`` (energy lost per collision / ``(1 - e^2) T``), ``phi``, ``chi``, ``tau``,
     ``collisions``, ``sub_stepped``, ``errors``."""
     from particle_erosion import granular as gr
+    from particle_erosion.config import load_run_config
 
-    cfg_d = 20e-6
-    x, v = gr.granular_gas_state(n, box, cfg_d, 1.0, seed=seed)
-    sim = gr.pair_simulation("granular_gas", x, v, [f"domain.x=[0.0, {box!r}]",
-                                                    f"domain.y=[0.0, {box!r}]",
-                                                    f"injection.position=[{box / 2!r}, "
-                                                    f"{box / 2!r}]",
-                                                    f"injection.width={box / 5!r}"])
+    cfg, _ = load_run_config("granular_gas", [f"domain.x=[0.0, {box!r}]",
+                                              f"domain.y=[0.0, {box!r}]",
+                                              f"injection.parcels={n}", f"run.seed={seed}"])
+    sim = gr.filled_simulation(cfg)  # the case's own gas (injection.kind = 'fill')
     m = sim.p.mass
     d = float(sim.p.diameter[0])
     phi = n * math.pi * d * d / 4.0 / box**2

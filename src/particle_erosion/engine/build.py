@@ -81,7 +81,7 @@ def build_run(cfg: CaseConfig, base_dir: Path | None = None,
     """
     domain = Domain.from_config(cfg.domain)
     c = cfg.contact
-    plan = plan_injection(cfg.injection, cfg.particles, cfg.run.seed)
+    plan = plan_injection(cfg.injection, cfg.particles, cfg.run.seed, cfg.domain)
     radius = 0.5 * plan.diameter
     margin = 2.0 * float(radius.max()) + cfg.run.diameter_fraction_per_step * float(
         plan.diameter.min())
@@ -109,8 +109,13 @@ def check_injection_outside_walls(cfg: CaseConfig, plan: InjectionPlan,
     if inside.any():
         first = plan.position[int(np.flatnonzero(inside)[0])]
         inj = cfg.injection
+        where = (f"(the first at ({first[0]:.6g}, {first[1]:.6g}) m), where no wall stops "
+                 "them: ")
+        if inj.kind == "fill":
+            raise InputError("injection.kind", "fill", f"{int(inside.sum())} of {inside.size} "
+                             f"parcels would start inside a closed wall {where}a domain "
+                             "filled with particles must hold no closed wall")
         raise InputError(
             "injection.position", f"{list(inj.position)} with width {inj.width:g} m",
             f"{int(inside.sum())} of {inside.size} parcels would start inside a closed wall "
-            f"(the first at ({first[0]:.6g}, {first[1]:.6g}) m), where no wall stops them: "
-            "the injector line must lie outside every closed wall")
+            f"{where}the injector line must lie outside every closed wall")
