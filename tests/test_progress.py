@@ -1,6 +1,6 @@
 """The run's progress bar: its time estimate leaves out the start-up (the kernels' load or
-compile, all in the first update), and the total it is given is the order of the steps that
-it then receives (issue 16, defect 8)."""
+compile, all in the first update), and a run's bar follows the fraction of the run done
+(issue 16, defect 8; the step estimate was 2 to 5 times low)."""
 
 from __future__ import annotations
 
@@ -20,9 +20,6 @@ START_UP_S = 50.0
 """Seconds the fake clock loses before the first update (a kernel compile)."""
 STEP_S = 1.0e-3
 """Seconds per step on the fake clock."""
-ESTIMATE_FACTOR = 3.0
-"""The bar's total (Simulation.estimated_steps) is within this factor of the steps of the
-test case (a rough estimate: particles that rebound stay longer than one crossing)."""
 
 
 class FakeClock:
@@ -80,10 +77,11 @@ def test_format_seconds():
     assert format_seconds(3725.0) == "01:02:05"
 
 
-def test_cli_bar_total_matches_its_updates(tmp_path, monkeypatch):
-    """`run` on a user's case: the bar is a RunProgress, its estimate after a 50 s start-up is
-    the time of the steps left (not the start-up times the steps), and its total is within
-    ESTIMATE_FACTOR of the steps it receives."""
+def test_cli_bar_follows_the_fraction_of_the_run_done(tmp_path, monkeypatch):
+    """`run` on a user's case: the bar is a RunProgress that follows the fraction of the run
+    done (Simulation.progress), not a guess of the steps (which was 2 to 5 times low, so that
+    the bar sat full for most of a run): the fraction never falls, is below 1 until the last
+    update and 1 at the end, the steps are counted, and no time left is claimed."""
     clock = FakeClock()
     monkeypatch.setattr(progress, "time", SimpleNamespace(monotonic=clock))
     seen = []
@@ -92,16 +90,33 @@ def test_cli_bar_total_matches_its_updates(tmp_path, monkeypatch):
     def record(self, n):
         clock.step(n)
         update(self, n)
-        seen.append((self.total, self.done, self.seconds_left()))
+        f, words = self._fraction()
+        seen.append((self.total, self.done, f, words, self.seconds_left(), self.text()))
 
     monkeypatch.setattr(RunProgress, "update", record)
     out = tmp_path / "duct"
     assert main(["run", str(CASE), "--no-figures", "--out", str(out)]) == 0
     with h5py.File(out / "run.h5", "r") as f:
         steps = int(f.attrs["steps"])
-    total = seen[0][0]
-    assert seen[-1][1] == steps
-    assert 1.0 / ESTIMATE_FACTOR < steps / total < ESTIMATE_FACTOR
-    for _total, done, left in seen[1:]:
-        if left is not None:
-            assert left == pytest.approx((total - done) * STEP_S, rel=1e-6)
+    assert seen[-1][1] == steps and seen[-1][2] == 1.0
+    fractions = [f for _, _, f, *_ in seen]
+    assert all(b >= a for a, b in zip(fractions, fractions[1:], strict=False))
+    assert all(f < 1.0 for f in fractions[:-1]) and fractions[0] < 0.1
+    assert {total for total, *_ in seen} == {progress.FRACTION_UNITS}
+    assert all(left is None for *_, left, _ in seen)
+    assert "parcels moving" in seen[len(seen) // 2][3]
+    assert seen[-1][5] == f"{steps} steps, 0 parcels moving"
+
+
+def test_progress_of_a_run_with_an_end_time_follows_the_time():
+    from particle_erosion.config import load_run_config
+    from particle_erosion.simulation import Simulation
+
+    cfg, _ = load_run_config("granular_gas", ["injection.parcels=50", "run.end_time=1e-4"])
+    sim = Simulation(cfg)
+    assert sim.progress() == (0.0, "0 parcels moving, 50 to come")
+    sim.run(max_steps=20)
+    f, words = sim.progress()
+    assert f == pytest.approx(sim.state.time / 1e-4) and words == "50 parcels moving"
+    sim.run()
+    assert sim.progress()[0] == 1.0

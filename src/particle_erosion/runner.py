@@ -472,6 +472,8 @@ def run_case(cfg, out: Path, *, base_dir: Path | None = None, max_steps: int | N
             runner(max_steps=max_steps, on_output=checkpoint)
         else:
             with progress_factory(sim.estimated_steps()) as bar:
+                if hasattr(bar, "follow"):  # the fraction of the run done, not a step guess
+                    bar.follow(sim.progress)
                 if sim.state.step:  # a resumed run's bar starts where it stopped
                     bar.update(sim.state.step)
                 if coupled is None:

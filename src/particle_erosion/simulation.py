@@ -502,8 +502,27 @@ class Simulation:
         and are counted as in the domain), or past ``run.end_time``."""
         return self.stepper.finished
 
+    def progress(self) -> tuple[float, str]:
+        """How much of the run is done, in ``[0, 1]``, from what is known of its end, and what
+        is left, in words: the parcels no longer moving in the domain (exited, deposited, in
+        error or stalled) of all parcels, the simulated time of ``run.end_time``, the steps of
+        ``run.max_steps``, whichever is furthest; 1 when the run is :attr:`finished` or at
+        ``max_steps``. (The number of steps itself is not known beforehand: a few slow
+        particles rebounding near the walls can take most of them.)"""
+        stp = self.stepper
+        act = self.active_indices()
+        moving = int(np.count_nonzero(~stp.stalled_among(act))) if act.size else 0
+        pending = self.p.n - stp.next_inject
+        done = [(self.p.n - pending - moving) / self.p.n,
+                self.state.step / self.cfg.run.max_steps]
+        if self.cfg.run.end_time is not None:
+            done.append(self.state.time / self.cfg.run.end_time)
+        left = f"{moving} parcels moving" + (f", {pending} to come" if pending else "")
+        return float(min(max(done), 1.0)), left
+
     def estimated_steps(self) -> int:
-        """Rough number of steps of the whole run (for a progress bar)."""
+        """Rough number of steps of the whole run (an initial total for a progress bar;
+        :meth:`progress` is what is known as the run goes)."""
         lx, _ = self.domain.size
         transit = 1.5 * lx / max(self.injection_speed, 1e-30)
         total = float(self.plan.time[-1]) + transit
