@@ -493,7 +493,12 @@ class Simulation:
             exits={side: int(sc[f"exits_{side}"]) for side in SIDES},
             out_of_range=int(sc["out_of_range"]), particle_steps=int(sc["particle_steps"]))
         self.tracks.load(snap["tracks"])
-        if stp.pairs is not None and "pairs" in snap:
+        from particle_erosion.io.checkpoint import pair_state_problem
+
+        problem = pair_state_problem(snap.get("pairs"), stp.pairs is not None)
+        if problem is not None:  # a run file's checkpoint is checked on reading it
+            raise ValueError(f"Simulation.restore: the snapshot {problem}")
+        if stp.pairs is not None:
             stp.pairs.load(snap["pairs"])
 
     @property

@@ -161,4 +161,54 @@ def read_for_resume(path: Path, cfg) -> tuple[dict, dict]:
                               "its first step); start it again without --resume")
         if int(f[GROUP].attrs.get("format", -1)) != FORMAT:
             raise ResumeError(path, "holds a checkpoint of another layout")
-        return read_group(f), attrs
+        snap = read_group(f)
+    problem = pair_state_problem(snap.get("pairs"), cfg.collisions.enabled)
+    if problem is not None:
+        raise ResumeError(path, f"{problem}; start the run again without --resume")
+    return snap, attrs
+
+
+def pair_state_layout() -> dict[str, tuple[int | None, ...]]:
+    """The shape of each array of the pair contacts' state in a checkpoint
+    (:meth:`~particle_erosion.engine.pairs.PairPhase.snapshot`): ``None`` for a length that
+    varies (the rows of open contacts, clusters, ended contacts, wall members)."""
+    from particle_erosion.engine import pairs as pr
+
+    return {"ci": (None, pr.PI_FIELDS), "cs": (None, pr.PC_FIELDS), "cl_t": (None,),
+            "cl_h": (None,), "events": (None, pr.PAIR_EVENT_FIELDS), "dropped": (),
+            "late_onsets": (), "near_wall": (), "wall_wi": (None, pr.WI_FIELDS),
+            "wall_ws": (None, pr.WS_FIELDS)}
+
+
+PAIR_ROWS_TOGETHER = (("ci", "cs"), ("cl_t", "cl_h"), ("wall_wi", "wall_ws"))
+"""Arrays of the pair state with one row per open contact, cluster or wall member each."""
+
+
+def pair_state_problem(pairs: dict | None, collisions: bool) -> str | None:
+    """What keeps the pair contacts' state ``pairs`` of a checkpoint (``None``: none in it)
+    from resuming a case with ``collisions.enabled = collisions``, in words naming the
+    datasets of ``/checkpoint/pairs`` missing or of another shape; ``None`` if nothing."""
+    where = f"/{GROUP}/pairs"
+    if pairs is None:
+        return (f"holds no pair-contact state ({where}) for a case with collisions.enabled = "
+                "true: a checkpoint of another layout" if collisions else None)
+    if not collisions:
+        return (f"holds pair-contact state ({where}) but the case has collisions.enabled = "
+                "false")
+    layout = pair_state_layout()
+    missing = [k for k in layout if k not in pairs]
+    if missing:
+        return (f"its pair-contact state ({where}) lacks {', '.join(missing)}: a checkpoint "
+                "of an earlier layout")
+    for key, shape in layout.items():
+        got = np.shape(pairs[key])
+        if len(got) != len(shape) or any(w is not None and g != w
+                                         for g, w in zip(got, shape, strict=True)):
+            want = "(" + ", ".join("rows" if w is None else str(w) for w in shape) + ")"
+            return (f"its pair-contact state ({where}) has {key} of shape {got}, not {want}: a "
+                    "checkpoint of another layout")
+    for a, b in PAIR_ROWS_TOGETHER:
+        if np.shape(pairs[a])[0] != np.shape(pairs[b])[0]:
+            return (f"its pair-contact state ({where}) has {np.shape(pairs[a])[0]} rows of {a} "
+                    f"and {np.shape(pairs[b])[0]} of {b}: not one checkpoint")
+    return None
