@@ -114,3 +114,18 @@ def test_a_fill_without_its_speed_or_too_dense_is_refused():
 def test_a_line_case_refuses_rms_speed():
     with pytest.raises(InputError, match="injection.rms_speed: 1.0 m/s is used only"):
         load_run_config("cascade", ["injection.rms_speed=1.0"])
+
+
+def test_a_filled_run_file_has_no_mass_flow_for_compare(tmp_path):
+    import h5py
+
+    from particle_erosion.cli import main
+    from particle_erosion.compare import compare_run, summary_text
+
+    out = tmp_path / "gas"
+    assert main(["run", "granular_gas", "--out", str(out), "--quiet", "--no-figures", "--set",
+                 "injection.parcels=30", "--set", "run.end_time=2e-5"]) == 0
+    with h5py.File(out / "run.h5", "r") as f:
+        assert math.isnan(f["injection"].attrs["mass_flow_rate"])
+    text = summary_text(compare_run(out))
+    assert "kg/s" not in text.splitlines()[0]

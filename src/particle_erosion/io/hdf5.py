@@ -20,7 +20,8 @@ dimensionless number or a count; ``unit`` is the same, the name earlier files us
     /ledger           time, injected, active, exited, deposited, error
     /trajectories     xy (n_steps, n_sampled, 2), NaN where a particle is not in the domain
     /domain           attrs: x, y, left, right, bottom, top
-    /injection        attrs: weight, real_rate, mass_flow_rate, injected_mass_kg
+    /injection        attrs: weight, real_rate, mass_flow_rate (NaN for injection.kind =
+                      'fill'), injected_mass_kg
     /flow             (runs with a computed gas flow) attrs: grid_n, grid_origin, grid_size,
                       time, steps and the flow's scalars; u (nx + 1, ny) and v (nx, ny + 1)
                       on the staggered faces, p, eps_f, solid_fraction (nx, ny) at cell
@@ -207,7 +208,8 @@ def write_run(path: Path, sim, elements: dict, status: str, flow: dict | None = 
         g = f.create_group("injection")
         g.attrs["weight"] = sim.plan.weight
         g.attrs["real_rate"] = sim.plan.real_rate
-        g.attrs["mass_flow_rate"] = sim.cfg.injection.mass_flow_rate
+        inj = sim.cfg.injection  # a domain filled at time 0 has no inflow: NaN
+        g.attrs["mass_flow_rate"] = inj.mass_flow_rate if inj.kind == "line" else float("nan")
         g.attrs["injected_mass_kg"] = sim.injected_mass()
         g = f.create_group("errors")
         set_units(g.create_dataset("particle", data=np.array([e[0] for e in sim.state.errors],
