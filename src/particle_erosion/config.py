@@ -1131,12 +1131,12 @@ def _error_from_validation(err: ValidationError, source: str) -> InputError:
 def resolve_case_path(name_or_path: str) -> Path:
     """A built-in case name (``cascade``) or a path to a TOML file."""
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.is_file():
         if not p.is_file():
             raise InputError("CASE", name_or_path, "no such file")
         return p
     builtin = case_path(name_or_path)
-    if not builtin.is_file():
+    if not builtin.is_file():  # a folder of that name (a run's --out) is not a case either
         from particle_erosion.cases import list_cases
 
         raise InputError("CASE", name_or_path,
