@@ -129,3 +129,10 @@ def test_a_filled_run_file_has_no_mass_flow_for_compare(tmp_path):
         assert math.isnan(f["injection"].attrs["mass_flow_rate"])
     text = summary_text(compare_run(out))
     assert "kg/s" not in text.splitlines()[0]
+
+
+def test_a_fill_case_survives_its_model_dump():
+    from particle_erosion.config import CaseConfig
+
+    cfg, _ = load_run_config("granular_gas")
+    assert CaseConfig.model_validate(cfg.model_dump()) == cfg

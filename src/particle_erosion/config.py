@@ -193,7 +193,8 @@ class InjectionConfig(Strict):
                 raise ValueError(f"injection.rms_speed: {self.rms_speed!r} m/s is used only "
                                  "with injection.kind = 'fill'")
             return self
-        given = [k for k in LINE_ONLY_KEYS if k in self.model_fields_set]
+        given = [k for k in LINE_ONLY_KEYS  # a default given (a model_dump) is not one
+                 if getattr(self, k) != type(self).model_fields[k].default]
         if given:
             raise ValueError(f"injection.{given[0]}: {_shown(getattr(self, given[0]))} is not used "
                              "with injection.kind = 'fill' (the particles fill the domain at "
