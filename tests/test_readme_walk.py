@@ -23,3 +23,10 @@ def test_a_folder_that_is_no_case_is_refused_naming_the_cases(tmp_path, monkeypa
         resolve_case_path("runs")
     with pytest.raises(InputError, match="no such file"):
         resolve_case_path("missing.toml")
+
+
+def test_an_unknown_verify_check_names_the_option(capsys):
+    from tests.test_run_cli import one_line_error
+
+    line = one_line_error(capsys, ["verify", "--check", "nosuch"])
+    assert "--check: 'nosuch' is not allowed; must be one of: taylor-green" in line

@@ -115,7 +115,7 @@ def verify(out: Path | None = None, quick: bool = False, names: Sequence[str] | 
     names = list(CHECKS) if not names else list(names)
     for n in names:
         if n not in CHECKS:
-            raise InputError("check", n, "must be one of: " + ", ".join(CHECKS))
+            raise InputError("--check", n, "must be one of: " + ", ".join(CHECKS))
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
