@@ -7,6 +7,7 @@ pair contacts (sub-stepped among them), the pairs found overlapping (``late_onse
 binary contacts that could reach the wall (``near_wall``), ``docs/pair_contacts.md``:
 
     python benchmarks/pairs_jet_plate.py --parcels 400 1e-6 1e-5
+    python benchmarks/pairs_jet_plate.py --parcels 400 --closing-speed 10 1e-6 1e-5
 """
 
 from __future__ import annotations
@@ -33,8 +34,10 @@ ENERGY_GAIN_TOL = 1e-9
 speed made energy (every contact of the spring-dashpot loses it)."""
 
 
-def jet_case(mass_flow: float, parcels: int, fraction: float = 0.25) -> CaseConfig:
-    """The jet onto the plate ``y = 0`` at ``mass_flow`` (kg/s), ``parcels`` particles."""
+def jet_case(mass_flow: float, parcels: int, fraction: float = 0.25,
+             closing_speed: float = 0.0) -> CaseConfig:
+    """The jet onto the plate ``y = 0`` at ``mass_flow`` (kg/s), ``parcels`` particles, pair
+    contacts closed from at least ``closing_speed`` (m/s, ``[collisions].closing_speed``)."""
     return CaseConfig.model_validate({
         "domain": {"x": [-1.0e-3, 1.0e-3], "y": [-0.2e-3, 1.0e-3], "left": "outlet",
                    "right": "outlet", "bottom": "outlet", "top": "outlet"},
@@ -44,7 +47,8 @@ def jet_case(mass_flow: float, parcels: int, fraction: float = 0.25) -> CaseConf
         "injection": {"position": [0.0, 0.4e-3], "width": WIDTH, "velocity": [0.0, -SPEED],
                       "parcels": parcels, "mass_flow_rate": mass_flow},
         "contact": {"restitution": "0.6,0.8", "max_overlap_fraction": 0.1},
-        "collisions": {"enabled": True, "restitution": "0.9", "max_overlap_fraction": 0.1},
+        "collisions": {"enabled": True, "restitution": "0.9", "max_overlap_fraction": 0.1,
+                       "closing_speed": closing_speed},
         "run": {"diameter_fraction_per_step": fraction, "trajectories": 0},
         "walls": [{"type": "polyline", "name": "plate",
                    "points": [[-0.9e-3, 0.0], [0.9e-3, 0.0]]}],
@@ -55,10 +59,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("mass_flow", type=float, nargs="+", help="mass flows (kg/s)")
     ap.add_argument("--parcels", type=int, default=400)
+    ap.add_argument("--closing-speed", type=float, default=0.0,
+                    help="collisions.closing_speed (m/s; 0: none)")
     args = ap.parse_args()
     mass = DENSITY * math.pi / 6.0 * DIAMETER**3
     for mdot in args.mass_flow:
-        sim = Simulation(jet_case(mdot, args.parcels))
+        sim = Simulation(jet_case(mdot, args.parcels, closing_speed=args.closing_speed))
         t0 = time.perf_counter()
         sim.run()
         pp = sim.stepper.pairs

@@ -535,3 +535,74 @@ def test_the_pair_checks_of_verify_pass_quick():
     assert verify(quick=True, names=["engine-binary-collisions", "newtons-cradle",
                                      "haff-cooling", "cluster-order"], echo=lines.append) == 0
     assert lines[-1].startswith("15 of 15 passed")
+
+
+# -- the closing-speed floor ([collisions].closing_speed) ---------------------------------------
+
+def _oblique_binary(closing_speed):
+    """Two 20 um quartz bodies, 2 m/s apart, offset 0.5 of ``R_a + R_b`` (impact angle 60 deg),
+    targets of the impact angle (a table), the floor ``closing_speed`` (m/s)."""
+    d = 20e-6
+    x = np.array([[0.0, 0.0], [2.0 * d, 0.5 * d]]) + CENTRE
+    v = np.array([[2.0, 0.0], [0.0, 0.0]])
+    sets = [*OPEN, "collisions.restitution={angle_deg = [0, 90], e_n = [0.5, 0.9], "
+            "e_t = [0.7, 0.95]}", "collisions.max_overlap_fraction=0.1",
+            f"collisions.closing_speed={closing_speed}"]
+    sim = gr.pair_simulation("granular_gas", x, v, sets)
+    gr.run_to(sim, 20e-6, 20e-6)
+    return sim
+
+
+def test_the_closing_speed_floor_keeps_a_binary_contacts_restitution():
+    """A binary contact closed from the floor (40 m/s, its own ``v0n`` 1.7 m/s) is stiffer and
+    shorter, but the closed form recovers the same ``e_N``, ``e_T`` at the same impact angle
+    (the targets of a table of the angle: taken at ``atan2(v_c, |v0t|)`` they would not be)."""
+    free, floored = _oblique_binary(0.0), _oblique_binary(40.0)
+    assert floored.stepper.pairs.law.closing_speed == 40.0
+    rows = []
+    for sim in (free, floored):
+        t, e_n, e_t = _table_row(sim)
+        assert t["sub_stepped"].tolist() == [0]
+        assert e_n == pytest.approx(t["e_n_target"][0], abs=1e-13)
+        assert e_t == pytest.approx(t["e_t_target"][0], abs=1e-13)
+        rows.append(t)
+    a, b = rows
+    assert b["e_n_target"][0] == pytest.approx(a["e_n_target"][0], abs=1e-14)
+    assert b["e_t_target"][0] == pytest.approx(a["e_t_target"][0], abs=1e-14)
+    assert 0.5 < a["e_n_target"][0] < 0.9         # between the table's ends: the angle matters
+    assert np.abs(floored.p.v - free.p.v).max() <= 1e-13 * 2.0
+    v0n = -(a["w_in_x"][0] * a["normal_x"][0] + a["w_in_y"][0] * a["normal_y"][0])
+    shorter = (b["t_end"][0] - b["t_onset"][0]) / (a["t_end"][0] - a["t_onset"][0])
+    assert shorter == pytest.approx(v0n / 40.0, rel=1e-9)   # t_col = pi f d / v_c
+    assert b["max_overlap"][0] < 0.1 * a["max_overlap"][0]
+
+
+def test_a_three_body_cluster_with_the_floor_against_its_reference():
+    """The three-body cluster of ``_three_body`` (speeds 2 and 1 m/s) with every contact closed
+    from at least 5 m/s, against ``granular.three_body_reference`` with the same floor (its own
+    code): second order (measured 1.08e-3, 2.65e-4, 6.6e-5 of the speed at 30, 60, 120 steps
+    per contact, order 2.01); the floor changes the outcome (by 0.10 of the speed)."""
+    floor = 5.0
+    errs = []
+    steps = (30.0, 60.0, 120.0)
+    law = PairContactLaw(restitution=ConstantRestitution(0.8, 0.8))
+    ref = free = None
+    for spc in steps:
+        d = 20e-6
+        x = np.array([[0.0, 0.0], [1.05 * d, 0.0], [2.1 * d + 0.2e-6, 0.0]]) + CENTRE
+        v = np.array([[2.0, 0.0], [0.0, 0.0], [-1.0, 0.0]])
+        t_end = 30e-6
+        sets = [*OPEN, "collisions.restitution=0.8", "collisions.max_overlap_fraction=0.1",
+                f"contact.steps_per_contact={spc}", f"collisions.closing_speed={floor}"]
+        sim = gr.pair_simulation("granular_gas", x, v, sets)
+        gr.run_to(sim, t_end, t_end)
+        if ref is None:
+            args = (x[:, 0] - CENTRE[0], v[:, 0], d, sim.p.mass[0], law, t_end)
+            ref = gr.three_body_reference(*args, closing_speed=floor)
+            free = gr.three_body_reference(*args)
+        assert sim.stepper.pairs.table()["sub_stepped"].sum() >= 2
+        errs.append(np.abs(sim.p.v[:, 0] - ref).max() / 2.0)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.8 <= order <= 2.2, (errs, order)
+    assert errs[-1] <= 1e-4
+    assert np.abs(ref - free).max() / 2.0 > 10.0 * errs[-1]

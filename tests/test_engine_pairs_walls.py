@@ -393,3 +393,56 @@ def test_a_dense_jet_makes_no_energy_in_its_pair_contacts_and_nobody_passes_the_
     assert walls["work_normal"].min() >= -1e-12 * scale   # the wall members' too
     assert sim.state.exits.get("bottom", 0) == 0   # out by the bottom: through the plate
     assert not sim.state.errors
+
+
+def test_a_dense_jet_with_the_closing_speed_floor_keeps_its_pair_overlaps_near_the_limit():
+    """The 150 particles of the dense jet with ``collisions.closing_speed`` at the jet's speed
+    (10 m/s): every pair contact is closed from at least it, so slow contacts pressed by the
+    jet are not soft. Measured: largest pair overlap 0.111 d (limit 0.1 d); without the floor
+    1.48 d (a contact opened slow, stiffened by nothing when faster ones joined its
+    cluster)."""
+    from particle_erosion.simulation import Simulation
+
+    cfg = _dense_jet(150)
+    cfg = cfg.model_copy(update={"collisions": cfg.collisions.model_copy(
+        update={"closing_speed": 10.0})})
+    sim = Simulation(cfg)
+    sim.run()
+    tab = sim.stepper.pairs.table()
+    assert int(tab["sub_stepped"].sum()) >= 500   # dense: most contacts in clusters
+    assert tab["max_overlap"].max() <= 0.15 * D
+    mass = RHO * math.pi / 6.0 * D**3
+    scale = 0.5 * mass * 10.0**2
+    assert tab["work_normal"].min() >= -1e-12 * scale
+    assert sim.events.columns()["work_normal"].min() >= -1e-12 * scale
+    assert sim.state.exits.get("bottom", 0) == 0
+    assert not sim.state.errors
+
+
+def test_the_pressed_case_with_the_floor_against_the_wall_cluster_reference():
+    """The pressed case (A at 6 m/s onto B at 2 m/s onto the plate) with pair contacts closed
+    from at least 20 m/s, against ``wall_cluster_reference.integrate`` with the same floor
+    (the wall member takes it as its cluster's speed): second order (measured 4.1e-4, 8.1e-5,
+    2.2e-5 of A's speed at 30, 60, 120 steps per contact), and the floor changes the outcome
+    of the three-body contact (by 0.13 of A's speed: a cluster's outcome depends on its
+    contacts' stiffness, a binary contact's does not)."""
+    from particle_erosion import wall_cluster_reference as wcr
+
+    floor = 20.0
+    case = wcr.pressed_against_wall_case((0.0, 0.0), 0.0, 0.0)
+    ref = wcr.integrate(case.x0, case.v0, case.mass, case.radius, case.walls, case.pair_law,
+                        case.wall_law, case.t_end, closing_speed=floor).v
+    free = case.integrate().v
+    steps = (30.0, 60.0, 120.0)
+    errs = []
+    for spc in steps:
+        cfg = _plate().model_dump()
+        cfg["contact"]["steps_per_contact"] = spc
+        cfg["collisions"]["closing_speed"] = floor
+        sim = _run(CaseConfig.model_validate(cfg), case.x0, case.v0, wcr.PRESSED_END_TIME)
+        assert len(sim.events) >= 1 and sim.stepper.pairs.late_onsets == 0
+        errs.append(np.abs(sim.p.v - ref).max() / wcr.PRESSED_SPEED_A)
+    order = observed_order([1.0 / s for s in steps], errs)
+    assert 1.8 <= order <= 2.2, (errs, order)
+    assert errs[-1] <= 5e-5
+    assert np.abs(ref - free).max() / wcr.PRESSED_SPEED_A > 10.0 * errs[-1]

@@ -834,6 +834,13 @@ class CollisionsConfig(Strict):
     """Largest overlap of an elastic pair contact, as a fraction of the smaller diameter of the
     two: it sets each pair's collision time ``t_col = pi f min(d_a, d_b) / v_0n`` from its
     normal approach speed (Eq. 54)."""
+    closing_speed: NonNegative = Field(0.0, json_schema_extra={"unit": "m/s"})
+    """Least normal speed a pair contact's spring-dashpot is closed from (Eqs. 53/54 with
+    ``max(v_0n, v_cluster, closing_speed)``; wall members of a cluster take the cluster's):
+    as DEM codes fix a stiffness from the largest expected impact speed, so that slow
+    contacts pressed by a dense stream are not soft. ``e_N`` of a linear spring-dashpot does
+    not depend on it; it makes contacts stiffer and shorter (more sub-steps in clusters).
+    0: each contact from its own speed (``docs/pair_contacts.md``)."""
 
     @field_validator("restitution", mode="before")
     @classmethod

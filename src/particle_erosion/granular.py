@@ -190,15 +190,16 @@ def cradle_closed_form(n: int, e: float) -> float:
 
 # -- three bodies at once ----------------------------------------------------------------------
 def three_body_reference(x: np.ndarray, v: np.ndarray, diameter: float, mass: float, law,
-                         t_end: float) -> np.ndarray:
+                         t_end: float, closing_speed: float = 0.0) -> np.ndarray:
     """Velocities at ``t_end`` of three equal bodies on a line (``x``, ``v`` along it,
     increasing ``x``), each neighbouring pair in contact while its overlap is positive, by
     ``solve_ivp`` (DOP853, :data:`REFERENCE_RTOL`): the spring-dashpot of Eq. (12) with the
     constants of :meth:`~particle_erosion.contact.pair.PairContactLaw.constants` closed at each
     contact's onset from its approach speed ``v0n``, or, where it opens while the other
     contact is open (its bodies in a cluster), from ``max(v0n, v_c)`` with ``v_c`` the speed
-    the open one was closed from (the model's rule, ``docs/pair_contacts.md``); onsets and
-    ends as events."""
+    the open one was closed from (the model's rule, ``docs/pair_contacts.md``), and from at
+    least ``closing_speed`` (m/s, ``[collisions].closing_speed``); onsets and ends as
+    events."""
     y = np.concatenate([np.asarray(x, dtype=float), np.asarray(v, dtype=float)])
     t = 0.0
     consts: list[dict | None] = [None, None]
@@ -237,6 +238,7 @@ def three_body_reference(x: np.ndarray, v: np.ndarray, diameter: float, mass: fl
                 other = consts[1 - k]
                 if other is not None:  # in a cluster: at least the open contact's speed
                     v0n = max(v0n, other["v_closed"])
+                v0n = max(v0n, closing_speed)
                 consts[k] = law.constants(mass, mass, diameter, diameter, v0n, 0.0)
                 consts[k] = {key: float(np.asarray(val)) for key, val in consts[k].items()}
                 consts[k]["v_closed"] = v0n

@@ -236,7 +236,8 @@ def _wall_force(c: dict, wall: FlatWall, radius: float, x: np.ndarray, v: np.nda
 
 def integrate(x0: ArrayLike, v0: ArrayLike, mass: ArrayLike, radius: ArrayLike,
               walls: list[FlatWall], pair_law: PairContactLaw, wall_law: ContactModel,
-              t_end: float, rtol: float = REFERENCE_RTOL) -> ClusterResult:
+              t_end: float, rtol: float = REFERENCE_RTOL,
+              closing_speed: float = 0.0) -> ClusterResult:
     """Integrate bodies with their pair and wall contacts from ``t = 0`` to ``t_end``.
 
     Parameters
@@ -256,6 +257,9 @@ def integrate(x0: ArrayLike, v0: ArrayLike, mass: ArrayLike, radius: ArrayLike,
         End time (s).
     rtol : float
         Relative tolerance of :func:`scipy.integrate.solve_ivp`.
+    closing_speed : float
+        Least normal speed (m/s) a pair contact is closed from (``[collisions].closing_speed``;
+        a wall contact linked to it through open contacts takes it as the cluster's speed).
 
     Returns
     -------
@@ -333,9 +337,12 @@ def integrate(x0: ArrayLike, v0: ArrayLike, mass: ArrayLike, radius: ArrayLike,
         v_closed = max(v0n, _cluster_speed([*open_pair.values(), *open_wall.values()],
                                            (a, b) if kind == "pair" else (a,)))
         if kind == "pair":
-            c = _pair_constants(pair_law, m[a], m[b], diameter[a], diameter[b], v_closed, v0t)
+            v_closed = max(v_closed, closing_speed)
+        v_t = v0t * (v_closed / v0n)   # the targets at the true impact angle
+        if kind == "pair":
+            c = _pair_constants(pair_law, m[a], m[b], diameter[a], diameter[b], v_closed, v_t)
         else:
-            c = _wall_constants(wall_law, m[a], diameter[a], v_closed, v0t)
+            c = _wall_constants(wall_law, m[a], diameter[a], v_closed, v_t)
         rec = ContactRecord(kind=kind, body=a, other=b, t_onset=t, normal=n, tangent=tang,
                             w_in=w.copy(), v0n=v0n, v0t=v0t, e_n_target=c["e_n"],
                             e_t_target=c["e_t"], constants=c, anchor=anchor,

@@ -176,6 +176,9 @@ class PairLaw(NamedTuple):
     """0: Eq. (13), the spring-dashpot closed from ``e_T``; 1: Eq. (14), static friction."""
     friction: float
     """``mu_f`` of Eq. (14) (1; 0 with the spring-dashpot)."""
+    closing_speed: float
+    """Least normal speed (m/s) a pair contact's constants are closed from
+    (``[collisions].closing_speed``; 0: none), :func:`_open`."""
 
 
 ERR_EVENTS = 1
@@ -398,14 +401,16 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     ``contact.pair.PairContactLaw.constants`` has it. Returns its slot, -1 where the table is
     full.
 
-    The constants are closed at the normal speed ``v_c = max(v0n, v_floor)``, ``v_floor`` in
-    a cluster the largest ``v_c`` of its open contacts and wall members
-    (:func:`_cluster_speed`), 0 for a binary contact (exact, from its own ``v0n``): by the
-    overlap limit the stiffness goes as ``v_c^2``, and a contact opened at ``v0n ~ 0`` among
-    stiffer ones would let the cluster's other forces drive its bodies through each other
-    (``docs/pair_contacts.md``). The targets' impact angle is then ``atan2(v_c, |v0t|)``; the
-    motion starts from the true ``w``. A linear spring-dashpot's ``e_N`` does not depend on
-    its approach speed: the floor only shortens the contact and lowers its overlap."""
+    The constants are closed at the normal speed ``v_c = max(v0n, v_floor,
+    law.closing_speed)``, ``v_floor`` in a cluster the largest ``v_c`` of its open contacts
+    and wall members (:func:`_cluster_speed`), 0 for a binary contact (exact at any
+    stiffness): by the overlap limit the stiffness goes as ``v_c^2``, and a contact opened at
+    ``v0n ~ 0`` among stiffer ones would let the cluster's other forces drive its bodies
+    through each other (``docs/pair_contacts.md``). The targets are taken at the true impact
+    angle where ``v0n > 0`` (``|v0t|`` scaled by ``v_c / v0n``, as the wall's onset floor
+    does), at ``atan2(v_c, |v0t|)`` otherwise; the motion starts from the true ``w``. A linear
+    spring-dashpot's ``e_N`` does not depend on its approach speed: the floor only shortens
+    the contact and lowers its overlap."""
     if n_c >= ci.shape[0]:
         return -1
     c = n_c
@@ -415,9 +420,10 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     v0t = wx * (-ny) + wy * nx
     m = mass[i] * mass[j] / (mass[i] + mass[j])
     d = min(diameter[i], diameter[j])
-    v_c = max(v0n, v_floor)
+    v_c = max(v0n, v_floor, law.closing_speed)
+    v_t = abs(v0t) * (v_c / v0n) if 0.0 < v0n < v_c else abs(v0t)   # the true impact angle
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, psi_n, omega_n, psi_t = _onset_constants(
-        m, d, v_c, abs(v0t), law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
+        m, d, v_c, v_t, law.closure, law.rest_kind, law.rest_tab, law.overlap_frac, 0.0,
         law.rule)
     coulomb = law.tangential == TANGENTIAL_COULOMB
     t_stick = math.inf
@@ -1051,10 +1057,12 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor, at_onset):
     normal from the wall point to the centre, fixed; the constants of the wall's closure,
     overlap rule and targets at the onset angle, with the body's own mass and diameter,
     closed from ``max(-v.n, onset floor |v|, v_floor)``, ``v_floor`` the cluster's speed,
-    :func:`_cluster_speed`). ``at_onset``: its surface reaches the wall there (a sub-step
-    cut at the crossing); else it may overlap already (found at the start of a sub-step, or
-    a binary contact's body touching the wall at the contact's onset, where its bisected
-    touch is within round-off): then its plane is put through its surface there (no spring
+    :func:`_cluster_speed`, at least ``[collisions].closing_speed`` through its pair contacts;
+    the targets at the true impact angle where ``-v.n > 0``, as the wall's own onset floor).
+    ``at_onset``: its surface reaches the wall there (a sub-step cut at the crossing); else
+    it may overlap already (found at the start of a sub-step, or a binary contact's body
+    touching the wall at the contact's onset, where its bisected touch is within
+    round-off): then its plane is put through its surface there (no spring
     energy it never had) and it ends where the body is clear of the wall, with no force on
     the way (``WS_SHIFT``). Returns its row, -1 where the table is full."""
     w = wl.counts[COUNT_WALL_OPEN]
@@ -1065,8 +1073,9 @@ def _open_wall(i, cl, t, x, v, mass, diameter, wl, v_floor, at_onset):
     vn = v[i, 0] * nx + v[i, 1] * ny
     vt = v[i, 0] * (-ny) + v[i, 1] * nx
     v0n = max(-vn, wl.onset_floor * math.sqrt(vn * vn + vt * vt), v_floor)
+    v_t = abs(vt) * (v0n / -vn) if 0.0 < -vn < v0n else abs(vt)   # the true impact angle
     e_n, e_t, t_col, k_n, eta_n, k_t, eta_t, _, _, _ = _onset_constants(
-        mass[i], diameter[i], v0n, abs(vt), wl.closure, wl.rest_kind, wl.rest_tab,
+        mass[i], diameter[i], v0n, v_t, wl.closure, wl.rest_kind, wl.rest_tab,
         wl.overlap_frac, wl.t_col_fixed, wl.rule)
     wl.wi[w, WI_BODY], wl.wi[w, WI_CLUSTER], wl.wi[w, WI_SEG] = i, cl, k
     ws = wl.ws
@@ -1681,7 +1690,8 @@ class PairPhase:
                            overlap_frac=float(col.max_overlap_fraction),
                            rule=OVERLAP_RULE_CODES["elastic"],
                            tangential=TANGENTIAL_KINDS[col.tangential],
-                           friction=float(col.friction_coefficient or 0.0))
+                           friction=float(col.friction_coefficient or 0.0),
+                           closing_speed=float(col.closing_speed))
         """The contact law the kernels take (:class:`PairLaw`)."""
         self.steps_per_contact = float(steps_per_contact)
         self.box = np.array([domain.xmin, domain.xmax, domain.ymin, domain.ymax])
