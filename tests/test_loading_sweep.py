@@ -29,6 +29,7 @@ from particle_erosion.loading_sweep import (
     overlap_free_loading,
     parse_collisions,
     parse_loadings,
+    ringed,
     run_loading_sweep,
 )
 from tests.test_run_cli import one_line_error
@@ -267,3 +268,26 @@ def test_ctrl_c_writes_the_runs_done_and_exits_130(tmp_path, capsys, monkeypatch
     assert [(r["loading"], r["status"]) for r in rows] == [("0.01", "complete"),
                                                            ("0.02", "interrupted")]
     assert json.loads((tmp_path / JSON_FILE).read_text())["interrupted"] is True
+
+
+def test_the_dense_jet_closes_its_pair_contacts_from_its_jet_speed():
+    cfg, _ = load_run_config("dense-jet", [])
+    assert cfg.collisions.closing_speed == pytest.approx(math.hypot(*cfg.injection.velocity))
+
+
+def test_the_densest_jet_keeps_its_pair_overlaps_near_the_limit_and_is_not_ringed(tmp_path):
+    """200 particles at loading 0.07, collisions on: every pair contact closed from at least
+    the jet's 30 m/s (``collisions.closing_speed`` of the case). Measured: largest pair
+    overlap 0.113 d (limit 0.1 d); with ``collisions.closing_speed=0`` 2.36 d, ringed."""
+    res = run_loading_sweep("dense_jet", [0.07], ["on"], ["injection.parcels=200"], tmp_path)
+    (run,) = res.runs
+    assert res.pair_overlap_limit_m == pytest.approx(0.1 * 100e-6, rel=1e-12)
+    assert run.pair_contacts > 1000   # dense: 7 a particle
+    assert run.max_pair_overlap_m <= 0.15 * 100e-6
+    assert run.exited_right == 0 and run.particles_in_error == 0
+    assert ringed(res, "on").tolist() == [False]
+    soft = run_loading_sweep("dense_jet", [0.07], ["on"],
+                             ["injection.parcels=200", "collisions.closing_speed=0"],
+                             tmp_path / "soft")
+    assert soft.runs[0].max_pair_overlap_m > 1.0 * 100e-6
+    assert ringed(soft, "on").tolist() == [True]

@@ -72,6 +72,11 @@ would start with many of them overlapping."""
 COLLISION_SETTINGS = ("off", "on")
 """Values of ``--collisions``."""
 
+RING_OVERLAP_FACTOR = 2.0
+"""The figure rings a run whose largest pair overlap exceeds this many times the case's
+overlap limit (``collisions.max_overlap_fraction`` of the diameter), or with particles in
+error: its contacts are not what the model says (1)."""
+
 CSV_FILE = "loading_sweep.csv"
 JSON_FILE = "loading_sweep.json"
 FIGURE_FILE = "loading_sweep.png"
@@ -217,6 +222,8 @@ class LoadingSweep:
     runs: tuple[SweepRun, ...]
     interrupted: bool = False
     """Ctrl-C stopped the sweep: ``runs`` holds the runs done, the last one stopped."""
+    pair_overlap_limit_m: float = math.inf
+    """The case's pair overlap limit (m): ``collisions.max_overlap_fraction`` of the diameter."""
 
     def curve(self, collisions: str, attr: str) -> tuple[np.ndarray, np.ndarray]:
         """``(loadings, values)`` of one collisions setting, its complete runs."""
@@ -364,7 +371,9 @@ def run_loading_sweep(case: str = DEFAULT_CASE, loadings: Sequence[float] = DEFA
     return LoadingSweep(case=base.name, diameter_m=math.sqrt(d2),
                         speed_m_s=float(math.hypot(*base.injection.velocity)),
                         jet_width_m=base.injection.width, runs=tuple(runs),
-                        interrupted=bool(runs) and runs[-1].status == "interrupted")
+                        interrupted=bool(runs) and runs[-1].status == "interrupted",
+                        pair_overlap_limit_m=base.collisions.max_overlap_fraction
+                        * math.sqrt(d2))
 
 
 CSV_COLUMNS = ("loading", "collisions", "mass_flow_rate_kg_s", "parcels", "particles_injected",
@@ -404,8 +413,19 @@ def sweep_data(res: LoadingSweep) -> dict:
     """The sweep as one JSON-ready dict (SI units in the keys)."""
     return {"case": res.case, "diameter_m": res.diameter_m, "speed_m_s": res.speed_m_s,
             "jet_width_m": res.jet_width_m, "interrupted": res.interrupted,
+            "pair_overlap_limit_m": (res.pair_overlap_limit_m
+                                     if math.isfinite(res.pair_overlap_limit_m) else None),
             "loading": "area fraction of the jet: 3 mdot / (2 rho d w U)",
             "runs": [_row(r) for r in res.runs]}
+
+
+def ringed(res: LoadingSweep, collisions: str) -> np.ndarray:
+    """Which complete runs of one collisions setting (in :meth:`LoadingSweep.curve`'s order)
+    the figure rings: a largest pair overlap above :data:`RING_OVERLAP_FACTOR` times the
+    case's limit, or particles in error."""
+    _, overlap = res.curve(collisions, "max_pair_overlap_m")
+    _, bad = res.curve(collisions, "particles_in_error")
+    return (overlap > RING_OVERLAP_FACTOR * res.pair_overlap_limit_m) | (bad > 0)
 
 
 def plot_loading_sweep(res: LoadingSweep, path: PathLike) -> Path:
@@ -423,12 +443,11 @@ def plot_loading_sweep(res: LoadingSweep, path: PathLike) -> Path:
         if phi.size == 0:
             continue
         top.plot(phi, e * MG_PER_KG, label=f"collisions {setting}", **styles[setting])
-        _, late = res.curve(setting, "pair_late_onsets")
-        flagged = late > 0
+        flagged = ringed(res, setting)
         if np.any(flagged):
             top.plot(phi[flagged], e[flagged] * MG_PER_KG, linestyle="none", marker="o",
                      markersize=13, markerfacecolor="none", markeredgecolor="black",
-                     label="with pairs found overlapping (late onsets)")
+                     label=f"pair overlap > {RING_OVERLAP_FACTOR:g} x the limit")
         phi, n = res.curve(setting, "wall_impacts_per_particle")
         bottom.plot(phi, n, label=f"wall impacts, collisions {setting}", **styles[setting])
         if setting == "on":
