@@ -228,6 +228,9 @@ def test_collisions_section_defaults_and_choices():
     (["collisions.friction_coefficient=0.2"], "only with tangential = 'coulomb'"),
     (["collisions.max_overlap_fraction=0.7"], "collisions.max_overlap_fraction"),
     (["collisions.closure=hertz"], "collisions.closure"),
+    (["collisions.closing_speed=-1"], "collisions.closing_speed: -1 is not allowed"),
+    (["collisions.closing_speed=inf"], "collisions.closing_speed"),
+    (["collisions.closing_speed=fast"], "collisions.closing_speed: 'fast'"),
     (["collisions.enabled=true", "injection.parcel_rate=1e12"], "injection: a parcel weight of"),
 ])
 def test_collisions_section_refusals(sets, needle):
