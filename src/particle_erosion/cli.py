@@ -119,14 +119,36 @@ def cli() -> None:
               show_default=True, help="Drag law in air.")
 @click.option("--erosion-form", type=click.Choice(EROSION_FORMS), default="paper",
               show_default=True, help="Grant & Tabakoff angle function: the paper's or original.")
+@click.option("--tangential", type=click.Choice(["spring-dashpot", "coulomb"]),
+              default="spring-dashpot", show_default=True,
+              help="Tangential force: Eq. 13 closed from e_T, or Eq. 14 with --friction "
+                   "(exact integrator, no gas).")
+@click.option("--friction", type=float, default=None,
+              callback=_checked(lambda f, v: require_in_range(f, v, 0.0, math.inf,
+                                                              low_open=False, high_open=True)),
+              help="Friction coefficient mu_f of Eq. 14 (>= 0); needs --tangential coulomb.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def impact(diameter, density, speed, angle, closure, restitution, max_overlap, overlap_rule,
            collision_time, integrator, steps_per_contact, gas, drag, erosion_form,
-           as_json) -> None:
+           tangential, friction, as_json) -> None:
     """Simulate one particle hitting a flat plate and print what happened."""
     if max_overlap is not None and collision_time is not None:
         raise click.UsageError("--max-overlap and --collision-time exclude each other; "
                                "give one")
+    if tangential == "coulomb" and friction is None:
+        raise click.BadParameter("is needed with --tangential coulomb (a number >= 0)",
+                                 param_hint="'--friction'")
+    if tangential != "coulomb" and friction is not None:
+        raise click.BadParameter(f"{friction!r} is not allowed; it is used by --tangential "
+                                 "coulomb only", param_hint="'--friction'")
+    if tangential == "coulomb" and integrator != "exact":
+        raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
+                                 "coulomb is solved by the exact integrator only",
+                                 param_hint="'--integrator'")
+    if tangential == "coulomb" and gas != "none":
+        raise click.BadParameter(f"{gas!r} is not allowed with --tangential coulomb; impact "
+                                 "solves Eq. 14 in vacuum only (a case file's run takes a "
+                                 "gas)", param_hint="'--gas'")
     _check_steps_per_contact("impact", integrator, steps_per_contact,
                              float(restitution.targets(math.radians(angle))[0]))
     model = ContactModel(
@@ -145,6 +167,8 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
         steps_per_contact=steps_per_contact,
         gas=gas_by_name(gas, drag),
         erosion_form=erosion_form,
+        tangential=tangential,
+        friction=friction,
     )
     result = simulate_impact(setup)
     summary = result.summary()

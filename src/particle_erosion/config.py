@@ -550,14 +550,23 @@ class ContactConfig(Strict):
     """Largest overlap of a normal impact, as a fraction of the particle diameter, in
     ``(0, MAX_OVERLAP_FRACTION)``: it sets the collision time ``t_col = pi f d / v_0n`` of each
     impact (Eq. 54)."""
+    tangential: Literal["spring-dashpot", "coulomb"] = "spring-dashpot"
+    """Tangential force of a wall contact: ``spring-dashpot`` (Eq. 13 closed from the target
+    ``e_T``, the seed's; capped where ``friction_coefficient`` is set) or ``coulomb`` (Eq. 14,
+    ``F_t = -mu_f |F_n| t`` with ``friction_coefficient``: friction against the slip from the
+    onset until it stops, then none; the ``e_T`` target is then Eq. 14's closed form, the
+    restitution's ``e_T`` is not used). ``coulomb`` needs the ``exact`` integrator; its
+    two-contact pieces (a particle on two walls at once) keep the spring-dashpot
+    (``docs/impact.md``)."""
     friction_coefficient: Annotated[float, Field(ge=0)] | None = Field(
         None, json_schema_extra={"unit": "1"})
-    """Coulomb friction coefficient ``mu_f`` of Eq. 14 as a cap on the tangential
-    spring-dashpot: where its force would exceed ``mu_f max(F_n, 0)`` the particle slides under
-    ``-mu_f F_n`` against its slip (``docs/concave_contacts.md``). Unset: no cap, the seed's
-    model (whose Grant & Tabakoff targets ``e_T`` imply more tangential loss than ``mu_f`` of
-    quartz on steel, about 0.3-0.5, allows at most angles). Of the ``exact`` integrator's
-    one-contact pieces; ``paper``, ``verlet`` and two-contact pieces keep the spring uncapped."""
+    """Coulomb friction coefficient ``mu_f`` of Eq. 14: of the pure law with ``tangential =
+    'coulomb'`` (needed there), else a cap on the tangential spring-dashpot: where its force
+    would exceed ``mu_f max(F_n, 0)`` the particle slides under ``-mu_f F_n`` against its slip
+    (``docs/concave_contacts.md``). Unset: no cap, the seed's model (whose Grant & Tabakoff
+    targets ``e_T`` imply more tangential loss than ``mu_f`` of quartz on steel, about
+    0.3-0.5, allows at most angles). The cap is of the ``exact`` integrator's one-contact
+    pieces; ``paper``, ``verlet`` and two-contact pieces keep the spring uncapped."""
     integrator: Literal["exact", "paper", "verlet"] = "exact"
     """``exact`` (closed-form pieces, any step) or, for comparison, ``paper`` (the first-order
     scheme of Section VIII) and ``verlet`` (velocity Verlet), both sub-stepped at
@@ -589,6 +598,17 @@ class ContactConfig(Strict):
         if isinstance(value, str):
             return _restitution_text(value, info)
         return value
+
+    @model_validator(mode="after")
+    def _coulomb(self) -> ContactConfig:
+        if self.tangential == "coulomb" and self.friction_coefficient is None:
+            raise ValueError("friction_coefficient: needed with tangential = 'coulomb' (a "
+                             "number >= 0)")
+        if self.tangential == "coulomb" and self.integrator != "exact":
+            raise ValueError(f"tangential: 'coulomb' is not allowed with integrator = "
+                             f"{self.integrator!r}; Eq. 14 on walls is solved by the exact "
+                             "integrator only")
+        return self
 
     @model_validator(mode="after")
     def _integrator_steps(self) -> ContactConfig:

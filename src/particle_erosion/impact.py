@@ -15,11 +15,17 @@ does not depend on the step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 from particle_erosion.contact.integrators import INTEGRATORS, WallFrameState
 from particle_erosion.contact.model import ContactModel
+from particle_erosion.contact.pair import (
+    TANGENTIAL_MODELS,
+    CoulombExactIntegrator,
+    coulomb_restitution,
+)
 from particle_erosion.erosion.grant_tabakoff import EROSION_FORMS, grant_tabakoff_erosion
 from particle_erosion.erosion.work_model import work_erosion
 from particle_erosion.errors import (
@@ -66,6 +72,12 @@ class ImpactSetup:
         Path length (m) from injection to the first touch (in vacuum).
     erosion_form : {'paper', 'original'}
         Form of Grant & Tabakoff's angle function.
+    tangential : {'spring-dashpot', 'coulomb'}
+        Eq. (13) closed from the target ``e_T``, or Eq. (14) (``F_t = -mu_f |F_n| t`` until
+        the slip stops, then none) with ``friction``: ``exact`` integrator, vacuum; the
+        ``e_T`` target is then Eq. (14)'s closed form.
+    friction : float, optional
+        ``mu_f`` of Eq. (14), >= 0; needed with ``coulomb``, not allowed otherwise.
     """
 
     particle: Particle = field(default_factory=lambda: Particle(10e-6))
@@ -77,8 +89,26 @@ class ImpactSetup:
     gas: Gas = field(default_factory=vacuum)
     injection_distance: float = DEFAULT_INJECTION_DISTANCE
     erosion_form: str = "paper"
+    tangential: str = "spring-dashpot"
+    friction: float | None = None
 
     def __post_init__(self) -> None:
+        require_choice("tangential", self.tangential, TANGENTIAL_MODELS)
+        if self.tangential == "coulomb":
+            if self.friction is None:
+                raise InputError("friction", None, "is needed with tangential = coulomb "
+                                 "(a number >= 0)")
+            require_in_range("friction", self.friction, 0.0, math.inf, low_open=False,
+                             high_open=True)
+            if self.integrator != "exact":
+                raise InputError("integrator", self.integrator, "coulomb is solved by the "
+                                 "exact integrator only")
+            if not self.gas.is_vacuum:
+                raise InputError("gas", "air", "coulomb is solved in vacuum only here (the "
+                                 "engine's run takes a gas)")
+        elif self.friction is not None:
+            raise InputError("friction", self.friction, "is used by tangential = coulomb "
+                             "only")
         require_positive("speed", self.speed, "m/s")
         require_in_range("angle", self.angle_deg, 0.0, 90.0, unit="deg")
         require_choice("integrator", self.integrator, sorted(INTEGRATORS))
@@ -109,7 +139,22 @@ def initial_state(setup: ImpactSetup) -> WallFrameState:
                           vs=setup.speed * cos_b, vz=-setup.speed * math.sin(beta))
 
 
+class WallCoulombIntegrator(CoulombExactIntegrator):
+    """The ``exact`` integrator with Eq. (14) instead of Eq. (13) on the wall (vacuum): the
+    pairs' closed form (:class:`~particle_erosion.contact.pair.CoulombExactIntegrator`) with
+    the particle's mass; its events' ``e_t_target`` is Eq. (14)'s
+    (:func:`~particle_erosion.contact.pair.coulomb_restitution`)."""
+
+    def finish_contact(self, st: WallFrameState, max_overlap: float | None = None):
+        k = self.contact.constants
+        event = super().finish_contact(st, max_overlap)
+        target = float(coulomb_restitution(k.v0n, k.v0t, k.psi_n, k.omega_n, self.friction))
+        return dataclasses.replace(event, e_t_target=target)
+
+
 def _make_integrator(setup: ImpactSetup, name: str):
+    if setup.tangential == "coulomb" and name == "exact":
+        return WallCoulombIntegrator(setup.model, setup.particle, setup.gas, setup.friction)
     cls = INTEGRATORS[name]
     if name == "verlet":
         return cls(setup.model, setup.particle, setup.gas,
@@ -201,6 +246,8 @@ class ImpactResult:
             "gas": "none" if s.gas.is_vacuum else "air",
             "drag_law": None if s.gas.is_vacuum else s.gas.drag_law,
             "erosion_form": s.erosion_form,
+            "tangential": s.tangential,
+            "friction": s.friction,
             "diameter_m": s.particle.diameter,
             "density_kg_m3": s.particle.density,
             "injection_speed_m_s": s.speed,

@@ -14,12 +14,14 @@ from numba import njit
 from particle_erosion import kernel_cache as _kernel_cache
 from particle_erosion.contact import closures as _closures
 from particle_erosion.contact import collision_time as _collision_time
+from particle_erosion.contact import coulomb as _coulomb
 from particle_erosion.contact import face_pieces as _face_pieces
 from particle_erosion.contact import onset_law as _onset_law
 from particle_erosion.contact import propagator as _propagator
 from particle_erosion.contact import substep as _substep
 from particle_erosion.contact import tangential as _tangential
 from particle_erosion.contact.collision_time import CONCAVE_RADIUS_FLOOR, stiffness_factor
+from particle_erosion.contact.coulomb import TANGENTIAL_COULOMB, coulomb_restitution_scalar
 from particle_erosion.contact.onset_law import contact_constants
 from particle_erosion.contact.tangential import damping_parameter_halley_scalar
 from particle_erosion.engine.layout import (
@@ -49,7 +51,7 @@ from particle_erosion.engine.tables import REST_POLYNOMIAL, REST_TABLE
 
 CONTACT_LAWS_STAMP = _kernel_cache.kernels_fingerprint(
     (_closures, _collision_time, _tangential, _onset_law, _propagator, _face_pieces,
-     _substep))
+     _substep, _coulomb))
 """Fingerprint of the :mod:`particle_erosion.contact` modules whose compiled laws the kernels
 call (a constant of this module, so that an edited law drops the cached kernels, as
 ``engine.flight.DRAG_LAWS_STAMP`` does for the drag laws)."""
@@ -98,7 +100,9 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, hold, parts, con, model):
     """Close slot ``s``'s contact constants (``con.cf[i, s]``) from the onset velocity (from
     the speed where ``floor_frac > 0``; the normal speed raised to ``hold`` at the impact
     angle), by the contact model ``model`` (:class:`~particle_erosion.engine.state.Model`)
-    for particle ``i`` of ``parts``."""
+    for particle ``i`` of ``parts``. Under Eq. (14) (``model.tangential``) the ``e_T`` target
+    is Eq. (14)'s closed form (``contact.coulomb.coulomb_restitution_scalar``); the spring's
+    constants are kept for two-contact pieces."""
     cf = con.cf
     vn = vx * nx + vy * ny
     tx, ty = vx - vn * nx, vy - vn * ny
@@ -117,6 +121,9 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, hold, parts, con, model):
      cf[i, s, CF_OMEGA_N], cf[i, s, CF_PSI_T]) = _onset_constants(
         parts.mass[i], parts.diam[i], v0n, v0t, model.closure, model.rest_kind,
         model.rest_tab, model.overlap_frac, model.t_col_fixed, model.overlap_rule)
+    if model.tangential == TANGENTIAL_COULOMB:
+        cf[i, s, CF_E_T] = coulomb_restitution_scalar(v0n, v0t, cf[i, s, CF_PSI_N],
+                                                      cf[i, s, CF_OMEGA_N], model.friction)
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)

@@ -65,6 +65,8 @@ from numba import njit
 
 from particle_erosion.contact.closures import CLOSURE_CODES
 from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
+from particle_erosion.contact.coulomb import normal_impulse as _normal_impulse
+from particle_erosion.contact.coulomb import stick_time as _stick_time
 from particle_erosion.contact.substep import contact_force
 from particle_erosion.engine.layout import (
     EV_E_N_TARGET,
@@ -153,11 +155,6 @@ TANGENTIAL_SPRING_DASHPOT, TANGENTIAL_COULOMB = 0, 1
 TANGENTIAL_KINDS = {"spring-dashpot": TANGENTIAL_SPRING_DASHPOT, "coulomb": TANGENTIAL_COULOMB}
 """``PairLaw.tangential`` of ``[collisions].tangential``."""
 
-STICK_BISECTIONS = 200
-"""Cap on the halvings of the bracket of an Eq. (14) contact's stick time (it stops at the
-double's resolution, about 60)."""
-
-
 class PairLaw(NamedTuple):
     """The pair contact law as the kernels take it (:class:`PairPhase` makes it from
     ``[collisions]``; ``engine/state.py``'s style: a named tuple of scalars and arrays)."""
@@ -212,46 +209,6 @@ def _pair_force(ci, cs, c, x, v, vpred, lx, ly, px, py):
     if cs[c, PC_COULOMB] > 0.0:
         f_t = -cs[c, PC_MU] * abs(f_n) * cs[c, PC_SLIP]
     return f_n, f_t, delta
-
-
-@njit(cache=True, error_model="numpy")
-def _sign_change_time(psi, om):
-    """Time (s) after the onset at which the normal force ``k_n delta + eta_n delta'`` changes
-    sign, ``(pi - 2 atan(psi / Omega)) / Omega`` (``contact.pair._sign_change``)."""
-    return (math.pi - 2.0 * math.atan2(psi, om)) / om
-
-
-@njit(cache=True, error_model="numpy")
-def _normal_impulse(s, v0n, psi, om):
-    """``int_0^s |F_n| dt / m*`` (m/s) from the onset and its integral over ``[0, s]`` (m), in
-    closed form (``contact.pair.normal_impulse``, ``_normal_impulse_integral``):
-    ``|F_n| / m* = |delta''|`` changes sign once, at :func:`_sign_change_time`."""
-    t_s = _sign_change_time(psi, om)
-    d, dd = _normal_prop(s, 0.0, v0n, psi, om)
-    if s <= t_s:
-        return v0n - dd, v0n * s - d
-    d_s, dd_s = _normal_prop(t_s, 0.0, v0n, psi, om)
-    return v0n - 2.0 * dd_s + dd, v0n * s - 2.0 * dd_s * (s - t_s) + d - 2.0 * d_s
-
-
-@njit(cache=True, error_model="numpy")
-def _stick_time(speed, v0n, psi, om, mu):
-    """Time (s) after the onset at which Eq. (14) brings the tangential relative speed
-    ``speed`` to rest, ``mu_f _normal_impulse = speed`` (bisection to the double's
-    resolution; the impulse grows monotonically); inf where it slides through the contact."""
-    duration = math.pi / om
-    if mu * _normal_impulse(duration, v0n, psi, om)[0] <= speed:
-        return math.inf
-    lo, hi = 0.0, duration
-    for _ in range(STICK_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        if mid <= lo or mid >= hi:
-            break
-        if mu * _normal_impulse(mid, v0n, psi, om)[0] < speed:
-            lo = mid
-        else:
-            hi = mid
-    return hi
 
 
 @njit(cache=True, error_model="numpy")

@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from particle_erosion.contact.coulomb import TANGENTIAL_COULOMB
 from particle_erosion.contact.model import HOLD_FACTOR
 from particle_erosion.contact.propagator import drag_damping
 from particle_erosion.engine.event_buffer import _end_slots
@@ -54,6 +55,9 @@ from particle_erosion.engine.pieces import (
     INTEGRATOR_PAPER,
     _best_new,
     _capped_stretch,
+    _coulomb_mode,
+    _coulomb_stick,
+    _coulomb_tang,
     _dissipation,
     _face_time,
     _friction_cut,
@@ -167,6 +171,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     norm_max = model.expm_norm
     max_sq = model.expm_squarings
     mu_f = model.friction
+    coulomb = model.tangential == TANGENTIAL_COULOMB
     # slot numbers and flags as run-time values: a literal argument would compile a callee
     # once more for it (Numba specialises a call on its literal arguments)
     slot0, slot1 = np.int64(0), np.int64(1)
@@ -373,6 +378,9 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     break
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
+                if coulomb:  # Eq. (14): no spring (a stretch left by a two-contact piece
+                    # is let go: its energy stays in the tangential work)
+                    w0, at, psi_t = 0.0, 0.5 * rr, 0.0
                 hmax = cf[i, 0, CF_T_COL] / steps_per_contact
                 if cf[i, 0, CF_FACE] >= 0.0 and not curved:  # on a face, with no forcing: the
                     # time it surely stays the contact feature, plus that rule
@@ -382,7 +390,16 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                     min(h, hmax), y0, yd0, w0, wd0, psi, om, at, psi_t)
                 ms, sg = np.nan, 0.0  # sticking; sliding under the Coulomb cap: mu_f sgn(w')
-                if mu_f < np.inf:
+                t_stick = np.inf  # Eq. (14): when the slip stops in this piece
+                if coulomb:  # cut where F_n changes sign; the slip stops inside, if at all
+                    ms, sg, t_f = _coulomb_mode(mu_f, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N], y0,
+                                                yd0, wd0, psi, om, hp)
+                    if t_f < hp:
+                        hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
+                            t_f, y0, yd0, w0, wd0, psi, om, at, psi_t)
+                    t_stick = _coulomb_stick(hp, wd0, ms, sg, rr, y0, yd0, psi, om)
+                    w1, wd1 = _coulomb_tang(hp, w0, wd0, ms, rr, y0, yd0, psi, om, t_stick)
+                elif mu_f < np.inf:
                     ms, sg, w0 = _slide_mode(mu_f, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
                                          cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], mi, psi, om, y0,
                                          yd0, w0, wd0)
@@ -425,7 +442,9 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     t_seg = int(fb[bf, FEAT_SEGMENT])
                     hp, ending, y1, yd1, w1, wd1, peak = _single_eval(
                         tau, y0, yd0, w0, wd0, psi, om, at, psi_t)
-                    if ms == ms:
+                    if coulomb:
+                        w1, wd1 = _coulomb_tang(hp, w0, wd0, ms, rr, y0, yd0, psi, om, t_stick)
+                    elif ms == ms:
                         w1, wd1 = _tang_state(hp, w0, wd0, at, psi_t, ms, rr, y0, yd0, y1, yd1)
                     ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                     ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
@@ -438,8 +457,12 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 if ms == ms:  # sliding: the particle's loss (drag's share by the trapezoid)
                     cf[i, 0, CF_WORK_T] -= 0.5 * mi * ((wd1 * wd1 - wd0 * wd0)
                                                        + rr * hp * (wd0 * wd0 + wd1 * wd1))
-                    w1 = _capped_stretch(mu_f, sg, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
-                                         cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], y1, yd1, wd1)
+                    if coulomb:  # no spring: nothing is stretched
+                        w1 = 0.0
+                    else:
+                        w1 = _capped_stretch(mu_f, sg, cf[i, 0, CF_K_N], cf[i, 0, CF_ETA_N],
+                                             cf[i, 0, CF_K_T], cf[i, 0, CF_ETA_T], y1, yd1,
+                                             wd1)
                 else:
                     cf[i, 0, CF_WORK_T] += 0.5 * cf[i, 0, CF_K_T] * (w1 * w1 - w0 * w0) + dt_
                 x[i, 0], x[i, 1] = ex, ey

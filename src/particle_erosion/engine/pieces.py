@@ -148,6 +148,90 @@ def _friction_cut(hp, mu, kn, en, kt, et, mi, y0, yd0, w0, wd0, psi, om, at, psi
     return max(hi, FRICTION_MIN_PIECE * hp)
 
 
+COULOMB_BISECTIONS = 200
+"""Cap on the halvings of the bracket of an Eq. (14) wall piece's stick time and normal
+force's change of sign (they stop at the double's resolution, about 60)."""
+
+
+FN_SIGN_TIE = 1e-12
+"""Relative size (1) of the normal force ``k_n y + eta_n y'``, against ``k_n |y| + |eta_n
+y'|``, below which an Eq. (14) piece takes its sign from the force's rate instead (at the
+onset without a dashpot, ``e_N = 1``, or where a piece was cut at the change of sign)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_force_sign(kn, en, y, yd, psi, om):
+    """Sign (+-1) of the normal force ``k_n y + eta_n y'`` over the time just ahead: its own,
+    or its rate's where it is within round-off of 0 (:data:`FN_SIGN_TIE`)."""
+    fn = kn * y + en * yd
+    if abs(fn) > FN_SIGN_TIE * (kn * abs(y) + abs(en * yd)):
+        return 1.0 if fn > 0.0 else -1.0
+    ydd = -2.0 * psi * yd - (om * om + psi * psi) * y
+    return 1.0 if kn * yd + en * ydd >= 0.0 else -1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb_mode(mu, kn, en, y0, yd0, wd0, psi, om, hp):
+    """``(ms, sg, t_fn)`` of an Eq. (14) piece of at most ``hp`` starting at ``(y0, yd0)``
+    with slip ``wd0``: ``ms = mu sg sgn(F_n)`` (``_tang_state``'s factor of the friction
+    ``-mu |F_n| sg``, ``sg`` the slip's sign; 0 with no slip), and the time in ``(0, hp]`` at
+    which the normal force ``k_n y + eta_n y'`` takes the other sign (once in a contact), else
+    ``hp``: the piece is cut there (by bisection to the double's resolution)."""
+    sn = _normal_force_sign(kn, en, y0, yd0, psi, om)
+    sg = 0.0 if wd0 == 0.0 else (1.0 if wd0 > 0.0 else -1.0)
+    ms = mu * sg * sn
+    y, yd = _normal_prop(hp, y0, yd0, psi, om)
+    if sn * (kn * y + en * yd) >= 0.0:
+        return ms, sg, hp
+    lo, hi = 0.0, hp
+    for _ in range(COULOMB_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        if sn * (kn * y + en * yd) >= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return ms, sg, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb_stick(hp, wd0, ms, sg, rr, y0, yd0, psi, om):
+    """Time in ``(0, hp]`` at which an Eq. (14) piece's slip stops (``sg w'`` falls to 0:
+    ``_tang_state``, monotone under friction and drag), by bisection to the double's
+    resolution; ``inf`` where it slides on through the piece or does not slip."""
+    if sg == 0.0:
+        return np.inf
+    y, yd = _normal_prop(hp, y0, yd0, psi, om)
+    if sg * _tang_state(hp, 0.0, wd0, 0.0, 0.0, ms, rr, y0, yd0, y, yd)[1] > 0.0:
+        return np.inf
+    lo, hi = 0.0, hp
+    for _ in range(COULOMB_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        y, yd = _normal_prop(mid, y0, yd0, psi, om)
+        if sg * _tang_state(mid, 0.0, wd0, 0.0, 0.0, ms, rr, y0, yd0, y, yd)[1] > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb_tang(t, w0, wd0, ms, rr, y0, yd0, psi, om, t_stick):
+    """Tangential displacement and speed of an Eq. (14) piece after ``t``: sliding
+    (``_tang_state``) until ``t_stick``, then at rest (no tangential force; the gas is at
+    rest in such a piece or its forcing is added at the piece's end)."""
+    s = min(t, t_stick)
+    y, yd = _normal_prop(s, y0, yd0, psi, om)
+    w, wd = _tang_state(s, w0, wd0, 0.0, 0.0, ms, rr, y0, yd0, y, yd)
+    if t >= t_stick:
+        return w, 0.0
+    return w, wd
+
+
 @njit(cache=True, error_model="numpy")
 def _slide_mode(mu, kn, en, kt, et, mi, psi, om, y0, yd0, w0, wd0):
     """``(ms, sg, w0)`` of a piece starting at ``(y0, yd0, w0, wd0)``: sliding (``ms = mu

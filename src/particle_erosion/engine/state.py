@@ -208,7 +208,11 @@ class Model(NamedTuple):
     expm_squarings: int
     """Most squarings of the matrix exponential."""
     friction: float
-    """Coulomb friction coefficient capping the tangential spring (``inf``: no cap)."""
+    """Coulomb friction coefficient ``mu_f``: of Eq. (14) where ``tangential`` is 1, else the
+    cap on the tangential spring (``inf``: no cap)."""
+    tangential: int
+    """Tangential law of a one-contact ``exact`` piece: 0 the spring-dashpot (Eq. 13), 1
+    Eq. (14) (``contact.coulomb.TANGENTIAL_CODES``)."""
 
 
 class Plan(NamedTuple):

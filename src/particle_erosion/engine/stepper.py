@@ -27,6 +27,7 @@ import numpy as np
 
 from particle_erosion.contact.closures import CLOSURE_CODES
 from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
+from particle_erosion.contact.coulomb import TANGENTIAL_CODES
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine import state as es
@@ -238,7 +239,8 @@ class Stepper:
             touch_tol=TOUCH_TOLERANCE, bisections=BISECTIONS, onset_floor=ONSET_NORMAL_FLOOR,
             expm_degree=EXPM_TAYLOR_DEGREE, expm_norm=EXPM_SCALED_NORM,
             expm_squarings=EXPM_MAX_SQUARINGS,
-            friction=math.inf if mu_f is None else float(mu_f))  # (no cap: inf)
+            friction=math.inf if mu_f is None else float(mu_f),  # (no cap: inf)
+            tangential=TANGENTIAL_CODES[self.cfg.contact.tangential])
         """The contact model and the rules of the pieces."""
         self.plan_k = es.Plan(self.plan.time, self.plan.position, self.plan.velocity,
                               self.plan_clear)
