@@ -12,12 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
-from particle_erosion.config import CaseConfig, ContactConfig
-from particle_erosion.contact.coulomb import coulomb_restitution_scalar, stick_time
+from particle_erosion.config import ContactConfig
+from particle_erosion.contact.coulomb import stick_time
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.contact.pair import coulomb_restitution
 from particle_erosion.errors import InputError
@@ -25,77 +23,30 @@ from particle_erosion.gas.carrier import vacuum
 from particle_erosion.impact import ImpactSetup, gas_by_name, simulate_impact
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import ConstantRestitution
-from particle_erosion.simulation import Simulation
+from particle_erosion.verification import verify
+from particle_erosion.wall_coulomb import (
+    PLATE_DENSITY,
+    PLATE_DIAMETER,
+    PLATE_SPEED,
+    engine_in_air_error,
+    engine_plate_event,
+    plate_case,
+    plate_constants,
+    plate_mass,
+    reference_e_t,
+)
+from particle_erosion.wall_coulomb import closed_form_e_t as closed_form
 
-D = 40e-6
-"""Particle diameter (m): the brief's 40 um quartz."""
-RHO = 2650.0
-"""Quartz density (kg/m^3)."""
-SPEED = 20.0
-"""Impact speed (m/s)."""
+D, RHO, SPEED = PLATE_DIAMETER, PLATE_DENSITY, PLATE_SPEED
 ROUND_OFF = 1e-12
 """Agreement of the closed-form paths with Eq. (14)'s closed form (1)."""
 REFERENCE_TOL = 1e-11
 """Agreement with the solve_ivp reference at rtol 1e-13 (1)."""
 
 
-def constants(closure: str, e_n: float, e_t: float, beta_deg: float) -> dict:
-    """The contact constants of the flat-plate impact (the law's, ``ContactModel``)."""
-    b = math.radians(beta_deg)
-    m = RHO * math.pi / 6.0 * D**3
-    model = ContactModel(closure=closure, restitution=ConstantRestitution(e_n, e_t))
-    c = model.constants_arrays(m, D, SPEED * math.sin(b), SPEED * math.cos(b))
-    return {k: float(v) for k, v in c.items()} | {"mass": m}
-
-
-def closed_form(closure: str, e_n: float, beta_deg: float, mu: float) -> float:
-    """Eq. (14)'s ``e_T`` from the compiled home of the law."""
-    c = constants(closure, e_n, 0.5, beta_deg)
-    return coulomb_restitution_scalar(c["v0n"], c["v0t"], c["psi_n"], c["omega_n"], mu)
-
-
-def reference_e_t(closure: str, e_n: float, beta_deg: float, mu: float) -> float:
-    """``e_T`` of a ``solve_ivp`` (DOP853) integration of the particle under ``F_n = k_n y +
-    eta_n y'`` and ``F_t = -mu |F_n| sgn(v_t)`` until the slip stops, then no tangential
-    force, until the overlap returns to zero; restarted at each kink of the forces (the slip's
-    stop, the normal force's change of sign: events)."""
-    c = constants(closure, e_n, 0.5, beta_deg)
-    m, kn, en = c["mass"], c["k_n"], c["eta_n"]
-
-    def rhs(_t, s, slipping, _kinked):
-        y, yd, _vt = s
-        fn = kn * y + en * yd
-        return [yd, -fn / m, -mu * abs(fn) / m if slipping else 0.0]
-
-    def out(_t, s, *_):
-        return s[0]
-
-    def stop(_t, s, slipping, _kinked):
-        return s[2] if slipping else 1.0
-
-    def kink(_t, s, _slipping, kinked):
-        return 1.0 if kinked or en == 0.0 else kn * s[0] + en * s[1]
-
-    for ev in (out, stop, kink):
-        ev.terminal = True
-    out.direction, stop.direction = -1.0, -1.0
-    t, state, slipping, kinked = 0.0, np.array([0.0, c["v0n"], c["v0t"]]), True, False
-    horizon = 2.0 * c["duration"]
-    for _ in range(4):
-        sol = solve_ivp(rhs, (t, horizon), state, method="DOP853", rtol=1e-13,
-                        atol=[1e-22, 1e-15, 1e-15], events=(out, stop, kink),
-                        args=(slipping, kinked))
-        hits = [(float(te[0]), k) for k, te in enumerate(sol.t_events)
-                if te.size and te[0] > t]
-        assert hits, "the reference contact did not end"
-        t, k = min(hits)
-        state = sol.y_events[k][0].copy()
-        if k == 0:
-            return float(state[2]) / c["v0t"]
-        if k == 1:
-            state[2], slipping = 0.0, False
-        kinked = kinked or k == 2
-    raise AssertionError("the reference contact did not end")
+def reference(closure: str, e_n: float, beta: float, mu: float) -> float:
+    c = plate_constants(closure, e_n, beta)
+    return reference_e_t(c["mass"], c["k_n"], c["eta_n"], c["v0n"], c["v0t"], mu)
 
 
 def test_the_closed_form_is_the_sliding_formula_and_its_stick():
@@ -104,7 +55,7 @@ def test_the_closed_form_is_the_sliding_formula_and_its_stick():
         1.0 - 0.2 * math.tan(math.radians(30.0)), rel=ROUND_OFF)
     assert closed_form("mp", 1.0, 30.0, 0.1) == pytest.approx(0.8845299, abs=1e-7)
     # the NumPy twin agrees with the compiled home
-    c = constants("cd", 0.6, 0.5, 40.0)
+    c = plate_constants("cd", 0.6, 40.0)
     assert closed_form("cd", 0.6, 40.0, 0.2) == pytest.approx(float(coulomb_restitution(
         c["v0n"], c["v0t"], c["psi_n"], c["omega_n"], 0.2)), rel=ROUND_OFF)
     # sticking: mu J > v0t
@@ -116,7 +67,7 @@ def test_the_closed_form_is_the_sliding_formula_and_its_stick():
     ("mp", 1.0, 30.0, 0.1), ("mp", 0.5, 10.0, 0.1), ("cd", 0.7, 45.0, 0.3),
     ("mp", 0.8, 70.0, 0.5)])
 def test_closed_form_matches_solve_ivp(closure, e_n, beta, mu):
-    assert reference_e_t(closure, e_n, beta, mu) == pytest.approx(
+    assert reference(closure, e_n, beta, mu) == pytest.approx(
         closed_form(closure, e_n, beta, mu), abs=REFERENCE_TOL)
 
 
@@ -162,49 +113,40 @@ def test_contact_config_validates_the_key():
     assert ContactConfig().tangential == "spring-dashpot"
 
 
-def plate_case(beta_deg: float, mu: float, e_n: float, closure: str = "mp",
-               steps: float = 30.0, gas: str = "vacuum") -> CaseConfig:
-    """One 40 um quartz particle at 20 m/s onto a flat plate at ``beta_deg``."""
-    b = math.radians(beta_deg)
-    x0 = [-2e-4 * math.cos(b), 0.5 * D + 2e-4 * math.sin(b)]
-    v0 = [SPEED * math.cos(b), -SPEED * math.sin(b)]
-    return CaseConfig.model_validate({
-        "name": "plate",
-        "domain": {"x": [-1e-3, 1e-3], "y": [-1e-4, 1e-3], "left": "outlet",
-                   "right": "outlet", "bottom": "outlet", "top": "outlet"},
-        "gas": {"model": gas},
-        "particles": {"density": RHO, "diameter": {"distribution": "constant", "value": D}},
-        "injection": {"position": x0, "width": 1e-12, "velocity": v0, "parcels": 1,
-                      "mass_flow_rate": 1e-9},
-        "contact": {"restitution": f"{e_n},0.5", "closure": closure,
-                    "steps_per_contact": steps, "tangential": "coulomb",
-                    "friction_coefficient": mu},
-        "run": {"trajectories": 0, "stall_speed": 0.0},
-        "walls": [{"type": "polyline", "name": "plate", "closed": False,
-                   "points": [[-9e-4, 0.0], [9e-4, 0.0]]}],
-    })
-
-
-def engine_event(cfg: CaseConfig) -> dict:
-    sim = Simulation(cfg)
-    sim.run(max_steps=100_000)
-    ev = sim.events.columns()
-    assert len(ev["e_t"]) == 1, "one impact on the plate"
-    return {k: float(v[0]) for k, v in ev.items() if np.asarray(v).dtype.kind == "f"}
-
-
 @pytest.mark.parametrize("closure,e_n,beta,mu,steps", [
     ("mp", 1.0, 30.0, 0.1, 30.0), ("mp", 0.5, 10.0, 0.02, 2.0), ("cd", 0.7, 45.0, 0.3, 7.0),
     ("mp", 0.8, 70.0, 0.5, 30.0), ("cd", 0.9, 20.0, 0.1, 100.0)])
 def test_engine_recovers_eq14_on_a_flat_plate(closure, e_n, beta, mu, steps):
-    ev = engine_event(plate_case(beta, mu, e_n, closure, steps))
+    ev = engine_plate_event(plate_case(beta, mu, e_n, closure, steps))
     target = closed_form(closure, e_n, beta, mu)
     assert ev["e_t_target"] == pytest.approx(target, rel=ROUND_OFF, abs=ROUND_OFF)
     assert ev["e_t"] == pytest.approx(target, rel=ROUND_OFF, abs=ROUND_OFF)
     assert ev["e_n"] == pytest.approx(e_n, rel=ROUND_OFF)
     # the works: the kinetic energy lost, tangential part m/2 v0t^2 (1 - e_T^2)
-    m = RHO * math.pi / 6.0 * D**3
+    m = plate_mass()
     v0t = SPEED * math.cos(math.radians(beta))
     assert ev["work_tangential"] == pytest.approx(0.5 * m * v0t**2 * (1.0 - target**2),
                                                   rel=1e-9, abs=1e-9 * m * v0t**2)
 
+
+
+def test_engine_in_stagnant_air_against_solve_ivp_with_its_drag():
+    """In air the contact's drag (its rate frozen at the onset) slows both axes: the engine's
+    closed form (``_tang_state``) against ``solve_ivp`` with the same drag."""
+    assert engine_in_air_error() <= 1e-9
+
+
+def test_engine_coulomb_differs_from_the_cap_where_the_spring_sticks():
+    """The brief's case: 30 deg, mu_f 0.1, e_N = 1: the cap on the spring gives 0.9608, the
+    pure law Eq. 14's 0.8845."""
+    cfg = plate_case(30.0, 0.1, 1.0)
+    cap = cfg.model_copy(update={"contact": cfg.contact.model_copy(
+        update={"tangential": "spring-dashpot"})})
+    assert engine_plate_event(cap)["e_t"] == pytest.approx(0.9608, abs=1e-4)
+    assert engine_plate_event(cfg)["e_t"] == pytest.approx(0.8845299, abs=1e-7)
+
+
+def test_verify_has_the_wall_coulomb_check():
+    lines: list[str] = []
+    assert verify(quick=True, names=["wall-coulomb"], echo=lines.append) == 0
+    assert sum("[PASS] wall-coulomb" in line for line in lines) == 5

@@ -617,6 +617,35 @@ def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]
     ]
 
 
+# -- Eq. (14) as the pure wall law (contact.tangential = "coulomb") --------------------------
+@register("wall-coulomb", "Eq. 14 on a flat plate (contact.tangential = coulomb): e_T in "
+          "impact and in the engine against the closed form at any step, and against "
+          "solve_ivp (vacuum and stagnant air)")
+def _check_wall_coulomb(quick: bool, out: Path | None) -> list[CheckResult]:
+    from particle_erosion.wall_coulomb import SWEEP_LAWS, wall_coulomb_sweep
+
+    steps = (0.5, 30.0) if quick else (0.3, 2.0, 7.5, 30.0, 240.0)
+    w = wall_coulomb_sweep(steps)
+    name = "wall-coulomb"
+    note = (f"{int(w['cases'])} impacts of 40 um quartz at 20 m/s: (closure, e_N, angle, "
+            f"mu_f) in {[law for law in SWEEP_LAWS]}, steps per contact {list(steps)}, in "
+            "impact and in a one-particle engine run")
+    return [
+        CheckResult(name, "largest |e_T - Eq. 14's closed form|, impact", w["impact"], 0.0,
+                    1e-13, "0 (round-off; pass <= 1e-13)", note=note),
+        CheckResult(name, "largest |e_T - Eq. 14's closed form|, engine", w["engine"], 0.0,
+                    1e-13, "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest |e_N - target|", w["e_n"], 0.0, 1e-13,
+                    "0 (round-off; pass <= 1e-13)"),
+        CheckResult(name, "largest |e_T,ref - closed form| (solve_ivp, DOP853, rtol 1e-13)",
+                    w["reference"], 0.0, 1e-11,
+                    "0 (to the reference's tolerance; pass <= 1e-11)"),
+        CheckResult(name, "|e_T - e_T,ref| in stagnant air, the drag frozen at the onset",
+                    w["air"], 0.0, 1e-9, "0 (to the reference's tolerance; pass <= 1e-9)",
+                    note="engine, MP, e_N 0.8, 30 deg, mu_f 0.1"),
+    ]
+
+
 # -- particle-particle contacts inside the engine (engine/pairs.py) --------------------------
 PAIR_TABLE = {"angle_deg": [0.0, 20.0, 45.0, 70.0, 90.0], "e_n": [0.95, 0.9, 0.7, 0.5, 0.4],
               "e_t": [0.95, 0.85, 0.8, 0.6, 0.5]}
