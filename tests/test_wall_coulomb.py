@@ -10,6 +10,7 @@ twice the dashpot's tensile tail; sticking: 0) to round-off, and against an inde
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -150,3 +151,32 @@ def test_verify_has_the_wall_coulomb_check():
     lines: list[str] = []
     assert verify(quick=True, names=["wall-coulomb"], echo=lines.append) == 0
     assert sum("[PASS] wall-coulomb" in line for line in lines) == 5
+
+
+def test_impact_cli_coulomb_json(capsys):
+    from particle_erosion.cli import main
+
+    assert main(["impact", "--json", "--diameter", "40e-6", "--speed", "20", "--angle", "30",
+                 "--restitution", "1,0.5", "--tangential", "coulomb", "--friction",
+                 "0.1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["e_t_target"] == pytest.approx(1.0 - 0.2 * math.tan(math.radians(30.0)),
+                                              rel=ROUND_OFF)
+    assert out["e_t"] == pytest.approx(out["e_t_target"], rel=ROUND_OFF)
+    assert out["tangential"] == "coulomb" and out["friction"] == 0.1
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--tangential", "coulomb"], "--friction"),
+    (["--friction", "0.1"], "--friction"),
+    (["--tangential", "coulomb", "--friction", "-1"], "--friction"),
+    (["--tangential", "coulomb", "--friction", "0.1", "--integrator", "paper"],
+     "--integrator"),
+    (["--tangential", "coulomb", "--friction", "0.1", "--gas", "air"], "--gas"),
+])
+def test_impact_cli_coulomb_bad_input_is_one_line_exit_2(capsys, args, needle):
+    from particle_erosion.cli import main
+
+    assert main(["impact", *args]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
