@@ -30,6 +30,7 @@ from particle_erosion.wall_coulomb import (
     PLATE_DIAMETER,
     PLATE_SPEED,
     engine_in_air_error,
+    engine_in_moving_gas_error,
     engine_plate_event,
     plate_case,
     plate_constants,
@@ -137,6 +138,15 @@ def test_engine_in_stagnant_air_against_solve_ivp_with_its_drag():
     assert engine_in_air_error() <= 1e-9
 
 
+def test_engine_under_a_moving_gas_is_first_order_in_the_piece():
+    """A gas moving along the plate (and towards it) adds its forcing at each piece's end:
+    the error of ``e_T`` against ``solve_ivp`` with the same drag falls as the piece,
+    ``t_col / steps_per_contact`` (measured: 3.6e-7 at 10, 9.2e-8 at 40)."""
+    coarse, fine = engine_in_moving_gas_error(10.0), engine_in_moving_gas_error(40.0)
+    assert fine < 2e-7
+    assert 3.5 < coarse / fine < 4.5
+
+
 def test_engine_coulomb_differs_from_the_cap_where_the_spring_sticks():
     """The brief's case: 30 deg, mu_f 0.1, e_N = 1: the cap on the spring gives 0.9608, the
     pure law Eq. 14's 0.8845."""
@@ -150,7 +160,7 @@ def test_engine_coulomb_differs_from_the_cap_where_the_spring_sticks():
 def test_verify_has_the_wall_coulomb_check():
     lines: list[str] = []
     assert verify(quick=True, names=["wall-coulomb"], echo=lines.append) == 0
-    assert sum("[PASS] wall-coulomb" in line for line in lines) == 5
+    assert sum("[PASS] wall-coulomb" in line for line in lines) == 6
 
 
 def test_impact_cli_coulomb_json(capsys):

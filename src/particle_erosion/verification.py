@@ -620,16 +620,21 @@ def _check_binary_collisions(quick: bool, out: Path | None) -> list[CheckResult]
 # -- Eq. (14) as the pure wall law (contact.tangential = "coulomb") --------------------------
 @register("wall-coulomb", "Eq. 14 on a flat plate (contact.tangential = coulomb): e_T in "
           "impact and in the engine against the closed form at any step, and against "
-          "solve_ivp (vacuum and stagnant air)")
+          "solve_ivp (vacuum, stagnant and moving air)")
 def _check_wall_coulomb(quick: bool, out: Path | None) -> list[CheckResult]:
-    from particle_erosion.wall_coulomb import SWEEP_LAWS, wall_coulomb_sweep
+    from particle_erosion.wall_coulomb import (
+        SWEEP_LAWS,
+        engine_in_moving_gas_error,
+        wall_coulomb_sweep,
+    )
 
     steps = (0.5, 30.0) if quick else (0.3, 2.0, 7.5, 30.0, 240.0)
     w = wall_coulomb_sweep(steps)
+    coarse, fine = engine_in_moving_gas_error(10.0), engine_in_moving_gas_error(40.0)
     name = "wall-coulomb"
     note = (f"{int(w['cases'])} impacts of 40 um quartz at 20 m/s: (closure, e_N, angle, "
-            f"mu_f) in {[law for law in SWEEP_LAWS]}, steps per contact {list(steps)}, in "
-            "impact and in a one-particle engine run")
+            f"mu_f) in {list(SWEEP_LAWS)}, steps per contact {list(steps)} (the engine's at "
+            "least 1), in impact and in a one-particle engine run")
     return [
         CheckResult(name, "largest |e_T - Eq. 14's closed form|, impact", w["impact"], 0.0,
                     1e-13, "0 (round-off; pass <= 1e-13)", note=note),
@@ -643,6 +648,11 @@ def _check_wall_coulomb(quick: bool, out: Path | None) -> list[CheckResult]:
         CheckResult(name, "|e_T - e_T,ref| in stagnant air, the drag frozen at the onset",
                     w["air"], 0.0, 1e-9, "0 (to the reference's tolerance; pass <= 1e-9)",
                     note="engine, MP, e_N 0.8, 30 deg, mu_f 0.1"),
+        CheckResult(name, "error ratio of e_T at 10 and 40 pieces per contact, a moving gas",
+                    coarse / fine, 3.5, 4.5, "4 (first order: the gas's forcing at each "
+                    "piece's end; pass 3.5 to 4.5)",
+                    note=f"engine, air at (30, -5) m/s, MP, e_N 0.8, 30 deg, mu_f 0.05: "
+                         f"|e_T - e_T,ref| {coarse:.2g} and {fine:.2g}"),
     ]
 
 

@@ -65,19 +65,22 @@ def closed_form_e_t(closure: str, e_n: float, beta_deg: float, mu: float,
 
 
 def reference_e_t(mass: float, k_n: float, eta_n: float, v0n: float, v0t: float, mu: float,
-                  drag_rate: float = 0.0) -> float:
+                  drag_rate: float = 0.0, gas_velocity: tuple[float, float] = (0.0, 0.0)
+                  ) -> float:
     """``e_T`` (1) of a ``solve_ivp`` (DOP853) integration of the particle in the wall's
-    frame: ``y'' = -F_n / m - r y'``, ``v_t' = -mu |F_n| / m - r v_t`` while it slips, ``-r
-    v_t`` after (``F_n = k_n y + eta_n y'``, ``y`` the overlap, ``r`` the drag rate of a gas
-    at rest), from ``y = 0, y' = v0n, v_t = v0t > 0`` until the overlap returns to zero;
-    restarted at each kink of the forces (the slip's stop, the normal force's change of sign),
-    found as events."""
+    frame: ``y'' = -F_n / m - r (y' + u_n)``, ``v_t' = -mu |F_n| / m + r (u_t - v_t)`` while it
+    slips, ``r (u_t - v_t)`` after (``F_n = k_n y + eta_n y'``, ``y`` the overlap, ``r`` the
+    drag rate, ``(u_t, u_n)`` the gas velocity along the wall and its normal), from ``y = 0,
+    y' = v0n, v_t = v0t > 0`` until the overlap returns to zero; restarted at each kink of the
+    forces (the slip's stop, the normal force's change of sign), found as events. With a
+    moving gas only contacts that slide throughout (a stop raises ``ValueError``)."""
+    ut, un = gas_velocity
 
     def rhs(_t, s, slipping, _kinked):
         y, yd, vt = s
         fn = k_n * y + eta_n * yd
         friction = mu * abs(fn) / mass if slipping else 0.0
-        return [yd, -fn / mass - drag_rate * yd, -friction - drag_rate * vt]
+        return [yd, -fn / mass - drag_rate * (yd + un), -friction + drag_rate * (ut - vt)]
 
     def out(_t, s, *_):
         return s[0]
@@ -106,6 +109,9 @@ def reference_e_t(mass: float, k_n: float, eta_n: float, v0n: float, v0t: float,
         if k == 0:
             return float(state[2]) / v0t
         if k == 1:
+            if ut != 0.0:
+                raise ValueError("the slip stopped under a moving gas: the reference takes "
+                                 "contacts that slide throughout")
             state[2], slipping = 0.0, False
         kinked = kinked or k == 2
     raise RuntimeError("the reference contact did not end")
@@ -203,4 +209,27 @@ def engine_in_air_error(beta_deg: float = 30.0, mu: float = 0.1, e_n: float = 0.
     model = ContactModel(closure="mp", restitution=ConstantRestitution(e_n, PLATE_E_T))
     c = model.constants_arrays(m, PLATE_DIAMETER, vn, vt)
     ref = reference_e_t(m, float(c["k_n"]), float(c["eta_n"]), vn, vt, mu, float(rate))
+    return abs(run["e_t"] - ref)
+
+
+def engine_in_moving_gas_error(steps: float, beta_deg: float = 30.0, mu: float = 0.05,
+                               e_n: float = 0.8,
+                               gas_velocity: tuple[float, float] = (30.0, -5.0)) -> float:
+    """``|e_T - e_T,ref|`` of the engine's impact in air moving at ``gas_velocity`` (along
+    the plate, normal) at ``steps`` pieces per contact: the gas's forcing is added at each
+    piece's end (first order in the piece), the reference integrates it with the drag rate
+    frozen at the onset. The contact slides throughout."""
+    from particle_erosion.gas.carrier import AIR, Gas
+
+    cfg = plate_case(beta_deg, mu, e_n, steps=steps, gas="stagnant")
+    cfg = cfg.model_copy(update={"gas": cfg.gas.model_copy(update={"velocity": gas_velocity})})
+    run = engine_plate_event(cfg)
+    vt, vy = run["vx_in"], run["vy_in"]
+    rate = Gas(AIR.density, AIR.viscosity, gas_velocity).rate(vt, vy, PLATE_DIAMETER,
+                                                             PLATE_DENSITY)
+    m = plate_mass()
+    model = ContactModel(closure="mp", restitution=ConstantRestitution(e_n, PLATE_E_T))
+    c = model.constants_arrays(m, PLATE_DIAMETER, -vy, vt)
+    ref = reference_e_t(m, float(c["k_n"]), float(c["eta_n"]), -vy, vt, mu, float(rate),
+                        gas_velocity)
     return abs(run["e_t"] - ref)
