@@ -31,6 +31,7 @@ from particle_erosion.wall_coulomb import (
     PLATE_SPEED,
     engine_in_air_error,
     engine_in_moving_gas_error,
+    engine_on_a_vertex_error,
     engine_plate_event,
     plate_case,
     plate_constants,
@@ -147,6 +148,15 @@ def test_engine_under_a_moving_gas_is_first_order_in_the_piece():
     assert 3.5 < coarse / fine < 4.5
 
 
+def test_engine_on_a_vertex_is_first_order_in_the_piece():
+    """A vertex piece freezes its normal over ``t_col / steps_per_contact``: the velocity
+    after the contact against ``solve_ivp`` with the turning normal falls as the piece
+    (measured: 3.7e-3 of the speed at 10, 9.1e-4 at 40)."""
+    coarse, fine = engine_on_a_vertex_error(10.0), engine_on_a_vertex_error(40.0)
+    assert fine < 1.5e-3
+    assert 3.5 < coarse / fine < 4.5
+
+
 def test_engine_coulomb_differs_from_the_cap_where_the_spring_sticks():
     """The brief's case: 30 deg, mu_f 0.1, e_N = 1: the cap on the spring gives 0.9608, the
     pure law Eq. 14's 0.8845."""
@@ -160,7 +170,7 @@ def test_engine_coulomb_differs_from_the_cap_where_the_spring_sticks():
 def test_verify_has_the_wall_coulomb_check():
     lines: list[str] = []
     assert verify(quick=True, names=["wall-coulomb"], echo=lines.append) == 0
-    assert sum("[PASS] wall-coulomb" in line for line in lines) == 6
+    assert sum("[PASS] wall-coulomb" in line for line in lines) == 7
 
 
 def test_impact_cli_coulomb_json(capsys):

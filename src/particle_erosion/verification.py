@@ -625,12 +625,14 @@ def _check_wall_coulomb(quick: bool, out: Path | None) -> list[CheckResult]:
     from particle_erosion.wall_coulomb import (
         SWEEP_LAWS,
         engine_in_moving_gas_error,
+        engine_on_a_vertex_error,
         wall_coulomb_sweep,
     )
 
     steps = (0.5, 30.0) if quick else (0.3, 2.0, 7.5, 30.0, 240.0)
     w = wall_coulomb_sweep(steps)
     coarse, fine = engine_in_moving_gas_error(10.0), engine_in_moving_gas_error(40.0)
+    v_coarse, v_fine = engine_on_a_vertex_error(10.0), engine_on_a_vertex_error(40.0)
     name = "wall-coulomb"
     note = (f"{int(w['cases'])} impacts of 40 um quartz at 20 m/s: (closure, e_N, angle, "
             f"mu_f) in {list(SWEEP_LAWS)}, steps per contact {list(steps)} (the engine's at "
@@ -653,6 +655,12 @@ def _check_wall_coulomb(quick: bool, out: Path | None) -> list[CheckResult]:
                     "piece's end; pass 3.5 to 4.5)",
                     note=f"engine, air at (30, -5) m/s, MP, e_N 0.8, 30 deg, mu_f 0.05: "
                          f"|e_T - e_T,ref| {coarse:.2g} and {fine:.2g}"),
+        CheckResult(name, "error ratio of the rebound at 10 and 40 pieces per contact, a "
+                    "vertex", v_coarse / v_fine, 3.5, 4.5, "4 (first order: a vertex piece "
+                    "freezes its normal; pass 3.5 to 4.5)",
+                    note=f"engine, vacuum, normal at 70 deg, heading 190 deg, MP, e_N 0.8, "
+                         f"mu_f 0.05, against solve_ivp with the turning normal: "
+                         f"|v - v_ref| / speed {v_coarse:.2g} and {v_fine:.2g}"),
     ]
 
 

@@ -233,3 +233,80 @@ def engine_in_moving_gas_error(steps: float, beta_deg: float = 30.0, mu: float =
     ref = reference_e_t(m, float(c["k_n"]), float(c["eta_n"]), -vy, vt, mu, float(rate),
                         gas_velocity)
     return abs(run["e_t"] - ref)
+
+
+VERTEX_WALL = ((-9e-4, 0.0), (0.0, 0.0))
+"""The one segment (m) of :func:`vertex_case`; its end ``(0, 0)`` is the vertex hit."""
+
+
+def vertex_case(normal_deg: float, heading_deg: float, mu: float, e_n: float,
+                steps: float) -> tuple[CaseConfig, np.ndarray, np.ndarray]:
+    """One particle at :data:`PLATE_SPEED` heading at ``heading_deg`` onto the end vertex of
+    :data:`VERTEX_WALL`, touching it with the normal at ``normal_deg`` from ``+x`` (vacuum,
+    Eq. 14 with ``mu``): the case, the centre and the velocity at the onset."""
+    r = 0.5 * PLATE_DIAMETER
+    n = np.array([math.cos(math.radians(normal_deg)), math.sin(math.radians(normal_deg))])
+    u = np.array([math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))])
+    x_on = r * n
+    cfg = plate_case(30.0, mu, e_n, steps=steps)
+    injection = cfg.injection.model_copy(update={
+        "position": tuple(x_on - START_DISTANCE * u), "velocity": tuple(PLATE_SPEED * u)})
+    walls = [cfg.walls[0].model_copy(update={"points": [list(p) for p in VERTEX_WALL]})]
+    return (cfg.model_copy(update={"injection": injection, "walls": walls}), x_on,
+            PLATE_SPEED * u)
+
+
+def vertex_reference_velocity(x_on: np.ndarray, v_on: np.ndarray, mu: float,
+                              e_n: float) -> np.ndarray:
+    """Velocity (m/s) after the contact of :func:`vertex_case`, by ``solve_ivp`` (DOP853) of
+    the particle with the normal from the nearest point of the segment (the vertex, then the
+    face if it gets there), the overlap ``r - distance``, ``F_n = k_n delta + eta_n delta'``
+    and ``F_t = -mu |F_n| sgn(v_t)`` along the turning tangent, the constants closed at the
+    onset. For contacts that slide throughout (a stop raises ``ValueError``)."""
+    r = 0.5 * PLATE_DIAMETER
+    m = plate_mass()
+    a, b = (np.array(p) for p in VERTEX_WALL)
+    n0 = x_on / np.linalg.norm(x_on)
+    t0 = np.array([-n0[1], n0[0]])
+    model = ContactModel(closure="mp", restitution=ConstantRestitution(e_n, PLATE_E_T))
+    c = model.constants_arrays(m, PLATE_DIAMETER, -float(v_on @ n0), abs(float(v_on @ t0)))
+    k_n, eta_n = float(c["k_n"]), float(c["eta_n"])
+
+    def frame(x):
+        s = min(max(float((x - a) @ (b - a)) / float((b - a) @ (b - a)), 0.0), 1.0)
+        d = x - (a + s * (b - a))
+        dist = math.hypot(d[0], d[1])
+        n = d / dist
+        return n, np.array([-n[1], n[0]]), r - dist
+
+    def rhs(_t, s):
+        n, t, delta = frame(s[:2])
+        fn = k_n * delta - eta_n * float(s[2:] @ n)
+        f = fn * n - mu * abs(fn) * math.copysign(1.0, float(s[2:] @ t)) * t
+        return [s[2], s[3], f[0] / m, f[1] / m]
+
+    def out(_t, s):
+        return frame(s[:2])[2]
+
+    def stop(_t, s):
+        return float(s[2:] @ frame(s[:2])[1])
+
+    out.terminal, out.direction, stop.terminal = True, -1.0, True
+    sol = solve_ivp(rhs, (0.0, 10.0 * float(c["duration"])), np.r_[x_on, v_on],
+                    method="DOP853", rtol=1e-12, atol=[1e-20, 1e-20, 1e-13, 1e-13],
+                    events=(out, stop), first_step=1e-6 * float(c["duration"]))
+    if not sol.t_events[0].size:
+        raise ValueError("the slip stopped in the reference's vertex contact")
+    return sol.y_events[0][0][2:]
+
+
+def engine_on_a_vertex_error(steps: float, normal_deg: float = 70.0,
+                             heading_deg: float = 190.0, mu: float = 0.05,
+                             e_n: float = 0.8) -> float:
+    """``|v - v_ref| / speed`` after the engine's vertex contact (:func:`vertex_case`) at
+    ``steps`` pieces per contact: a vertex piece freezes its normal (first order in the
+    piece)."""
+    cfg, x_on, v_on = vertex_case(normal_deg, heading_deg, mu, e_n, steps)
+    run = engine_plate_event(cfg)
+    ref = vertex_reference_velocity(x_on, v_on, mu, e_n)
+    return float(np.hypot(run["vx_out"] - ref[0], run["vy_out"] - ref[1])) / PLATE_SPEED
