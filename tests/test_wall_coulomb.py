@@ -13,9 +13,10 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
-from particle_erosion.config import ContactConfig
+from particle_erosion.config import CaseConfig, ContactConfig
 from particle_erosion.contact.coulomb import stick_time
 from particle_erosion.contact.model import ContactModel
 from particle_erosion.contact.pair import coulomb_restitution
@@ -24,6 +25,7 @@ from particle_erosion.gas.carrier import vacuum
 from particle_erosion.impact import ImpactSetup, gas_by_name, simulate_impact
 from particle_erosion.particles import Particle
 from particle_erosion.restitution import ConstantRestitution
+from particle_erosion.simulation import Simulation
 from particle_erosion.verification import verify
 from particle_erosion.wall_coulomb import (
     PLATE_DENSITY,
@@ -200,3 +202,48 @@ def test_impact_cli_coulomb_bad_input_is_one_line_exit_2(capsys, args, needle):
     assert main(["impact", *args]) == 2
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def notch_case(half_deg: float, mu: float, e_n: float, steps: float) -> CaseConfig:
+    """A particle falling at 20 m/s onto the bottom of a symmetric V notch of half-angle
+    ``half_deg``, touching both walls at once (two-contact pieces)."""
+    cfg = plate_case(30.0, mu, e_n, steps=steps)
+    rise = math.tan(math.radians(90.0 - half_deg))
+    half_width = 5e-4
+    points = [[-half_width, half_width * rise], [0.0, 0.0], [half_width, half_width * rise]]
+    touch = 0.5 * D / math.sin(math.radians(half_deg))
+    injection = cfg.injection.model_copy(update={"position": (0.0, touch + 2e-4),
+                                                 "velocity": (0.0, -SPEED)})
+    walls = [cfg.walls[0].model_copy(update={"points": points})]
+    return cfg.model_copy(update={"injection": injection, "walls": walls})
+
+
+def notch_rebound(steps: float) -> tuple[np.ndarray, float, float]:
+    """Velocity after the notch, the tangential work and the energy the works miss (both
+    over the impact's kinetic energy)."""
+    sim = Simulation(notch_case(45.0, 0.3, 0.8, steps))
+    sim.run(max_steps=100_000)
+    ev = sim.events.columns()
+    v = sim.p.v[0].copy()
+    ke0 = 0.5 * plate_mass() * SPEED**2
+    lost = ke0 - 0.5 * plate_mass() * float(v @ v)
+    works = float(ev["work_normal"].sum() + ev["work_tangential"].sum())
+    return v, float(ev["work_tangential"].sum()) / ke0, (lost - works) / ke0
+
+
+def test_engine_two_contact_pieces_apply_eq14_to_first_order():
+    """Two-contact pieces (a V notch's bottom, both walls at once) solve the normal flow
+    without tangential springs and give each contact its friction impulse ``mu |int F_n dt|``
+    against its slip at the piece's end: the works account for the energy lost, the
+    friction takes energy, and the rebound converges at first order or better in the piece
+    (measured: |v(N) - v(640)| / speed 8.9e-3, 1.7e-3, 3.1e-4 at N = 10, 40, 160)."""
+    ref, _, _ = notch_rebound(640.0)
+    errs = []
+    for steps in (10.0, 40.0):
+        v, work_t, gap = notch_rebound(steps)
+        assert abs(gap) < 1e-12
+        assert work_t > 0.3
+        assert abs(v[0]) < 1e-6 * SPEED  # symmetric
+        errs.append(float(np.hypot(*(v - ref))) / SPEED)
+    assert errs[1] < 3e-3
+    assert errs[0] / errs[1] > 3.0

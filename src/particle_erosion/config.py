@@ -555,9 +555,9 @@ class ContactConfig(Strict):
     ``e_T``, the seed's; capped where ``friction_coefficient`` is set) or ``coulomb`` (Eq. 14,
     ``F_t = -mu_f |F_n| t`` with ``friction_coefficient``: friction against the slip from the
     onset until it stops, then none; the ``e_T`` target is then Eq. 14's closed form, the
-    restitution's ``e_T`` is not used). ``coulomb`` needs the ``exact`` integrator; its
-    two-contact pieces (a particle on two walls at once) keep the spring-dashpot
-    (``docs/impact.md``)."""
+    restitution's ``e_T`` is not used). ``coulomb`` needs the ``exact`` integrator; in its
+    two-contact pieces (a particle on two walls at once) the friction is applied at each
+    piece's end, first order (``docs/impact.md``)."""
     friction_coefficient: Annotated[float, Field(ge=0)] | None = Field(
         None, json_schema_extra={"unit": "1"})
     """Coulomb friction coefficient ``mu_f`` of Eq. 14: of the pure law with ``tangential =

@@ -30,8 +30,7 @@ PLATE_DENSITY = 2650.0
 PLATE_SPEED = 20.0
 """Impact speed (m/s)."""
 PLATE_E_T = 0.5
-"""The restitution's ``e_T`` (1): closes the spring-dashpot that two-contact pieces keep; Eq.
-(14) does not use it."""
+"""The restitution's ``e_T`` (1) of the cases: Eq. (14) does not use it."""
 START_DISTANCE = 2e-4
 """Path length (m) from the injection point to the plate in :func:`plate_case`."""
 REFERENCE_RTOL = 1e-13

@@ -102,7 +102,7 @@ def _set_constants(i, s, vx, vy, nx, ny, floor_frac, hold, parts, con, model):
     angle), by the contact model ``model`` (:class:`~particle_erosion.engine.state.Model`)
     for particle ``i`` of ``parts``. Under Eq. (14) (``model.tangential``) the ``e_T`` target
     is Eq. (14)'s closed form (``contact.coulomb.coulomb_restitution_scalar``); the spring's
-    constants are kept for two-contact pieces."""
+    constants are closed as ever but not used."""
     cf = con.cf
     vn = vx * nx + vy * ny
     tx, ty = vx - vn * nx, vy - vn * ny

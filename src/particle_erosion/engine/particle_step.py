@@ -55,6 +55,7 @@ from particle_erosion.engine.pieces import (
     INTEGRATOR_PAPER,
     _best_new,
     _capped_stretch,
+    _coulomb_corner,
     _coulomb_mode,
     _coulomb_stick,
     _coulomb_tang,
@@ -523,6 +524,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 w0p[s] = c_stretch[i, s, 0] * -nrm[s, 1] + c_stretch[i, s, 1] * nrm[s, 0]
                 knp[s], enp[s] = cf[i, s, CF_K_N], cf[i, s, CF_ETA_N]
                 ktp[s], etp[s] = cf[i, s, CF_K_T], cf[i, s, CF_ETA_T]
+                if coulomb:  # Eq. (14): no tangential springs, the friction at the end
+                    w0p[s], ktp[s], etp[s] = 0.0, 0.0, 0.0
             rr = cf[i, 0, CF_DRAG_RATE]
             hp = min(h, min(cf[i, 0, CF_T_COL], cf[i, 1, CF_T_COL]) / steps_per_contact)
             v0x, v0y = v[i, 0], v[i, 1]
@@ -583,6 +586,11 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                                         + enp[s] * qn)
                 cf[i, s, CF_WORK_T] += (0.5 * ktp[s] * (w1s * w1s - w0p[s] * w0p[s])
                                         + etp[s] * qt)
+            if coulomb:
+                v1x, v1y = _coulomb_corner(i, mi, mu_f, fr * hp, hp * span * gram[0, 4],
+                                           hp * span * gram[1, 4], nrm, y0p, y1p, knp, enp,
+                                           v1x, v1y, cf)
+                w1p[0], w1p[1] = 0.0, 0.0
             x[i, 0] = x0x + d1x
             x[i, 1] = x0y + d1y
             v[i, 0], v[i, 1] = v1x, v1y

@@ -232,6 +232,30 @@ def _coulomb_tang(t, w0, wd0, ms, rr, y0, yd0, psi, om, t_stick):
     return w, wd
 
 
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def _coulomb_corner(i, mi, mu, hs, ix, iy, nrm, y0p, y1p, knp, enp, v1x, v1y, cf):
+    """Eq. (14) in a two-contact piece of length ``hs`` (its normal flow solved without
+    tangential springs): at the piece's end each contact's friction impulse
+    ``mu |int F_n dt| / m`` against its slip, at most stopping it, one contact after the
+    other (first order in the piece); ``int F_n dt = k_n int y dt + eta_n (y_1 - y_0)`` with
+    ``int y dt = y_0 hs - (ix, iy) . n`` (``(ix, iy)`` the centre's displacement integrated
+    over the piece). Each contact's tangential work is the kinetic energy its impulse takes.
+    Returns the velocity."""
+    for s in range(2):
+        n0, n1 = nrm[s, 0], nrm[s, 1]
+        t0, t1 = -n1, n0
+        int_y = y0p[s] * hs - (ix * n0 + iy * n1)
+        dv = min(mu * abs(knp[s] * int_y + enp[s] * (y1p[s] - y0p[s])) / mi,
+                 abs(v1x * t0 + v1y * t1))
+        if v1x * t0 + v1y * t1 < 0.0:
+            dv = -dv
+        e0 = v1x * v1x + v1y * v1y
+        v1x -= dv * t0
+        v1y -= dv * t1
+        cf[i, s, CF_WORK_T] -= 0.5 * mi * (v1x * v1x + v1y * v1y - e0)
+    return v1x, v1y
+
+
 @njit(cache=True, error_model="numpy")
 def _slide_mode(mu, kn, en, kt, et, mi, psi, om, y0, yd0, w0, wd0):
     """``(ms, sg, w0)`` of a piece starting at ``(y0, yd0, w0, wd0)``: sliding (``ms = mu
