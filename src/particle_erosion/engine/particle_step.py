@@ -379,8 +379,7 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     break
                 om = math.sqrt(w2)
                 at = psi_t + 0.5 * rr
-                if coulomb:  # Eq. (14): no spring (a stretch left by a two-contact piece
-                    # is let go: its energy stays in the tangential work)
+                if coulomb:  # Eq. (14): no spring, so no stretch; drag alone damps w'
                     w0, at, psi_t = 0.0, 0.5 * rr, 0.0
                 hmax = cf[i, 0, CF_T_COL] / steps_per_contact
                 if cf[i, 0, CF_FACE] >= 0.0 and not curved:  # on a face, with no forcing: the
