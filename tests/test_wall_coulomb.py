@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from particle_erosion.config import CaseConfig, ContactConfig
 from particle_erosion.contact.coulomb import stick_time
@@ -231,19 +232,64 @@ def notch_rebound(steps: float) -> tuple[np.ndarray, float, float]:
     return v, float(ev["work_tangential"].sum()) / ke0, (lost - works) / ke0
 
 
+def notch_reference_speed(mu: float, e_n: float) -> float:
+    """Rebound speed (m/s) at the bottom of the 45 deg notch by ``solve_ivp``: by symmetry the
+    centre moves along the axis by ``z`` (down), each wall's overlap is ``z / sqrt(2)`` and
+    its slip ``-z' / sqrt(2)``, so ``m z'' = -sqrt(2) (F_n + mu |F_n| sgn(z'))`` with ``F_n =
+    (k_n z + eta_n z') / sqrt(2)``, the constants closed at the onset (normal and tangential
+    speeds ``20 / sqrt(2)`` on each wall); the friction opposes the slip whenever it slips
+    (it reverses at the deepest point). Restarted at each kink (``z' = 0``, ``F_n = 0``)."""
+    c = plate_constants("mp", e_n, 45.0)
+    m, kn, en = c["mass"], c["k_n"], c["eta_n"]
+    root2 = math.sqrt(2.0)
+
+    def rhs(_t, s, sz, sf):
+        fn = (kn * s[0] + en * s[1]) / root2
+        return [s[1], -root2 * (fn + mu * sf * fn * sz) / m]
+
+    def out(_t, s, *_):
+        return s[0]
+
+    def turn(_t, s, sz, _sf):
+        return s[1] if sz > 0.0 else 1.0
+
+    def kink(_t, s, _sz, sf):
+        return kn * s[0] + en * s[1] if sf > 0.0 and en != 0.0 else 1.0
+
+    for ev in (out, turn, kink):
+        ev.terminal = True
+    out.direction = -1.0
+    t, state, sz, sf = 0.0, np.array([0.0, SPEED]), 1.0, 1.0
+    for _ in range(6):
+        sol = solve_ivp(rhs, (t, t + 10.0 * c["duration"]), state, method="DOP853",
+                        rtol=1e-13, atol=[1e-22, 1e-15], events=(out, turn, kink),
+                        args=(sz, sf))
+        hits = [(float(te[0]), k) for k, te in enumerate(sol.t_events)
+                if te.size and te[0] > t]
+        t, k = min(hits)
+        state = sol.y_events[k][0].copy()
+        if k == 0:
+            return -float(state[1])
+        if k == 1:
+            state[1], sz = 0.0, -1.0
+        else:
+            sf = -1.0
+    raise AssertionError("the reference contact did not end")
+
+
 def test_engine_two_contact_pieces_apply_eq14_to_first_order():
-    """Two-contact pieces (a V notch's bottom, both walls at once) solve the normal flow
+    """Two-contact pieces (the bottom of a V notch, both walls at once) solve the normal flow
     without tangential springs and give each contact its friction impulse ``mu |int F_n dt|``
-    against its slip at the piece's end: the works account for the energy lost, the
-    friction takes energy, and the rebound converges at first order or better in the piece
-    (measured: |v(N) - v(640)| / speed 8.9e-3, 1.7e-3, 3.1e-4 at N = 10, 40, 160)."""
-    ref, _, _ = notch_rebound(640.0)
+    against its slip at the piece's end: the rebound converges to ``solve_ivp`` of the same
+    law at first order in the piece (measured: 9.0e-3, 1.8e-3, 4.2e-4 and 1.1e-4 of the speed
+    at 10, 40, 160 and 640 pieces per contact), the works account for the energy lost."""
+    speed_ref = notch_reference_speed(0.3, 0.8)
     errs = []
     for steps in (10.0, 40.0):
         v, work_t, gap = notch_rebound(steps)
         assert abs(gap) < 1e-12
         assert work_t > 0.3
         assert abs(v[0]) < 1e-6 * SPEED  # symmetric
-        errs.append(float(np.hypot(*(v - ref))) / SPEED)
-    assert errs[1] < 3e-3
-    assert errs[0] / errs[1] > 3.0
+        errs.append(abs(float(v[1]) - speed_ref) / SPEED)
+    assert errs[1] < 2.5e-3
+    assert 3.0 < errs[0] / errs[1] < 6.0
