@@ -285,11 +285,11 @@ def test_engine_two_contact_pieces_apply_eq14_to_first_order():
     at 10, 40, 160 and 640 pieces per contact), the works account for the energy lost."""
     speed_ref = notch_reference_speed(0.3, 0.8)
     errs = []
-    for steps in (10.0, 40.0):
+    for steps in (10.0, 40.0, 160.0):
         v, work_t, gap = notch_rebound(steps)
         assert abs(gap) < 1e-12
         assert work_t > 0.3
         assert abs(v[0]) < 1e-6 * SPEED  # symmetric
         errs.append(abs(float(v[1]) - speed_ref) / SPEED)
-    assert errs[1] < 2.5e-3
-    assert 3.0 < errs[0] / errs[1] < 6.0
+    assert errs[1] < 2.5e-3 and errs[2] < 6e-4
+    assert 3.0 < errs[0] / errs[1] < 6.0 and 3.0 < errs[1] / errs[2] < 6.0
