@@ -293,3 +293,60 @@ def test_engine_two_contact_pieces_apply_eq14_to_first_order():
         errs.append(abs(float(v[1]) - speed_ref) / SPEED)
     assert errs[1] < 2.5e-3 and errs[2] < 6e-4
     assert 3.0 < errs[0] / errs[1] < 6.0 and 3.0 < errs[1] / errs[2] < 6.0
+
+
+PASSAGE_GAP = 5e-4
+"""Height (m) of the passage between the two plates of :func:`passage_case` at ``x = 0``
+(the cascade's blade passages: about 0.5 mm)."""
+PASSAGE_TILT = 12.0
+"""Angle (deg) between the two plates: the cascade's stalled particles hit the facing
+blade at about 78 deg."""
+PASSAGE_E_N = 0.25
+"""``e_N`` of :func:`passage_case`: Grant & Tabakoff's near the normal."""
+
+
+def passage_case(mu: float, beta: float = 79.0) -> CaseConfig:
+    """One particle at 20 m/s and ``beta`` onto the lower of two plates facing each other
+    across a passage (the upper one tilted by :data:`PASSAGE_TILT`), in stagnant air, Eq.
+    (14) with ``mu`` on both, stalled below 0.01 m/s."""
+    cfg = plate_case(beta, mu, PASSAGE_E_N, gas="stagnant")
+    rise = 9e-4 * math.tan(math.radians(PASSAGE_TILT))
+    upper = cfg.walls[0].model_copy(update={
+        "name": "upper", "points": [[9e-4, PASSAGE_GAP + rise], [-9e-4, PASSAGE_GAP - rise]]})
+    return cfg.model_copy(update={
+        "walls": [cfg.walls[0], upper],
+        "run": cfg.run.model_copy(update={"stall_speed": 0.01}),
+        "domain": cfg.domain.model_copy(update={"y": (-1e-4, 1.5e-3)})})
+
+
+def test_eq14_traps_a_particle_between_facing_walls_in_still_air():
+    """Why ``coulomb`` at ``mu_f = 0.3`` stalls cascade particles (docs/impact.md): an impact
+    steeper than Eq. (14)'s stick angle (``mu_f J >= v0t``, about 69 deg at ``e_N = 0.25``)
+    leaves along the wall's normal with ``e_N v0n`` and no tangential speed; across a passage
+    that straight path (still air) meets the facing wall as steeply, so it sticks again, and
+    again, losing 3/4 of its speed each time, until the drag stops it inside the passage.
+    Sliding (``mu_f = 0.05``) it keeps its tangential speed and leaves."""
+    sim = Simulation(passage_case(0.3))
+    sim.run(max_steps=100_000)
+    ev = sim.events.columns()
+    count = len(ev["e_t"])
+    assert count >= 4
+    assert list(ev["wall"]) == [k % 2 for k in range(count)]  # to and fro across the passage
+    for k in range(count):
+        beta = math.degrees(float(ev["angle"][k]))
+        assert closed_form("mp", PASSAGE_E_N, beta, 0.3, float(ev["speed"][k])) == 0.0
+        assert abs(ev["e_t"][k]) < ROUND_OFF
+        out = np.array([ev["vx_out"][k], ev["vy_out"][k]])
+        normal = np.array([ev["nx"][k], ev["ny"][k]])
+        assert abs(out[0] * normal[1] - out[1] * normal[0]) < ROUND_OFF * np.hypot(*out)
+        assert 0.23 < ev["e_n"][k] <= PASSAGE_E_N  # the drag in the contact lowers it a bit
+        if k:
+            assert abs(beta - (90.0 - PASSAGE_TILT)) < 1e-6
+            assert ev["speed"][k] < 0.3 * ev["speed"][k - 1]
+    assert sim.stalled()[0]
+    assert abs(sim.p.x[0, 0]) < 9e-4 and 0.0 < sim.p.x[0, 1] < PASSAGE_GAP
+
+    slide = Simulation(passage_case(0.05))
+    slide.run(max_steps=100_000)
+    assert not slide.stalled()[0] and slide.p.x[0, 0] > 9e-4
+    assert slide.events.columns()["e_t"][0] > 0.6
