@@ -30,6 +30,7 @@ from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine import state as es
+from particle_erosion.engine import step_helpers as sh
 from particle_erosion.engine.build import RunParts
 from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.drag_laws import rate_factors
@@ -144,6 +145,8 @@ class Stepper:
         """(step, particles still moving after it), as the fused steps count them."""
         self._make_buffers()
         self.pairs = None
+        self._clear: tuple[np.ndarray, ...] | None = None
+        """The pair path's carried clearances (:meth:`_fly_clear`), made at its first step."""
         if cfg.collisions.enabled:  # (imported here: collisions off load none of it)
             from particle_erosion.engine.pairs import PairPhase
 
@@ -176,6 +179,7 @@ class Stepper:
                      np.ascontiguousarray(d, dtype=float), self.drag_k[:, lay.DRAG_K_RE],
                      self.drag_k[:, lay.DRAG_K_STOKES])
         self.act_buf = np.zeros(n, dtype=np.int64)
+        self.side_buf = np.zeros(n, dtype=np.int64)  # the particles outside the box (boundaries)
         self.no_known = np.empty((0, lay.KNOWN_FIELDS))  # advance's hits: none (Stepper.step)
         self.no_grid = (np.zeros(lay.GRID_PARAMS), np.zeros((1, 1)))  # GasGrid off
         self.log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
@@ -294,7 +298,7 @@ class Stepper:
         while particles are still to come)."""
         p = self.p
         act = self.active_indices()
-        speed = float(np.hypot(p.v[act, 0], p.v[act, 1]).max()) if act.size else 0.0
+        speed = float(sh.largest_speed_hypot(act, p.v)) if act.size else 0.0
         if self.next_inject < p.n:
             speed = max(speed, self.injection_speed)
         gas = self.carrier.max_speed()
@@ -397,8 +401,9 @@ class Stepper:
     def active_indices(self) -> np.ndarray:
         """Indices of the particles in the domain, kept up to date in O(active) per call."""
         act = self.active
-        act = act[self.p.status[act] == ACTIVE]
-        self.active = act
+        if sh.count_inactive(act, self.p.status):
+            act = act[self.p.status[act] == ACTIVE]
+            self.active = act
         return act
 
     def stalled_among(self, act: np.ndarray) -> np.ndarray:
@@ -417,9 +422,26 @@ class Stepper:
         if self.moving is not None and self.moving[0] == self.state.step:
             return self.moving[1] == 0
         act = self.active_indices()
-        return bool(np.all(self.stalled_among(act)))
+        return bool(sh.all_slower(act, self.p.v, float(self.cfg.run.stall_speed)))
 
     # -- one step --------------------------------------------------------------------------------
+    def _fly_clear(self, active: np.ndarray) -> np.ndarray:
+        """The particles ``active`` with time left in the step: the free flights that cannot
+        reach a wall taken here (``engine.step_helpers.fly_clear``: ``advance``'s flight, to
+        the same bits), the others returned for :meth:`advance` (in the order of
+        ``active``)."""
+        p, g = self.p, self.gas_k
+        if self._clear is None:  # (positions NaN: no clearance carried yet)
+            self._clear = (np.full(p.n, np.nan), np.full(p.n, np.nan), np.zeros(p.n),
+                           np.zeros(p.n, dtype=np.int64))
+        cx, cy, clear, live = self._clear
+        d = self.dist_k
+        n = sh.fly_clear(active, p.x, p.v, self.remaining, p.in_contact, self.lead,
+                              self.drag_k, g.u, g.eps, g.uniform, g.grav, g.density,
+                              g.drag_law, p.diameter, d.values, d.lower, d.spacing, cx, cy,
+                              clear, live)
+        return live[:n]
+
     def advance(self, idx: np.ndarray) -> None:
         """The pieces of particles ``idx`` to the end of the step (one ``advance`` call)."""
         p = self.p
@@ -449,7 +471,7 @@ class Stepper:
         t1 = t0 + self.dt
         act = self.active_indices()
         # a particle whose contact ran past the last step's end waits out its lead
-        self.remaining[act] = self.dt + np.minimum(self.remaining[act], 0.0)
+        sh.start_step(act, self.remaining, float(self.dt))
         self.inject(t0, t1)
         active = self.active_indices()
         self.sample_gas(active)
@@ -465,8 +487,11 @@ class Stepper:
                 for k, row in enumerate(rows):
                     self.ev[k // blk, :, k % blk] = row
                 self.record_events(rows.shape[0])
-        live = active[self.has_time(active)]
-        self.advance(live.astype(np.int64))
+        if self.pairs is None:
+            live = active[self.has_time(active)].astype(np.int64)
+        else:  # the free flights clear of every wall here, the others by advance
+            live = self._fly_clear(active)
+        self.advance(live)
         self.boundaries()
         self.check()
         self.state.time = t1
@@ -476,7 +501,8 @@ class Stepper:
         """The domain's sides act on the particles in flight."""
         p = self.p
         act = self.active_indices()
-        idx = act[~p.in_contact[act]]
+        # only those outside the box: Domain.apply changes no other (each particle alone)
+        idx = self.side_buf[:sh.outside(act, p.in_contact, p.x, self.bounds, self.side_buf)]
         gone = self.domain.apply(p.x, p.v, idx)
         for side, sel in gone.items():
             p.status[sel] = EXITED
@@ -488,8 +514,8 @@ class Stepper:
         (every :data:`INSIDE_CHECK_EVERY` steps and at the end)."""
         p = self.p
         act = self.active_indices()
-        finite = np.isfinite(p.x[act]).all(axis=1) & np.isfinite(p.v[act]).all(axis=1)
-        if not finite.all():
+        if not sh.all_finite(act, p.x, p.v):
+            finite = np.isfinite(p.x[act]).all(axis=1) & np.isfinite(p.v[act]).all(axis=1)
             self.flag(act[~finite], "non-finite position or velocity")
         if self.state.step % INSIDE_CHECK_EVERY and not self.finished:
             return
