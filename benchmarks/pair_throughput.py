@@ -4,7 +4,7 @@ Ours: the engine's pair phase (``engine/pairs.py``) on a periodic square box of 
 40 um quartz (2650 kg/m^3) at 76.2 m/s in random directions, at the peer's volume fraction as
 an area fraction (1 % by default), pair restitution ``e_N = e_T`` = the peer's ``e_n`` (0.6),
 overlap limit 0.1 of the diameter (the peer's ``t_col = 0.1 pi d / |v|``), no gas, no walls
-(main runs pairs only in domains without walls), the engine's own step
+(``--walls``: two flat walls, as the peer's), the engine's own step
 (``run.diameter_fraction_per_step``, 0.5 by default). One warm-up step (kernels loaded), then
 ``--steps`` timed steps: wall and CPU time, particle-steps per second, pair contacts per
 particle-step, the share of contacts sub-stepped in clusters, ``dt`` against ``t_col``, and
@@ -158,11 +158,14 @@ def recovered_e_n(table: dict) -> dict:
 
 
 PHASES = (("stepper", "adapt_dt"), ("stepper", "inject"), ("stepper", "sample_gas"),
-          ("stepper.pairs", "step"), ("pairs_module", "candidate_pairs_among"),
-          ("pairs_module", "pair_step"), ("stepper", "advance"), ("stepper", "boundaries"),
-          ("stepper", "check"))
+          ("stepper.pairs", "step"), ("stepper.pairs.kept", "candidates"),
+          ("pairs_module", "pair_step"), ("stepper", "_fly_clear"), ("stepper", "advance"),
+          ("stepper", "boundaries"), ("stepper", "check"))
 """``--phases``: the parts of a step timed (CPU time): the stepper's phases, the pair phase
-(``PairPhase.step``) and, inside it, the candidate search and the compiled ``pair_step``."""
+(``PairPhase.step``) and, inside it, the candidate search (``KeptPairs.candidates``: the kept
+list's test, its builds and the step's pairs taken from it) and the compiled ``pair_step``;
+the flight of the particles clear of walls (``Stepper._fly_clear``) and ``advance``'s of the
+others."""
 
 
 def time_phases(sim) -> dict:
@@ -172,11 +175,13 @@ def time_phases(sim) -> dict:
 
     spent: dict[str, float] = {}
     owners = {"stepper": sim.stepper, "stepper.pairs": sim.stepper.pairs,
-              "pairs_module": pairs_module}
+              "stepper.pairs.kept": sim.stepper.pairs.kept, "pairs_module": pairs_module}
+    prefix = {"stepper.pairs": "PairPhase", "stepper.pairs.kept": "pairs",
+              "pairs_module": "pairs"}
     for owner, name in PHASES:
         obj = owners[owner]
         inner = getattr(obj, name)
-        key = f"{'PairPhase' if owner == 'stepper.pairs' else owner.split('_')[0]}.{name}"
+        key = f"{prefix.get(owner, owner)}.{name}"
         spent[key] = 0.0
 
         def timed(*a, _inner=inner, _key=key, **k):
@@ -235,6 +240,7 @@ def measure(n: int, steps: int, phi: float, e_n: float, fraction: float,
             "contacts": contacts, "contacts_per_particle_step": contacts / psteps,
             "sub_stepped_share": float(timed["sub_stepped"].mean()) if contacts else 0.0,
             "e_n": recovered_e_n(timed), "errors": len(sim.state.errors),
+            "candidate_builds": pairs.kept.builds,
             "phases_cpu_s": spent}
 
 
@@ -400,10 +406,10 @@ def report(ours: dict, peer: dict | None, collide: dict | None, acc: list[dict])
           f"{m['particle_steps_per_cpu_s'] / 1e6:.3f} M psteps/cpu-s  "
           f"contacts/pstep {m['contacts_per_particle_step']:.3e}  sub-stepped "
           f"{100 * m['sub_stepped_share']:.1f} %  wall events {m['wall_events']}  errors "
-          f"{m['errors']}")
+          f"{m['errors']}  candidate lists built {m['candidate_builds']}")
     if m["phases_cpu_s"]:
         spent = dict(m["phases_cpu_s"])
-        inner = spent["pairs.candidate_pairs_among"] + spent["pairs.pair_step"]
+        inner = spent["pairs.candidates"] + spent["pairs.pair_step"]
         spent["PairPhase.step (its Python side)"] = spent["PairPhase.step"] - inner
         spent["the rest of the step"] = m["cpu_s"] - sum(
             v for k, v in m["phases_cpu_s"].items() if not k.startswith("pairs."))

@@ -44,6 +44,16 @@ def test_speeds_match_numpy_hypot_to_the_bit():
         stall = float(rng.choice(speed)) * rng.choice([0.999999, 1.0, 1.000001])
         assert sh.all_slower(act, v, stall) == bool(np.all(speed < stall))
         assert sh.all_slower(act, v, 2.0 * speed.max() + 1.0)
+    for _ in range(200):  # speeds within a few ulp of each other, in all directions
+        angle = rng.uniform(0.0, 2.0 * np.pi, 64)
+        speed = 76.2 * (1.0 + rng.integers(-4, 5, 64) * np.finfo(float).eps)
+        v = np.stack([speed * np.cos(angle), speed * np.sin(angle)], axis=1)
+        act = np.arange(64, dtype=np.int64)
+        assert sh.largest_speed_hypot(act, v) == np.hypot(v[:, 0], v[:, 1]).max()
+    v = np.array([[1e200, 3e199], [2e-200, 0.0], [np.inf, 1.0], [5.0, 5.0]])
+    for sel in ([0, 1, 3], [1, 3], [0, 2, 3], [1]):
+        act = np.array(sel, dtype=np.int64)
+        assert sh.largest_speed_hypot(act, v) == np.hypot(v[act, 0], v[act, 1]).max()
     assert sh.largest_speed_hypot(np.zeros(0, dtype=np.int64), np.zeros((1, 2))) == 0.0
     v = np.array([[1.0, 0.0], [np.nan, 0.0], [3.0, 0.0]])
     assert np.isnan(sh.largest_speed_hypot(np.arange(3), v))
@@ -163,3 +173,15 @@ def test_domain_sides_on_those_outside_only_are_the_same(sides):
         assert list(got) == list(want)
         for side in want:
             np.testing.assert_array_equal(got[side], want[side])
+
+
+def test_set_lead_matches_numpy_where():
+    rng = np.random.default_rng(5)
+    for grav in (np.zeros(2), np.array([0.0, -9.81])):
+        u = rng.normal(size=(100, 2))
+        u[rng.random(100) < 0.5] = 0.0
+        u[rng.random(100) < 0.1, 0] = 0.0
+        lead = np.full(100, np.nan)
+        sh.set_lead(u, grav, 3.5e-6, lead)
+        forced = np.any(u != 0.0, axis=1) | bool(np.any(grav != 0.0))
+        np.testing.assert_array_equal(lead, np.where(forced, 0.0, 3.5e-6))

@@ -10,6 +10,10 @@ compiled and cached on their own, and only in runs with collisions on.
   compared with the later ones of its own cell and those of 4 of its 8 neighbouring cells,
   each pair once. Either axis may be periodic (minimum image; the period must exceed twice
   ``reach`` for the nearest image to be the only one in reach).
+* :class:`KeptPairs`: the candidate list kept over several steps (a Verlet list with a
+  skin), built by :func:`candidate_pairs_among` at a larger reach and filtered each step
+  (:func:`pairs_within`) to the pairs :func:`candidate_pairs_among` would give;
+  :func:`pair_lists` the candidate pairs of each particle (CSR).
 * :func:`swept_pair_times`: for candidate pairs moving linearly over a step ``dt``, the first
   time in ``[0, dt]`` at which their surfaces meet while approaching (the smaller root of
   ``|r + w t| = R_a + R_b``), ``inf`` where they do not. With ``reach`` from
@@ -38,6 +42,19 @@ spacing are mostly empty, and each costs a visit per neighbour."""
 CELL_WIDTH_MARGIN = 1e-9
 """Relative margin on the cell width over ``reach`` (1): a centre within rounding of a cell's
 edge may be counted in the next cell, and its pairs must still lie in the cells next to it."""
+
+KEPT_REACH_FACTOR = 3.0
+"""Reach of a kept candidate list (:class:`KeptPairs`) over the step's swept reach at its
+build (1): a skin of twice that reach, the list serving while the particles move less than
+the reach (5 steps of the pair benchmark's, ``benchmarks/README.md``)."""
+
+KEPT_REACH_MARGIN = 1e-9
+"""Relative margin on the kept list's reach in its test of validity (1): the distances of the
+build and of the test are rounded."""
+
+KEPT_PERIOD_SHARE = 0.49
+"""Largest reach of a kept list as a share of a periodic side (1): below half of it, the
+nearest image the only one in reach."""
 
 HALF_STENCIL_X = (0, 1, -1, 0, 1)
 """Cell offsets along x of the half stencil (1): the own cell, then right and the three above."""
@@ -208,6 +225,224 @@ def candidate_pairs(x, reach, lo, hi, periodic):
     """All pairs ``(i, j)``, ``i < j``, whose centres are closer than ``reach`` (m):
     :func:`candidate_pairs_among` of all the particles ``x`` (``(n, 2)``, m)."""
     return candidate_pairs_among(x, np.arange(x.shape[0]), reach, lo, hi, periodic)
+
+
+@njit("float64(float64[:, :], int64[:], float64[:, :], float64[:], float64[:], boolean[:])",
+      cache=True)
+def largest_shift(x, idx, x0, lo, hi, periodic):
+    """Largest distance (m) of the particles ``idx`` from ``x0`` (``x0[k]`` of ``idx[k]``),
+    minimum image on a periodic axis of the box ``lo``, ``hi``."""
+    top2 = 0.0
+    lx, ly = hi[0] - lo[0], hi[1] - lo[1]
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        dx = _image(x[i, 0] - x0[k, 0], lx, periodic[0])
+        dy = _image(x[i, 1] - x0[k, 1], ly, periodic[1])
+        d2 = dx * dx + dy * dy
+        if not d2 <= top2:  # (a NaN: the largest)
+            top2 = d2
+    return math.sqrt(top2)
+
+
+@njit("int64(float64[:, :], int64[:], int64[:], float64, float64[:], float64[:], boolean[:], "
+      "int64[:], int64[:])", cache=True)
+def pairs_within(x, first_kept, second_kept, reach, lo, hi, periodic, first, second):
+    """The pairs of ``first_kept``, ``second_kept`` whose centres are closer than ``reach``
+    (m), as :func:`candidate_pairs_among` measures it (minimum image on a periodic axis),
+    into ``first``, ``second`` in their order; returns how many."""
+    length_x = hi[0] - lo[0]
+    length_y = hi[1] - lo[1]
+    inv_lx, inv_ly = 1.0 / length_x, 1.0 / length_y
+    px, py = periodic[0], periodic[1]
+    reach2 = reach * reach
+    m = 0
+    for k in range(first_kept.shape[0]):
+        i, j = first_kept[k], second_kept[k]
+        ddx = x[j, 0] - x[i, 0]
+        if px:
+            ddx -= length_x * math.floor(ddx * inv_lx + 0.5)
+        ddy = x[j, 1] - x[i, 1]
+        if py:
+            ddy -= length_y * math.floor(ddy * inv_ly + 0.5)
+        if ddx * ddx + ddy * ddy < reach2:
+            first[m] = i
+            second[m] = j
+            m += 1
+    return m
+
+
+@njit("int64(int64, int64, int64, int64, boolean, int64, int64, boolean, boolean)", cache=True)
+def _stencil_index(ax, ay, bx, by, half, nx, ny, px, py):
+    """The stencil entry ``o`` by which :func:`candidate_pairs_among`'s scan of a particle in
+    cell ``(ax, ay)`` visits cell ``(bx, by)`` first (its loop, its skips), -1 if none."""
+    for o in range(5 if half else 9):
+        if half:
+            dx, dy = HALF_STENCIL_X[o], HALF_STENCIL_Y[o]
+        else:
+            dx, dy = o % 3 - 1, o // 3 - 1
+            if px and nx < 3 and dx != 0 and (nx == 1 or dx == 1):
+                continue
+            if py and ny < 3 and dy != 0 and (ny == 1 or dy == 1):
+                continue
+        ex, ey = ax + dx, ay + dy
+        if ex < 0 or ex >= nx:
+            if not px:
+                continue
+            ex = ex + nx if ex < 0 else ex - nx
+        if ey < 0 or ey >= ny:
+            if not py:
+                continue
+            ey = ey + ny if ey < 0 else ey - ny
+        if ex == bx and ey == by:
+            return o
+    return -1
+
+
+@njit("int64(float64[:, :], int64[:], float64, float64[:], float64[:], boolean[:], int64[:], "
+      "int64[:], int64, int64[:], int64[:], int64[:])", cache=True)
+def in_cell_list_order(x, idx, reach, lo, hi, periodic, first, second, m, where, out_first,
+                       out_second):
+    """Pairs ``first[:m]``, ``second[:m]`` of the particles ``idx`` (``first`` the earlier in
+    ``idx``) put into ``out_first``, ``out_second`` in the order in which
+    :func:`candidate_pairs_among` at ``reach`` finds them: by the cell-sorted position of the
+    particle whose scan meets the pair, then its stencil entry, then the other's position
+    (the same cells, the same counting sort). ``where``: work array of ``len(x)`` (its values
+    on entry do not matter). Returns ``m``; -1 if a pair is one that scan does not meet."""
+    n = idx.shape[0]
+    length_x = hi[0] - lo[0]
+    length_y = hi[1] - lo[1]
+    px, py = periodic[0], periodic[1]
+    width = max(reach * (1.0 + CELL_WIDTH_MARGIN),
+                math.sqrt(length_x * length_y / (CELLS_PER_PARTICLE * max(n, 1))))
+    nx = _cells_along(length_x, width)
+    ny = _cells_along(length_y, width)
+    inv_x, inv_y = nx / length_x, ny / length_y
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(n):
+        i = idx[a]
+        where[i] = a
+        cx[a] = _cell_of(x[i, 0], lo[0], inv_x, nx, px)
+        cy[a] = _cell_of(x[i, 1], lo[1], inv_y, ny, py)
+        start[cx[a] + nx * cy[a] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    pos = np.empty(n, np.int64)  # each particle's position in the cell order
+    for a in range(n):
+        c = cx[a] + nx * cy[a]
+        pos[a] = start[c]
+        start[c] += 1
+    half = (nx >= 3 or not px) and (ny >= 3 or not py)
+    key = np.empty(m, np.int64)
+    for k in range(m):
+        a, b = where[first[k]], where[second[k]]
+        if half and cx[a] == cx[b] and cy[a] == cy[b]:
+            s, t, o = (a, b, 0) if pos[a] < pos[b] else (b, a, 0)
+        elif half:
+            s, t = a, b
+            o = _stencil_index(cx[a], cy[a], cx[b], cy[b], half, nx, ny, px, py)
+            if o < 0:
+                s, t = b, a
+                o = _stencil_index(cx[b], cy[b], cx[a], cy[a], half, nx, ny, px, py)
+        else:  # the full stencil: met from the one earlier in idx
+            s, t = a, b
+            o = _stencil_index(cx[a], cy[a], cx[b], cy[b], half, nx, ny, px, py)
+        if o < 0:
+            return -1
+        key[k] = (pos[s] * 9 + o) * n + pos[t]
+    order = np.argsort(key)
+    for k in range(m):
+        out_first[k] = first[order[k]]
+        out_second[k] = second[order[k]]
+    return m
+
+
+@njit("void(int64[:], int64[:], int64[:], int64[:])", cache=True)
+def pair_lists(first, second, nb_start, nb_pair):
+    """The candidate pairs of each particle (CSR): ``nb_pair[nb_start[i]:nb_start[i + 1]]``
+    the pairs ``k`` with ``first[k] == i``, then those with ``second[k] == i``, each in
+    increasing ``k`` (the stable ``argsort`` of ``concatenate([first, second])`` modulo the
+    pairs). ``nb_start``: ``n + 1`` entries; ``nb_pair``: at least ``2 len(first)``."""
+    m = first.shape[0]
+    nb_start[:] = 0
+    for k in range(m):
+        nb_start[first[k] + 1] += 1
+        nb_start[second[k] + 1] += 1
+    for i in range(nb_start.shape[0] - 1):
+        nb_start[i + 1] += nb_start[i]
+    for k in range(m):  # (the first ends, then the second ends: the stable order)
+        i = first[k]
+        nb_pair[nb_start[i]] = k
+        nb_start[i] += 1
+    for k in range(m):
+        i = second[k]
+        nb_pair[nb_start[i]] = k
+        nb_start[i] += 1
+    for i in range(nb_start.shape[0] - 1, 0, -1):  # back to each particle's first entry
+        nb_start[i] = nb_start[i - 1]
+    nb_start[0] = 0
+
+
+class KeptPairs:
+    """A candidate list kept over several steps (a Verlet list with a skin).
+
+    Built by :func:`candidate_pairs_among` at ``reach_factor`` times the step's reach, it
+    holds every pair within ``reach`` while ``reach + 2 s <= reach_kept`` (``s``: the
+    largest distance a particle has moved since the build, :func:`largest_shift`; two
+    particles close by at most ``2 s``), and each step :func:`pairs_within` takes from it
+    the pairs within the step's ``reach``: the same pairs as :func:`candidate_pairs_among`
+    at ``reach``, put in its order (:func:`in_cell_list_order`: the pair phase breaks ties
+    between events by it). Built again where that fails, where the particles paired are
+    others, or every step with ``reach_factor = 1``.
+
+    Parameters
+    ----------
+    reach_factor : float
+        ``reach_kept / reach`` at a build (>= 1), capped below half a periodic side.
+    """
+
+    def __init__(self, reach_factor: float = KEPT_REACH_FACTOR) -> None:
+        self.reach_factor = float(reach_factor)
+        self.builds = 0
+        """How many times the list was built."""
+        self._act: np.ndarray | None = None
+        self._x0 = np.zeros((0, 2))
+        self._first = self._second = np.zeros(0, dtype=np.int64)
+        self._reach = 0.0
+        self._out = tuple(np.zeros(0, dtype=np.int64) for _ in range(4))
+        self._where = np.zeros(0, dtype=np.int64)
+
+    def candidates(self, x: np.ndarray, act: np.ndarray, reach: float, lo: np.ndarray,
+                   hi: np.ndarray, periodic: np.ndarray, build=None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs of the particles ``act`` (int64) whose centres ``x`` are closer than
+        ``reach`` (m), ``first`` the earlier in ``act`` (:func:`candidate_pairs_among`'s
+        arguments; ``build``: the function that builds the list, that one by default)."""
+        same = (self._act is not None and self._act.shape == act.shape
+                and np.array_equal(self._act, act))
+        if not (same and reach + 2.0 * largest_shift(x, act, self._x0, lo, hi, periodic)
+                <= self._reach * (1.0 - KEPT_REACH_MARGIN)):
+            kept = reach * self.reach_factor
+            sides = (hi - lo)[periodic]
+            if sides.size:  # (a periodic side must exceed twice the list's reach)
+                kept = min(kept, KEPT_PERIOD_SHARE * float(sides.min()))
+            kept = max(kept, reach)
+            self._first, self._second = (build or candidate_pairs_among)(
+                x, act, kept, lo, hi, periodic)
+            self._act, self._x0, self._reach = act.copy(), x[act], kept
+            self.builds += 1
+            if self._out[0].shape[0] < self._first.shape[0]:
+                self._out = tuple(np.zeros(2 * self._first.shape[0], dtype=np.int64)
+                                  for _ in range(4))
+        first, second, out_first, out_second = self._out
+        m = pairs_within(x, self._first, self._second, reach, lo, hi, periodic, first, second)
+        if self._where.shape[0] != x.shape[0]:
+            self._where = np.zeros(x.shape[0], dtype=np.int64)
+        if in_cell_list_order(x, act, reach, lo, hi, periodic, first, second, m, self._where,
+                              out_first, out_second) < 0:
+            raise RuntimeError("KeptPairs: a pair the cell list does not meet")  # pragma: no cover
+        return out_first[:m], out_second[:m]
 
 
 @njit("float64(float64[:, :], int64[:])", cache=True)

@@ -90,7 +90,13 @@ from particle_erosion.engine.layout import (
     EV_Y_ONSET,
     EVENT_FIELDS,
 )
-from particle_erosion.engine.neighbours import candidate_pairs_among, largest_speed, swept_reach
+from particle_erosion.engine.neighbours import (
+    KeptPairs,
+    candidate_pairs_among,
+    largest_speed,
+    pair_lists,
+    swept_reach,
+)
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
 from particle_erosion.engine.tables import restitution_table
@@ -839,6 +845,14 @@ class PairWalls(NamedTuple):
     t_wall: np.ndarray
     """Work array: the time (s) a body of a binary contact first touches a wall on the
     contact's closed form (inf: not before it ends)."""
+    clear_x: np.ndarray
+    """The engine's carried clearances (``engine.step_helpers.fly_clear``): the position
+    (m, x) each holds for (NaN: none)."""
+    clear_y: np.ndarray
+    """Its y (m)."""
+    clear: np.ndarray
+    """A lower bound (m) of the gap between the particle's surface and every wall at
+    ``(clear_x, clear_y)``."""
 
 
 COUNT_LATE, COUNT_NEAR_WALL, COUNT_WALL_OPEN, COUNT_WALL_EVENTS = range(4)
@@ -856,6 +870,10 @@ find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` tim
 
 HORIZON_ITERATIONS = 32
 """Steps of the sphere tracing along a free body's straight line (:func:`_wall_horizon`)."""
+
+CLEAR_MARGIN = 1e-6
+"""Margin (in diameters) by which a carried clearance must exceed a straight line's length
+for :func:`_wall_horizon` to take the line as clear of every wall without the grid."""
 
 
 @njit(cache=True, error_model="numpy")
@@ -906,11 +924,17 @@ def _wall_horizon(i, t, t1, x, v, radius, tp, wl):
     (:func:`~particle_erosion.engine.wall_query.clearance`, 1-Lipschitz), each step the gap
     over the speed, and where that reaches a wall within the step the swept test of the
     segments (:func:`_swept_wall`); inf where the line stays clear to ``t1``; ``t`` where
-    the surface touches a wall there and does not leave it, or is in a wall contact."""
+    the surface touches a wall there and does not leave it, or is in a wall contact. Inf
+    at once where the engine's carried clearance at ``x[i]`` (``wl.clear``) exceeds the
+    line's length from ``tp[i]`` to ``t1``: the gap stays positive on it, which the grid's
+    trace and the swept test would find too."""
     if wl.in_wall[i]:
         return -math.inf
     vx, vy = v[i, 0], v[i, 1]
     speed = math.sqrt(vx * vx + vy * vy)
+    if (t >= tp[i] and wl.clear_x[i] == x[i, 0] and wl.clear_y[i] == x[i, 1]
+            and speed * (t1 - tp[i]) < wl.clear[i] - CLEAR_MARGIN * 2.0 * radius[i]):
+        return math.inf  # the carried clearance covers the line from tp[i] to t1
     s = t
     h = t - tp[i]
     x0, y0 = x[i, 0] + vx * h, x[i, 1] + vy * h
@@ -1703,6 +1727,14 @@ class PairPhase:
         self.mark = np.full(n, -1, dtype=np.int64)
         self.xs, self.vs = np.zeros((n, 2)), np.zeros((n, 2))
         self.wn_save, self.wt_save = np.zeros(cap), np.zeros(cap)
+        self.kept = KeptPairs()
+        """The candidate pairs, kept over several steps (``engine.neighbours.KeptPairs``)."""
+        self.nb_start = np.zeros(n + 1, dtype=np.int64)
+        self.nb_pair = np.zeros(0, dtype=np.int64)
+        self.pk = np.zeros(0)
+        self.per_particle = (np.zeros(n), np.zeros(n))  # PairWalls' horizon and t_wall
+        self.no_clear = (np.full(n, np.nan), np.full(n, np.nan), np.zeros(n))  # (none held)
+        self.counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
         self.events: list[np.ndarray] = []
         """Blocks of ended contacts, rows of ``PAIR_EVENT_COLUMNS``."""
         self.dropped = 0
@@ -1775,7 +1807,7 @@ class PairPhase:
         return self._wt
 
     def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray,
-             dist=None, walls=None, model=None) -> np.ndarray | None:
+             dist=None, walls=None, model=None, clear=None) -> np.ndarray | None:
         """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
         domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place;
         ``dist``, ``walls``, ``model``: the engine's
@@ -1783,7 +1815,8 @@ class PairPhase:
         None: no walls). A particle is at ``t0 + dt - remaining`` when it begins; one it moves
         gets the time left after it was handed back in ``remaining`` (0 if its contact is
         open at the step's end), one in a wall contact (``p.in_contact``) is left to the
-        engine. Returns the wall members ended in the step as rows of
+        engine. ``clear``: the engine's carried clearances (``Stepper._fly_clear``: positions
+        x, y and bounds), None: none. Returns the wall members ended in the step as rows of
         ``engine.layout.EVENT_ROW`` (None if none), for the engine's event table."""
         from particle_erosion.particles import ACTIVE
 
@@ -1803,14 +1836,13 @@ class PairPhase:
             raise RuntimeError(f"pair contacts: a periodic side of the domain "
                                f"({self.size.min():g} m) is less than twice the pairs' reach "
                                f"({reach:g} m) in a step; lower run.diameter_fraction_per_step")
-        first, second = candidate_pairs_among(p.x, act, reach, self.lo, self.hi, self.periodic)
+        first, second = self.kept.candidates(p.x, act, reach, self.lo, self.hi, self.periodic,
+                                             build=candidate_pairs_among)
         m = first.size
-        ends = np.concatenate([first, second])
-        order = np.argsort(ends, kind="stable")
-        nb_pair = (order % max(m, 1)).astype(np.int64)
-        nb_start = np.zeros(p.n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ends, minlength=p.n), out=nb_start[1:])
-        pk = np.empty(m)
+        if self.pk.size < m:  # (the buffers grow, never shrink)
+            self.pk, self.nb_pair = np.zeros(2 * m), np.zeros(4 * m, dtype=np.int64)
+        nb_start, nb_pair, pk = self.nb_start, self.nb_pair, self.pk
+        pair_lists(first, second, nb_start, nb_pair)
         tp, nc, bin_of, cl_of, touched = self.work
         if dist is None:  # no walls: every gap infinite
             dist = (np.full((1, 1), np.inf), np.zeros(2), 1.0)
@@ -1823,13 +1855,15 @@ class PairPhase:
             law = (int(model.closure), int(model.rest_kind), model.rest_tab,
                    float(model.overlap_frac), float(model.t_col_fixed), int(model.overlap_rule),
                    float(model.onset_floor))
-        counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
+        counts = self.counts
+        counts[:] = 0
         counts[COUNT_WALL_OPEN] = self.n_w
         wi, ws, w_save, wev = self._wall_tables(p.n)
         wl = PairWalls(np.ascontiguousarray(dist[0], dtype=float),
                        np.ascontiguousarray(dist[1], dtype=float), float(dist[2]),
-                       p.in_contact, remaining, np.empty(p.n), counts, *seg, *law, wi, ws,
-                       w_save, wev, np.empty(p.n))
+                       p.in_contact, remaining, self.per_particle[0], counts, *seg, *law, wi,
+                       ws, w_save, wev, self.per_particle[1],
+                       *(self.no_clear if clear is None else clear[:3]))
         self.n_c, self.n_cl, n_ev, err = pair_step(
             act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl, self.law,

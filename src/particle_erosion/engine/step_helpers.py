@@ -10,6 +10,7 @@ Each gives what the NumPy expression it replaces gives (``tests/test_step_helper
 * :func:`outside`: the particles of ``act`` out of contact whose centre is outside the
   domain's box (the only ones ``Domain.apply`` changes);
 * :func:`start_step`: ``remaining[act] = dt + np.minimum(remaining[act], 0)``;
+* :func:`set_lead`: ``np.where(forced, 0, lead_steps dt)`` of every particle (the lead cap);
 * :func:`fly_clear`: the free flight of the particles whose flight cannot reach a wall, by
   a clearance carried from step to step, and the list of the others for ``advance``.
 
@@ -39,6 +40,15 @@ from particle_erosion.engine.numerics import NO_REFCOUNT
 from particle_erosion.engine.wall_query import clearance
 from particle_erosion.particles import ACTIVE
 
+CLEAR_MARGIN = 1e-6
+"""Margin (in diameters) by which a carried clearance must exceed a flight's chord for
+:func:`fly_clear` to take it (a swept test's rounding on a chord that clears a wall by less
+is ``advance``'s to decide)."""
+
+HYPOT_WINDOW = 1e-12
+"""Relative window below the largest ``vx^2 + vy^2`` in which :func:`largest_speed_hypot`
+evaluates ``hypot`` (the two differ by a few ulp: the largest ``hypot`` lies within it)."""
+
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def count_inactive(act, status):
@@ -65,15 +75,25 @@ def all_finite(act, x, v):
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def largest_speed_hypot(act, v):
     """The largest ``hypot(v[i, 0], v[i, 1])`` (m/s) of the particles ``act`` (NaN if one is
-    NaN, as NumPy's ``max``); 0 for none."""
-    top = 0.0
+    NaN, as NumPy's ``max``); 0 for none. ``hypot`` only where ``vx^2 + vy^2`` is within
+    :data:`HYPOT_WINDOW` of its largest (inf, NaN: always)."""
+    top2 = 0.0
     for k in range(act.shape[0]):
         i = act[k]
-        s = math.hypot(v[i, 0], v[i, 1])
-        if k == 0 or s > top or s != s:
-            top = s
+        s2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+        if not s2 <= top2:
+            top2 = s2
+    top = 0.0
+    low2 = top2 * (1.0 - HYPOT_WINDOW)
+    for k in range(act.shape[0]):
+        i = act[k]
+        s2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+        if not (s2 < low2 and math.isfinite(s2)):
+            s = math.hypot(v[i, 0], v[i, 1])
             if s != s:
                 return s
+            if s > top:
+                top = s
     return top
 
 
@@ -115,6 +135,16 @@ def start_step(act, remaining, dt):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
+def set_lead(u_gas, grav, lead_dt, lead):
+    """``lead = np.where(forced, 0, lead_dt)`` over all particles: 0 where the gas moves at
+    the particle (``u_gas`` row not zero) or gravity acts, else ``lead_dt`` (s)."""
+    gravity = grav[0] != 0.0 or grav[1] != 0.0
+    for i in range(lead.shape[0]):
+        forced = gravity or u_gas[i, 0] != 0.0 or u_gas[i, 1] != 0.0
+        lead[i] = 0.0 if forced else lead_dt
+
+
+@njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def fly_clear(act, x, v, remaining, in_contact, lead, drag_k, gas_u, gas_eps, gas_uniform,
               grav, rho_f, drag_law, diam, dg, dg_lower, dg_spacing, cx, cy, clear, live):
     """The particles ``act`` with time left in the step (``remaining > 0``, or a contact
@@ -147,7 +177,7 @@ def fly_clear(act, x, v, remaining, in_contact, lead, drag_k, gas_u, gas_eps, ga
         if not (cx[i] == x0 and cy[i] == y0):
             cx[i], cy[i] = x0, y0
             clear[i] = clearance(x0, y0, 0.5 * diam[i], dg, dg_lower, dg_spacing)
-        if travel < clear[i]:
+        if travel < clear[i] - CLEAR_MARGIN * diam[i]:
             x[i, 0], x[i, 1] = x1, y1
             v[i, 0], v[i, 1] = v1x, v1y
             remaining[i] = 0.0

@@ -425,16 +425,22 @@ class Stepper:
         return bool(sh.all_slower(act, self.p.v, float(self.cfg.run.stall_speed)))
 
     # -- one step --------------------------------------------------------------------------------
+    def _clearances(self) -> tuple[np.ndarray, ...]:
+        """The carried clearances of :meth:`_fly_clear` (x, y of the position each holds for,
+        NaN: none; the bound, m) and its list of the others, made at the first call."""
+        if self._clear is None:
+            n = self.p.n
+            self._clear = (np.full(n, np.nan), np.full(n, np.nan), np.zeros(n),
+                           np.zeros(n, dtype=np.int64))
+        return self._clear
+
     def _fly_clear(self, active: np.ndarray) -> np.ndarray:
         """The particles ``active`` with time left in the step: the free flights that cannot
         reach a wall taken here (``engine.step_helpers.fly_clear``: ``advance``'s flight, to
         the same bits), the others returned for :meth:`advance` (in the order of
         ``active``)."""
         p, g = self.p, self.gas_k
-        if self._clear is None:  # (positions NaN: no clearance carried yet)
-            self._clear = (np.full(p.n, np.nan), np.full(p.n, np.nan), np.zeros(p.n),
-                           np.zeros(p.n, dtype=np.int64))
-        cx, cy, clear, live = self._clear
+        cx, cy, clear, live = self._clearances()
         d = self.dist_k
         n = sh.fly_clear(active, p.x, p.v, self.remaining, p.in_contact, self.lead,
                               self.drag_k, g.u, g.eps, g.uniform, g.grav, g.density,
@@ -476,12 +482,12 @@ class Stepper:
         active = self.active_indices()
         self.sample_gas(active)
         active = self.active_indices()
-        if self.lead_steps > 0.0:
-            self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
+        if self.lead_steps > 0.0:  # (np.where(self.forced(slice(None)), 0, lead_steps dt))
+            sh.set_lead(self.p.u_gas, self.gravity, self.lead_steps * self.dt, self.lead)
         self.state.particle_steps += int(active.size)
         if self.pairs is not None:
             rows = self.pairs.step(self.p, active, t0, self.dt, self.remaining, self.dist_k,
-                                   self.walls_k, self.model_k)
+                                   self.walls_k, self.model_k, self._clearances())
             if rows is not None:  # wall members of pair contacts: wall impact events
                 blk = self.ev.shape[2]
                 for k, row in enumerate(rows):
