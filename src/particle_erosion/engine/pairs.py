@@ -871,6 +871,10 @@ find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` tim
 HORIZON_ITERATIONS = 32
 """Steps of the sphere tracing along a free body's straight line (:func:`_wall_horizon`)."""
 
+PK_BLOCK = 64
+"""Candidate pairs per block of the predicted onsets whose minimum :func:`pair_step` keeps,
+so that the next onset is found from the blocks' minima instead of a scan of every pair."""
+
 CLEAR_MARGIN = 1e-6
 """Margin (in diameters) by which a carried clearance must exceed a straight line's length
 for :func:`_wall_horizon` to take the line as clear of every wall without the grid."""
@@ -1207,10 +1211,46 @@ def _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs
 
 
 @njit(cache=True, error_model="numpy")
+def _pk_set(pk, bm, n_pairs, k, t):
+    """``pk[k] = t``, the minimum of its block of :data:`PK_BLOCK` pairs (``bm``) kept."""
+    b = k // PK_BLOCK
+    old = pk[k]
+    pk[k] = t
+    if t < bm[b]:
+        bm[b] = t
+    elif old == bm[b] and not t == old:  # (the block's minimum may have risen)
+        low = math.inf
+        for q in range(b * PK_BLOCK, min((b + 1) * PK_BLOCK, n_pairs)):
+            if pk[q] < low:
+                low = pk[q]
+        bm[b] = low
+
+
+@njit(cache=True, error_model="numpy")
+def _pk_first_min(pk, bm, n_pairs):
+    """The first ``k`` with the smallest ``pk[k]`` below inf (the first block holding the
+    smallest block minimum, then its first pair at that value) and that value; ``(-1, inf)``
+    if none."""
+    best = math.inf
+    bb = -1
+    for b in range(bm.shape[0] if n_pairs else 0):
+        if b * PK_BLOCK >= n_pairs:
+            break
+        if bm[b] < best:
+            best, bb = bm[b], b
+    if bb < 0:
+        return -1, math.inf
+    for k in range(bb * PK_BLOCK, min((bb + 1) * PK_BLOCK, n_pairs)):
+        if pk[k] == best:
+            return k, best
+    return -1, math.inf  # pragma: no cover (the block holds its minimum)
+
+
+@njit(cache=True, error_model="numpy")
 def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
               ci, cs, n_c, cl_t, cl_h, n_cl, law,
               steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
-              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl):
+              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl, bm):
     """The pair phase of the step ``[t0, t1]`` (module docstring).
 
     ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
@@ -1220,10 +1260,12 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     (:class:`PairLaw`); ``pe``: the event rows. The
     per-particle work arrays (``tp`` ... ``vs``) are the caller's, of length ``n``
     (``wn_save``, ``wt_save`` of the contact table's); ``wl``: the walls and the engine's
-    time (:class:`PairWalls`). Returns ``(n_c, n_cl, events, error)``; ``touched[i]`` is 1
-    for the particles moved: those in a contact at ``t1`` are there (no time left), the
-    others where they were handed back (``wl.remaining``: the rest of their step is the
-    engine's flight).
+    time (:class:`PairWalls`); ``bm``: work array of the minima of ``pk``'s blocks of
+    :data:`PK_BLOCK` pairs (the next onset found from them, :func:`_pk_first_min`, the
+    first of the smallest as a scan of ``pk`` finds it). Returns ``(n_c, n_cl, events,
+    error)``; ``touched[i]`` is 1 for the particles moved: those in a contact at ``t1``
+    are there (no time left), the others where they were handed back (``wl.remaining``:
+    the rest of their step is the engine's flight).
     """
     lx, ly = box[1] - box[0], box[3] - box[2]
     px, py = periodic[0], periodic[1]
@@ -1267,20 +1309,20 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             if who >= 0:
                 wl.t_wall[who] = tw
     n_pairs = first.shape[0]
+    for b in range(min(bm.shape[0], (n_pairs + PK_BLOCK - 1) // PK_BLOCK)):
+        bm[b] = math.inf
     for k in range(n_pairs):
-        pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs,
-                               mass, t0, t1, lx, ly, px, py, wl)
+        pk[k] = math.inf
+        _pk_set(pk, bm, n_pairs, k, _predict_clear(k, first, second, x, v, radius, tp, nc,
+                                                   cl_of, bin_of, ci, cs, mass, t0, t1, lx, ly,
+                                                   px, py, wl))
     n_ev = 0
     stamp = 0
     guard = MAX_EVENTS_PER_PARTICLE * (act.shape[0] + 1)
     for _ in range(guard):
         # the next event: 0 onset of pair kk, 1 end of binary contact cc, 2 sub-step of cl
-        t_next = math.inf
-        kind = -1
-        sel = -1
-        for k in range(n_pairs):
-            if pk[k] < t_next:
-                t_next, kind, sel = pk[k], 0, k
+        sel, t_next = _pk_first_min(pk, bm, n_pairs)
+        kind = 0 if sel >= 0 else -1
         for c in range(n_c):
             if ci[c, PI_MODE] == MODE_BINARY:
                 te = cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N]
@@ -1309,13 +1351,14 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             reach = radius[i] + radius[j]
             gap = math.sqrt(rx * rx + ry * ry) - reach
             if rx * wx + ry * wy >= 0.0:
-                pk[k] = math.inf
+                _pk_set(pk, bm, n_pairs, k, math.inf)
                 continue
             if gap > GAP_TOLERANCE * reach:  # a body of a binary contact: try again
-                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
-                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
+                _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                    k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                    t_next, t1, lx, ly, px, py, wl))
                 continue
-            pk[k] = math.inf
+            _pk_set(pk, bm, n_pairs, k, math.inf)
             # found overlapping (the engine's flight took a body into the other unseen): two
             # free bodies at the onset they missed, else a cluster contact with its overlap
             # measured from where it is found (no spring energy it never had)
@@ -1646,16 +1689,18 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 i = bodies[q]
                 for m_ in range(nb_start[i], nb_start[i + 1]):
                     k = nb_pair[m_]
-                    pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of,
-                                           bin_of, ci, cs, mass, t_now, t1, lx, ly, px, py, wl)
+                    _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                        k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                        t_now, t1, lx, ly, px, py, wl))
             continue
         for body in (changed_a, changed_b):
             if body < 0:
                 continue
             for m_ in range(nb_start[body], nb_start[body + 1]):
                 k = nb_pair[m_]
-                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
-                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
+                _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                    k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                    t_next, t1, lx, ly, px, py, wl))
     else:
         return n_c, n_cl, n_ev, ERR_EVENTS
     # every moved body at the step's end
@@ -1732,6 +1777,7 @@ class PairPhase:
         self.nb_start = np.zeros(n + 1, dtype=np.int64)
         self.nb_pair = np.zeros(0, dtype=np.int64)
         self.pk = np.zeros(0)
+        self.pk_min = np.zeros(1)
         self.per_particle = (np.zeros(n), np.zeros(n))  # PairWalls' horizon and t_wall
         self.no_clear = (np.full(n, np.nan), np.full(n, np.nan), np.zeros(n))  # (none held)
         self.counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
@@ -1841,6 +1887,7 @@ class PairPhase:
         m = first.size
         if self.pk.size < m:  # (the buffers grow, never shrink)
             self.pk, self.nb_pair = np.zeros(2 * m), np.zeros(4 * m, dtype=np.int64)
+            self.pk_min = np.zeros(2 * m // PK_BLOCK + 1)
         nb_start, nb_pair, pk = self.nb_start, self.nb_pair, self.pk
         pair_lists(first, second, nb_start, nb_pair)
         tp, nc, bin_of, cl_of, touched = self.work
@@ -1869,7 +1916,7 @@ class PairPhase:
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl, self.law,
             self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
             touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
-            self.wn_save, self.wt_save, wl)
+            self.wn_save, self.wt_save, wl, self.pk_min)
         if err:
             raise RuntimeError(f"pair contacts: {ERROR_MESSAGES[err]}")
         if n_ev:

@@ -8,7 +8,9 @@ buffer, packed parameters), all made once in its constructor. It moves the run i
 that take the same steps:
 
 * :meth:`Stepper.step`, one step: injection, the gas sampled at the particles (Python), the
-  pieces of every particle in one ``advance`` call, the domain's sides and the checks;
+  pieces of every particle in one ``advance`` call (with pairs on, the pair phase first, and
+  the flights clear of every wall by :func:`~particle_erosion.engine.step_helpers.fly_clear`),
+  the domain's sides and the checks (compiled helpers, ``engine/step_helpers.py``);
 * :meth:`Stepper.run_steps`, up to ``k_max`` whole steps in one ``run_steps`` call, where the
   carrier can be sampled inside the kernels: a uniform gas, or a carrier whose
   ``kernel_fields()`` gives its grid (:func:`~particle_erosion.gas.field.kernel_fields`).
