@@ -631,17 +631,17 @@ def _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass
 
 
 @njit(cache=True, error_model="numpy")
-def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store):
-    """Accelerations of the bodies of cluster ``cl`` from its contacts (``acc`` zeroed for them
-    first); with ``store``, each contact's ``(f_n, f_t)`` kept in ``PC_FN``, ``PC_FT``."""
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-            for body in (ci[c, PI_A], ci[c, PI_B]):
-                acc[body, 0] = 0.0
-                acc[body, 1] = 0.0
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-            continue
+def _cluster_forces(ci, cs, cc, n_cc, x, vpred, mass, acc, lx, ly, px, py, store):
+    """Accelerations of the bodies of a cluster from its contacts ``cc[:n_cc]``
+    (:func:`_cluster_contacts`; ``acc`` zeroed for them first); with ``store``, each
+    contact's ``(f_n, f_t)`` kept in ``PC_FN``, ``PC_FT``."""
+    for q in range(n_cc):
+        c = cc[q]
+        for body in (ci[c, PI_A], ci[c, PI_B]):
+            acc[body, 0] = 0.0
+            acc[body, 1] = 0.0
+    for q in range(n_cc):
+        c = cc[q]
         a, b = ci[c, PI_A], ci[c, PI_B]
         f_n, f_t, _ = _pair_force(ci, cs, c, x, vpred, vpred, lx, ly, px, py)
         nx, ny = cs[c, PC_NX], cs[c, PC_NY]
@@ -656,17 +656,17 @@ def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store)
 
 
 @njit(cache=True, error_model="numpy")
-def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py, radius,
-            wl):
-    """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``), the
-    dashpots at ``v + a h``; the contacts' works by the trapezoidal rule, their largest
-    overlap; its wall members (``wl``) too; Eq. (14)'s stick rule at its end
-    (:func:`_stick_test`)."""
-    _slip_at_start(ci, cs, n_c, cl, v)
+def _verlet(ci, cs, cc, n_cc, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py,
+            radius, wl):
+    """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``, contacts
+    ``cc[:n_cc]``, :func:`_cluster_contacts`), the dashpots at ``v + a h``; the contacts'
+    works by the trapezoidal rule, their largest overlap; its wall members (``wl``) too;
+    Eq. (14)'s stick rule at its end (:func:`_stick_test`)."""
+    _slip_at_start(ci, cs, cc, n_cc, v)
     for q in range(nb):
         acc[bodies[q], 0] = 0.0
         acc[bodies[q], 1] = 0.0
-    _cluster_forces(ci, cs, n_c, cl, x, v, mass, acc, lx, ly, px, py, True)
+    _cluster_forces(ci, cs, cc, n_cc, x, v, mass, acc, lx, ly, px, py, True)
     _add_wall_forces(cl, x, v, mass, radius, acc, wl, True)
     ws = wl.ws
     for w in range(wl.counts[COUNT_WALL_OPEN]):
@@ -678,18 +678,17 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
         for k in range(2):
             vpred[i, k] = v[i, k] + acc[i, k] * h
             v[i, k] += 0.5 * acc[i, k] * h
-    for c in range(n_c):  # relative position before the move (for the works)
-        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-            a, b = ci[c, PI_A], ci[c, PI_B]
-            cs[c, PC_RPREV_X] = _image(x[b, 0] - x[a, 0], lx, px)
-            cs[c, PC_RPREV_Y] = _image(x[b, 1] - x[a, 1], ly, py)
+    for q in range(n_cc):  # relative position before the move (for the works)
+        c = cc[q]
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        cs[c, PC_RPREV_X] = _image(x[b, 0] - x[a, 0], lx, px)
+        cs[c, PC_RPREV_Y] = _image(x[b, 1] - x[a, 1], ly, py)
     for q in range(nb):
         i = bodies[q]
         x[i, 0] += v[i, 0] * h
         x[i, 1] += v[i, 1] * h
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-            continue
+    for q in range(n_cc):
+        c = cc[q]
         a, b = ci[c, PI_A], ci[c, PI_B]
         nx, ny = cs[c, PC_NX], cs[c, PC_NY]
         fn_old, ft_old = cs[c, PC_FN], cs[c, PC_FT]
@@ -714,30 +713,31 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
     for q in range(nb):
         acc[bodies[q], 0] = 0.0
         acc[bodies[q], 1] = 0.0
-    _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, False)
+    _cluster_forces(ci, cs, cc, n_cc, x, vpred, mass, acc, lx, ly, px, py, False)
     _add_wall_forces(cl, x, vpred, mass, radius, acc, wl, False)
     for q in range(nb):
         i = bodies[q]
         v[i, 0] += 0.5 * acc[i, 0] * h
         v[i, 1] += 0.5 * acc[i, 1] * h
-    _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py)
+    _stick_test(ci, cs, cc, n_cc, h, x, v, vpred, mass, lx, ly, px, py)
 
 
 @njit(cache=True, error_model="numpy")
-def _slip_at_start(ci, cs, n_c, cl, v):
-    """Tangential relative velocity of cluster ``cl``'s sliding Eq. (14) contacts at the start
-    of a sub-step (``PC_WT0``, for :func:`_stick_test`)."""
-    for c in range(n_c):
-        if (ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER
-                and cs[c, PC_SLIP] != 0.0):
+def _slip_at_start(ci, cs, cc, n_cc, v):
+    """Tangential relative velocity of a cluster's sliding Eq. (14) contacts (of ``cc[:n_cc]``)
+    at the start of a sub-step (``PC_WT0``, for :func:`_stick_test`)."""
+    for q in range(n_cc):
+        c = cc[q]
+        if cs[c, PC_SLIP] != 0.0:
             a, b = ci[c, PI_A], ci[c, PI_B]
             cs[c, PC_WT0] = ((v[b, 0] - v[a, 0]) * -cs[c, PC_NY]
                              + (v[b, 1] - v[a, 1]) * cs[c, PC_NX])
 
 
 @njit(cache=True, error_model="numpy")
-def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
-    """Eq. (14)'s stick rule at the end of a sub-step ``h`` of cluster ``cl``: a sliding contact
+def _stick_test(ci, cs, cc, n_cc, h, x, v, vpred, mass, lx, ly, px, py):
+    """Eq. (14)'s stick rule at the end of a sub-step ``h`` of a cluster (its contacts
+    ``cc[:n_cc]``): a sliding contact
     whose tangential relative velocity ``w_t`` has lost the sign of its slip sticks where it
     vanished, at ``f h`` into the sub-step with ``f = w_t0 / (w_t0 - w_t1)`` (linear between
     the sub-step's start and end). The friction it had after that is taken back, a pair
@@ -746,9 +746,9 @@ def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
     and the contact's friction is off (``slip = 0``) until it ends, as in a binary contact.
     The stick time is second-order, the rest of the sub-step's motion after it free of the
     contact's friction to the same order."""
-    for c in range(n_c):
-        if (ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER
-                or cs[c, PC_SLIP] == 0.0):
+    for q in range(n_cc):
+        c = cc[q]
+        if cs[c, PC_SLIP] == 0.0:
             continue
         a, b = ci[c, PI_A], ci[c, PI_B]
         tx, ty = -cs[c, PC_NY], cs[c, PC_NX]
@@ -770,6 +770,19 @@ def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
         du = (rx - cs[c, PC_RPREV_X]) * tx + (ry - cs[c, PC_RPREV_Y]) * ty
         cs[c, PC_WORK_T] += 0.5 * (ft_old + ft_new) * du * (1.0 - f)
         cs[c, PC_SLIP] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _cluster_contacts(ci, n_c, cl, cc):
+    """The sub-stepped contacts of cluster ``cl`` (``PI_CLUSTER == cl``, ``MODE_CLUSTER``) into
+    ``cc`` in increasing order; returns how many (good while no contact opens, ends or
+    changes cluster)."""
+    n_cc = 0
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+            cc[n_cc] = c
+            n_cc += 1
+    return n_cc
 
 
 @njit(cache=True, error_model="numpy")
@@ -1250,7 +1263,7 @@ def _pk_first_min(pk, bm, n_pairs):
 def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
               ci, cs, n_c, cl_t, cl_h, n_cl, law,
               steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
-              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl, bm):
+              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl, bm, cc):
     """The pair phase of the step ``[t0, t1]`` (module docstring).
 
     ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
@@ -1262,7 +1275,8 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     (``wn_save``, ``wt_save`` of the contact table's); ``wl``: the walls and the engine's
     time (:class:`PairWalls`); ``bm``: work array of the minima of ``pk``'s blocks of
     :data:`PK_BLOCK` pairs (the next onset found from them, :func:`_pk_first_min`, the
-    first of the smallest as a scan of ``pk`` finds it). Returns ``(n_c, n_cl, events,
+    first of the smallest as a scan of ``pk`` finds it); ``cc``: work array of a cluster's
+    contacts (:func:`_cluster_contacts`). Returns ``(n_c, n_cl, events,
     error)``; ``touched[i]`` is 1 for the particles moved: those in a contact at ``t1``
     are there (no time left), the others where they were handed back (``wl.remaining``:
     the rest of their step is the engine's flight).
@@ -1487,15 +1501,15 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             tj = -1
             w_end = -1
             w_on = -1
+            n_cc = _cluster_contacts(ci, n_c, cl, cc)
             for attempt in range(2):
-                _verlet(ci, cs, n_c, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx, ly,
-                        px, py, radius, wl)
+                _verlet(ci, cs, cc, n_cc, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx,
+                        ly, px, py, radius, wl)
                 if attempt == 1:
                     break
                 low = 1.0
-                for c in range(n_c):
-                    if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-                        continue
+                for q_ in range(n_cc):
+                    c = cc[q_]
                     a, b = ci[c, PI_A], ci[c, PI_B]
                     rx = _image(x[b, 0] - x[a, 0], lx, px)
                     ry = _image(x[b, 1] - x[a, 1], ly, py)
@@ -1571,11 +1585,11 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 for q in range(nb):  # back to the sub-step's start, cut at the crossing
                     i = bodies[q]
                     x[i, 0], x[i, 1], v[i, 0], v[i, 1] = xs[i, 0], xs[i, 1], vs[i, 0], vs[i, 1]
-                for c in range(n_c):
-                    if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-                        cs[c, PC_WORK_N] = wn_save[c]
-                        cs[c, PC_WORK_T] = wt_save[c]
-                        cs[c, PC_SLIP] = cs[c, PC_SLIP_SAVE]
+                for q_ in range(n_cc):
+                    c = cc[q_]
+                    cs[c, PC_WORK_N] = wn_save[c]
+                    cs[c, PC_WORK_T] = wt_save[c]
+                    cs[c, PC_SLIP] = cs[c, PC_SLIP_SAVE]
                 for w in range(n_w):
                     if wl.wi[w, WI_CLUSTER] == cl:
                         wl.ws[w, WS_WORK_N] = wl.w_save[w, 0]
@@ -1772,6 +1786,7 @@ class PairPhase:
         self.mark = np.full(n, -1, dtype=np.int64)
         self.xs, self.vs = np.zeros((n, 2)), np.zeros((n, 2))
         self.wn_save, self.wt_save = np.zeros(cap), np.zeros(cap)
+        self.cc = np.zeros(cap, dtype=np.int64)  # (a cluster's contacts, pair_step's work)
         self.kept = KeptPairs()
         """The candidate pairs, kept over several steps (``engine.neighbours.KeptPairs``)."""
         self.nb_start = np.zeros(n + 1, dtype=np.int64)
@@ -1916,7 +1931,7 @@ class PairPhase:
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl, self.law,
             self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
             touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
-            self.wn_save, self.wt_save, wl, self.pk_min)
+            self.wn_save, self.wt_save, wl, self.pk_min, self.cc)
         if err:
             raise RuntimeError(f"pair contacts: {ERROR_MESSAGES[err]}")
         if n_ev:
