@@ -92,7 +92,13 @@ from particle_erosion.engine.layout import (
     EV_Y_ONSET,
     EVENT_FIELDS,
 )
-from particle_erosion.engine.neighbours import candidate_pairs_among, largest_speed, swept_reach
+from particle_erosion.engine.neighbours import (
+    KeptPairs,
+    candidate_pairs_among,
+    largest_speed,
+    pair_lists,
+    swept_reach,
+)
 from particle_erosion.engine.onset import _onset_constants
 from particle_erosion.engine.pieces import _normal_prop, _tang_prop
 from particle_erosion.engine.tables import restitution_table
@@ -588,17 +594,17 @@ def _predict(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass
 
 
 @njit(cache=True, error_model="numpy")
-def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store):
-    """Accelerations of the bodies of cluster ``cl`` from its contacts (``acc`` zeroed for them
-    first); with ``store``, each contact's ``(f_n, f_t)`` kept in ``PC_FN``, ``PC_FT``."""
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-            for body in (ci[c, PI_A], ci[c, PI_B]):
-                acc[body, 0] = 0.0
-                acc[body, 1] = 0.0
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-            continue
+def _cluster_forces(ci, cs, cc, n_cc, x, vpred, mass, acc, lx, ly, px, py, store):
+    """Accelerations of the bodies of a cluster from its contacts ``cc[:n_cc]``
+    (:func:`_cluster_contacts`; ``acc`` zeroed for them first); with ``store``, each
+    contact's ``(f_n, f_t)`` kept in ``PC_FN``, ``PC_FT``."""
+    for q in range(n_cc):
+        c = cc[q]
+        for body in (ci[c, PI_A], ci[c, PI_B]):
+            acc[body, 0] = 0.0
+            acc[body, 1] = 0.0
+    for q in range(n_cc):
+        c = cc[q]
         a, b = ci[c, PI_A], ci[c, PI_B]
         f_n, f_t, _ = _pair_force(ci, cs, c, x, vpred, vpred, lx, ly, px, py)
         nx, ny = cs[c, PC_NX], cs[c, PC_NY]
@@ -613,17 +619,17 @@ def _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, store)
 
 
 @njit(cache=True, error_model="numpy")
-def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py, radius,
-            wl):
-    """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``), the
-    dashpots at ``v + a h``; the contacts' works by the trapezoidal rule, their largest
-    overlap; its wall members (``wl``) too; Eq. (14)'s stick rule at its end
-    (:func:`_stick_test`)."""
-    _slip_at_start(ci, cs, n_c, cl, v)
+def _verlet(ci, cs, cc, n_cc, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, py,
+            radius, wl):
+    """One velocity-Verlet sub-step ``h`` of cluster ``cl`` (bodies ``bodies[:nb]``, contacts
+    ``cc[:n_cc]``, :func:`_cluster_contacts`), the dashpots at ``v + a h``; the contacts'
+    works by the trapezoidal rule, their largest overlap; its wall members (``wl``) too;
+    Eq. (14)'s stick rule at its end (:func:`_stick_test`)."""
+    _slip_at_start(ci, cs, cc, n_cc, v)
     for q in range(nb):
         acc[bodies[q], 0] = 0.0
         acc[bodies[q], 1] = 0.0
-    _cluster_forces(ci, cs, n_c, cl, x, v, mass, acc, lx, ly, px, py, True)
+    _cluster_forces(ci, cs, cc, n_cc, x, v, mass, acc, lx, ly, px, py, True)
     _add_wall_forces(cl, x, v, mass, radius, acc, wl, True)
     ws = wl.ws
     for w in range(wl.counts[COUNT_WALL_OPEN]):
@@ -635,18 +641,17 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
         for k in range(2):
             vpred[i, k] = v[i, k] + acc[i, k] * h
             v[i, k] += 0.5 * acc[i, k] * h
-    for c in range(n_c):  # relative position before the move (for the works)
-        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-            a, b = ci[c, PI_A], ci[c, PI_B]
-            cs[c, PC_RPREV_X] = _image(x[b, 0] - x[a, 0], lx, px)
-            cs[c, PC_RPREV_Y] = _image(x[b, 1] - x[a, 1], ly, py)
+    for q in range(n_cc):  # relative position before the move (for the works)
+        c = cc[q]
+        a, b = ci[c, PI_A], ci[c, PI_B]
+        cs[c, PC_RPREV_X] = _image(x[b, 0] - x[a, 0], lx, px)
+        cs[c, PC_RPREV_Y] = _image(x[b, 1] - x[a, 1], ly, py)
     for q in range(nb):
         i = bodies[q]
         x[i, 0] += v[i, 0] * h
         x[i, 1] += v[i, 1] * h
-    for c in range(n_c):
-        if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-            continue
+    for q in range(n_cc):
+        c = cc[q]
         a, b = ci[c, PI_A], ci[c, PI_B]
         nx, ny = cs[c, PC_NX], cs[c, PC_NY]
         fn_old, ft_old = cs[c, PC_FN], cs[c, PC_FT]
@@ -671,30 +676,31 @@ def _verlet(ci, cs, n_c, cl, bodies, nb, h, x, v, mass, acc, vpred, lx, ly, px, 
     for q in range(nb):
         acc[bodies[q], 0] = 0.0
         acc[bodies[q], 1] = 0.0
-    _cluster_forces(ci, cs, n_c, cl, x, vpred, mass, acc, lx, ly, px, py, False)
+    _cluster_forces(ci, cs, cc, n_cc, x, vpred, mass, acc, lx, ly, px, py, False)
     _add_wall_forces(cl, x, vpred, mass, radius, acc, wl, False)
     for q in range(nb):
         i = bodies[q]
         v[i, 0] += 0.5 * acc[i, 0] * h
         v[i, 1] += 0.5 * acc[i, 1] * h
-    _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py)
+    _stick_test(ci, cs, cc, n_cc, h, x, v, vpred, mass, lx, ly, px, py)
 
 
 @njit(cache=True, error_model="numpy")
-def _slip_at_start(ci, cs, n_c, cl, v):
-    """Tangential relative velocity of cluster ``cl``'s sliding Eq. (14) contacts at the start
-    of a sub-step (``PC_WT0``, for :func:`_stick_test`)."""
-    for c in range(n_c):
-        if (ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER
-                and cs[c, PC_SLIP] != 0.0):
+def _slip_at_start(ci, cs, cc, n_cc, v):
+    """Tangential relative velocity of a cluster's sliding Eq. (14) contacts (of ``cc[:n_cc]``)
+    at the start of a sub-step (``PC_WT0``, for :func:`_stick_test`)."""
+    for q in range(n_cc):
+        c = cc[q]
+        if cs[c, PC_SLIP] != 0.0:
             a, b = ci[c, PI_A], ci[c, PI_B]
             cs[c, PC_WT0] = ((v[b, 0] - v[a, 0]) * -cs[c, PC_NY]
                              + (v[b, 1] - v[a, 1]) * cs[c, PC_NX])
 
 
 @njit(cache=True, error_model="numpy")
-def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
-    """Eq. (14)'s stick rule at the end of a sub-step ``h`` of cluster ``cl``: a sliding contact
+def _stick_test(ci, cs, cc, n_cc, h, x, v, vpred, mass, lx, ly, px, py):
+    """Eq. (14)'s stick rule at the end of a sub-step ``h`` of a cluster (its contacts
+    ``cc[:n_cc]``): a sliding contact
     whose tangential relative velocity ``w_t`` has lost the sign of its slip sticks where it
     vanished, at ``f h`` into the sub-step with ``f = w_t0 / (w_t0 - w_t1)`` (linear between
     the sub-step's start and end). The friction it had after that is taken back, a pair
@@ -703,9 +709,9 @@ def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
     and the contact's friction is off (``slip = 0``) until it ends, as in a binary contact.
     The stick time is second-order, the rest of the sub-step's motion after it free of the
     contact's friction to the same order."""
-    for c in range(n_c):
-        if (ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER
-                or cs[c, PC_SLIP] == 0.0):
+    for q in range(n_cc):
+        c = cc[q]
+        if cs[c, PC_SLIP] == 0.0:
             continue
         a, b = ci[c, PI_A], ci[c, PI_B]
         tx, ty = -cs[c, PC_NY], cs[c, PC_NX]
@@ -727,6 +733,19 @@ def _stick_test(ci, cs, n_c, cl, h, x, v, vpred, mass, lx, ly, px, py):
         du = (rx - cs[c, PC_RPREV_X]) * tx + (ry - cs[c, PC_RPREV_Y]) * ty
         cs[c, PC_WORK_T] += 0.5 * (ft_old + ft_new) * du * (1.0 - f)
         cs[c, PC_SLIP] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _cluster_contacts(ci, n_c, cl, cc):
+    """The sub-stepped contacts of cluster ``cl`` (``PI_CLUSTER == cl``, ``MODE_CLUSTER``) into
+    ``cc`` in increasing order; returns how many (good while no contact opens, ends or
+    changes cluster)."""
+    n_cc = 0
+    for c in range(n_c):
+        if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
+            cc[n_cc] = c
+            n_cc += 1
+    return n_cc
 
 
 @njit(cache=True, error_model="numpy")
@@ -802,6 +821,14 @@ class PairWalls(NamedTuple):
     t_wall: np.ndarray
     """Work array: the time (s) a body of a binary contact first touches a wall on the
     contact's closed form (inf: not before it ends)."""
+    clear_x: np.ndarray
+    """The engine's carried clearances (``engine.step_helpers.fly_clear``): the position
+    (m, x) each holds for (NaN: none)."""
+    clear_y: np.ndarray
+    """Its y (m)."""
+    clear: np.ndarray
+    """A lower bound (m) of the gap between the particle's surface and every wall at
+    ``(clear_x, clear_y)``."""
 
 
 COUNT_LATE, COUNT_NEAR_WALL, COUNT_WALL_OPEN, COUNT_WALL_EVENTS = range(4)
@@ -819,6 +846,14 @@ find a body's first touch of a wall (then bisected, :data:`ONSET_BISECTIONS` tim
 
 HORIZON_ITERATIONS = 32
 """Steps of the sphere tracing along a free body's straight line (:func:`_wall_horizon`)."""
+
+PK_BLOCK = 64
+"""Candidate pairs per block of the predicted onsets whose minimum :func:`pair_step` keeps,
+so that the next onset is found from the blocks' minima instead of a scan of every pair."""
+
+CLEAR_MARGIN = 1e-6
+"""Margin (in diameters) by which a carried clearance must exceed a straight line's length
+for :func:`_wall_horizon` to take the line as clear of every wall without the grid."""
 
 
 @njit(cache=True, error_model="numpy")
@@ -869,11 +904,17 @@ def _wall_horizon(i, t, t1, x, v, radius, tp, wl):
     (:func:`~particle_erosion.engine.wall_query.clearance`, 1-Lipschitz), each step the gap
     over the speed, and where that reaches a wall within the step the swept test of the
     segments (:func:`_swept_wall`); inf where the line stays clear to ``t1``; ``t`` where
-    the surface touches a wall there and does not leave it, or is in a wall contact."""
+    the surface touches a wall there and does not leave it, or is in a wall contact. Inf
+    at once where the engine's carried clearance at ``x[i]`` (``wl.clear``) exceeds the
+    line's length from ``tp[i]`` to ``t1``: the gap stays positive on it, which the grid's
+    trace and the swept test would find too."""
     if wl.in_wall[i]:
         return -math.inf
     vx, vy = v[i, 0], v[i, 1]
     speed = math.sqrt(vx * vx + vy * vy)
+    if (t >= tp[i] and wl.clear_x[i] == x[i, 0] and wl.clear_y[i] == x[i, 1]
+            and speed * (t1 - tp[i]) < wl.clear[i] - CLEAR_MARGIN * 2.0 * radius[i]):
+        return math.inf  # the carried clearance covers the line from tp[i] to t1
     s = t
     h = t - tp[i]
     x0, y0 = x[i, 0] + vx * h, x[i, 1] + vy * h
@@ -1149,10 +1190,46 @@ def _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs
 
 
 @njit(cache=True, error_model="numpy")
+def _pk_set(pk, bm, n_pairs, k, t):
+    """``pk[k] = t``, the minimum of its block of :data:`PK_BLOCK` pairs (``bm``) kept."""
+    b = k // PK_BLOCK
+    old = pk[k]
+    pk[k] = t
+    if t < bm[b]:
+        bm[b] = t
+    elif old == bm[b] and not t == old:  # (the block's minimum may have risen)
+        low = math.inf
+        for q in range(b * PK_BLOCK, min((b + 1) * PK_BLOCK, n_pairs)):
+            if pk[q] < low:
+                low = pk[q]
+        bm[b] = low
+
+
+@njit(cache=True, error_model="numpy")
+def _pk_first_min(pk, bm, n_pairs):
+    """The first ``k`` with the smallest ``pk[k]`` below inf (the first block holding the
+    smallest block minimum, then its first pair at that value) and that value; ``(-1, inf)``
+    if none."""
+    best = math.inf
+    bb = -1
+    for b in range(bm.shape[0] if n_pairs else 0):
+        if b * PK_BLOCK >= n_pairs:
+            break
+        if bm[b] < best:
+            best, bb = bm[b], b
+    if bb < 0:
+        return -1, math.inf
+    for k in range(bb * PK_BLOCK, min((bb + 1) * PK_BLOCK, n_pairs)):
+        if pk[k] == best:
+            return k, best
+    return -1, math.inf  # pragma: no cover (the block holds its minimum)
+
+
+@njit(cache=True, error_model="numpy")
 def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start, nb_pair,
               ci, cs, n_c, cl_t, cl_h, n_cl, law,
               steps_per_contact, box, periodic, pe, tp, nc, bin_of, cl_of, touched, pk,
-              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl):
+              acc, vpred, bodies, mark, xs, vs, wn_save, wt_save, wl, bm, cc):
     """The pair phase of the step ``[t0, t1]`` (module docstring).
 
     ``act``: the particles in the domain; ``first``, ``second``: candidate pairs (global
@@ -1162,10 +1239,13 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
     (:class:`PairLaw`); ``pe``: the event rows. The
     per-particle work arrays (``tp`` ... ``vs``) are the caller's, of length ``n``
     (``wn_save``, ``wt_save`` of the contact table's); ``wl``: the walls and the engine's
-    time (:class:`PairWalls`). Returns ``(n_c, n_cl, events, error)``; ``touched[i]`` is 1
-    for the particles moved: those in a contact at ``t1`` are there (no time left), the
-    others where they were handed back (``wl.remaining``: the rest of their step is the
-    engine's flight).
+    time (:class:`PairWalls`); ``bm``: work array of the minima of ``pk``'s blocks of
+    :data:`PK_BLOCK` pairs (the next onset found from them, :func:`_pk_first_min`, the
+    first of the smallest as a scan of ``pk`` finds it); ``cc``: work array of a cluster's
+    contacts (:func:`_cluster_contacts`). Returns ``(n_c, n_cl, events,
+    error)``; ``touched[i]`` is 1 for the particles moved: those in a contact at ``t1``
+    are there (no time left), the others where they were handed back (``wl.remaining``:
+    the rest of their step is the engine's flight).
     """
     lx, ly = box[1] - box[0], box[3] - box[2]
     px, py = periodic[0], periodic[1]
@@ -1209,20 +1289,20 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             if who >= 0:
                 wl.t_wall[who] = tw
     n_pairs = first.shape[0]
+    for b in range(min(bm.shape[0], (n_pairs + PK_BLOCK - 1) // PK_BLOCK)):
+        bm[b] = math.inf
     for k in range(n_pairs):
-        pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs,
-                               mass, t0, t1, lx, ly, px, py, wl)
+        pk[k] = math.inf
+        _pk_set(pk, bm, n_pairs, k, _predict_clear(k, first, second, x, v, radius, tp, nc,
+                                                   cl_of, bin_of, ci, cs, mass, t0, t1, lx, ly,
+                                                   px, py, wl))
     n_ev = 0
     stamp = 0
     guard = MAX_EVENTS_PER_PARTICLE * (act.shape[0] + 1)
     for _ in range(guard):
         # the next event: 0 onset of pair kk, 1 end of binary contact cc, 2 sub-step of cl
-        t_next = math.inf
-        kind = -1
-        sel = -1
-        for k in range(n_pairs):
-            if pk[k] < t_next:
-                t_next, kind, sel = pk[k], 0, k
+        sel, t_next = _pk_first_min(pk, bm, n_pairs)
+        kind = 0 if sel >= 0 else -1
         for c in range(n_c):
             if ci[c, PI_MODE] == MODE_BINARY:
                 te = cs[c, PC_T_ON] + math.pi / cs[c, PC_OMEGA_N]
@@ -1251,13 +1331,14 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             reach = radius[i] + radius[j]
             gap = math.sqrt(rx * rx + ry * ry) - reach
             if rx * wx + ry * wy >= 0.0:
-                pk[k] = math.inf
+                _pk_set(pk, bm, n_pairs, k, math.inf)
                 continue
             if gap > GAP_TOLERANCE * reach:  # a body of a binary contact: try again
-                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
-                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
+                _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                    k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                    t_next, t1, lx, ly, px, py, wl))
                 continue
-            pk[k] = math.inf
+            _pk_set(pk, bm, n_pairs, k, math.inf)
             # found overlapping (the engine's flight took a body into the other unseen): two
             # free bodies at the onset they missed, else a cluster contact with its overlap
             # measured from where it is found (no spring energy it never had)
@@ -1386,15 +1467,15 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
             tj = -1
             w_end = -1
             w_on = -1
+            n_cc = _cluster_contacts(ci, n_c, cl, cc)
             for attempt in range(2):
-                _verlet(ci, cs, n_c, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx, ly,
-                        px, py, radius, wl)
+                _verlet(ci, cs, cc, n_cc, cl, bodies, nb, h * frac, x, v, mass, acc, vpred, lx,
+                        ly, px, py, radius, wl)
                 if attempt == 1:
                     break
                 low = 1.0
-                for c in range(n_c):
-                    if ci[c, PI_CLUSTER] != cl or ci[c, PI_MODE] != MODE_CLUSTER:
-                        continue
+                for q_ in range(n_cc):
+                    c = cc[q_]
                     a, b = ci[c, PI_A], ci[c, PI_B]
                     rx = _image(x[b, 0] - x[a, 0], lx, px)
                     ry = _image(x[b, 1] - x[a, 1], ly, py)
@@ -1470,11 +1551,11 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 for q in range(nb):  # back to the sub-step's start, cut at the crossing
                     i = bodies[q]
                     x[i, 0], x[i, 1], v[i, 0], v[i, 1] = xs[i, 0], xs[i, 1], vs[i, 0], vs[i, 1]
-                for c in range(n_c):
-                    if ci[c, PI_CLUSTER] == cl and ci[c, PI_MODE] == MODE_CLUSTER:
-                        cs[c, PC_WORK_N] = wn_save[c]
-                        cs[c, PC_WORK_T] = wt_save[c]
-                        cs[c, PC_SLIP] = cs[c, PC_SLIP_SAVE]
+                for q_ in range(n_cc):
+                    c = cc[q_]
+                    cs[c, PC_WORK_N] = wn_save[c]
+                    cs[c, PC_WORK_T] = wt_save[c]
+                    cs[c, PC_SLIP] = cs[c, PC_SLIP_SAVE]
                 for w in range(n_w):
                     if wl.wi[w, WI_CLUSTER] == cl:
                         wl.ws[w, WS_WORK_N] = wl.w_save[w, 0]
@@ -1588,16 +1669,18 @@ def pair_step(act, t0, t1, x, v, radius, diameter, mass, first, second, nb_start
                 i = bodies[q]
                 for m_ in range(nb_start[i], nb_start[i + 1]):
                     k = nb_pair[m_]
-                    pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of,
-                                           bin_of, ci, cs, mass, t_now, t1, lx, ly, px, py, wl)
+                    _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                        k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                        t_now, t1, lx, ly, px, py, wl))
             continue
         for body in (changed_a, changed_b):
             if body < 0:
                 continue
             for m_ in range(nb_start[body], nb_start[body + 1]):
                 k = nb_pair[m_]
-                pk[k] = _predict_clear(k, first, second, x, v, radius, tp, nc, cl_of, bin_of,
-                                       ci, cs, mass, t_next, t1, lx, ly, px, py, wl)
+                _pk_set(pk, bm, n_pairs, k, _predict_clear(
+                    k, first, second, x, v, radius, tp, nc, cl_of, bin_of, ci, cs, mass,
+                    t_next, t1, lx, ly, px, py, wl))
     else:
         return n_c, n_cl, n_ev, ERR_EVENTS
     # every moved body at the step's end
@@ -1670,6 +1753,16 @@ class PairPhase:
         self.mark = np.full(n, -1, dtype=np.int64)
         self.xs, self.vs = np.zeros((n, 2)), np.zeros((n, 2))
         self.wn_save, self.wt_save = np.zeros(cap), np.zeros(cap)
+        self.cc = np.zeros(cap, dtype=np.int64)  # (a cluster's contacts, pair_step's work)
+        self.kept = KeptPairs()
+        """The candidate pairs, kept over several steps (``engine.neighbours.KeptPairs``)."""
+        self.nb_start = np.zeros(n + 1, dtype=np.int64)
+        self.nb_pair = np.zeros(0, dtype=np.int64)
+        self.pk = np.zeros(0)
+        self.pk_min = np.zeros(1)
+        self.per_particle = (np.zeros(n), np.zeros(n))  # PairWalls' horizon and t_wall
+        self.no_clear = (np.full(n, np.nan), np.full(n, np.nan), np.zeros(n))  # (none held)
+        self.counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
         self.events: list[np.ndarray] = []
         """Blocks of ended contacts, rows of ``PAIR_EVENT_COLUMNS``."""
         self.dropped = 0
@@ -1751,7 +1844,7 @@ class PairPhase:
         return self._wt
 
     def step(self, p, act: np.ndarray, t0: float, dt: float, remaining: np.ndarray,
-             dist=None, walls=None, model=None) -> np.ndarray | None:
+             dist=None, walls=None, model=None, clear=None) -> np.ndarray | None:
         """The pair phase of the step ``[t0, t0 + dt]`` for the particles ``act`` in the
         domain (``p``: :class:`~particle_erosion.particles.ParticleArrays`, changed in place;
         ``dist``, ``walls``, ``model``: the engine's
@@ -1759,7 +1852,8 @@ class PairPhase:
         None: no walls). A particle is at ``t0 + dt - remaining`` when it begins; one it moves
         gets the time left after it was handed back in ``remaining`` (0 if its contact is
         open at the step's end), one in a wall contact (``p.in_contact``) is left to the
-        engine. Returns the wall members ended in the step as rows of
+        engine. ``clear``: the engine's carried clearances (``Stepper._fly_clear``: positions
+        x, y and bounds), None: none. Returns the wall members ended in the step as rows of
         ``engine.layout.EVENT_ROW`` (None if none), for the engine's event table."""
         from particle_erosion.particles import ACTIVE
 
@@ -1779,14 +1873,14 @@ class PairPhase:
             raise RuntimeError(f"pair contacts: a periodic side of the domain "
                                f"({self.size.min():g} m) is less than twice the pairs' reach "
                                f"({reach:g} m) in a step; lower run.diameter_fraction_per_step")
-        first, second = candidate_pairs_among(p.x, act, reach, self.lo, self.hi, self.periodic)
+        first, second = self.kept.candidates(p.x, act, reach, self.lo, self.hi, self.periodic,
+                                             build=candidate_pairs_among)
         m = first.size
-        ends = np.concatenate([first, second])
-        order = np.argsort(ends, kind="stable")
-        nb_pair = (order % max(m, 1)).astype(np.int64)
-        nb_start = np.zeros(p.n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ends, minlength=p.n), out=nb_start[1:])
-        pk = np.empty(m)
+        if self.pk.size < m:  # (the buffers grow, never shrink)
+            self.pk, self.nb_pair = np.zeros(2 * m), np.zeros(4 * m, dtype=np.int64)
+            self.pk_min = np.zeros(2 * m // PK_BLOCK + 1)
+        nb_start, nb_pair, pk = self.nb_start, self.nb_pair, self.pk
+        pair_lists(first, second, nb_start, nb_pair)
         tp, nc, bin_of, cl_of, touched = self.work
         if dist is None:  # no walls: every gap infinite
             dist = (np.full((1, 1), np.inf), np.zeros(2), 1.0)
@@ -1799,19 +1893,21 @@ class PairPhase:
             law = (int(model.closure), int(model.rest_kind), model.rest_tab,
                    float(model.overlap_frac), float(model.t_col_fixed), int(model.overlap_rule),
                    float(model.onset_floor))
-        counts = np.zeros(COUNT_FIELDS, dtype=np.int64)
+        counts = self.counts
+        counts[:] = 0
         counts[COUNT_WALL_OPEN] = self.n_w
         wi, ws, w_save, wev = self._wall_tables(p.n)
         wl = PairWalls(np.ascontiguousarray(dist[0], dtype=float),
                        np.ascontiguousarray(dist[1], dtype=float), float(dist[2]),
-                       p.in_contact, remaining, np.empty(p.n), counts, *seg, *law, wi, ws,
-                       w_save, wev, np.empty(p.n))
+                       p.in_contact, remaining, self.per_particle[0], counts, *seg, *law, wi,
+                       ws, w_save, wev, self.per_particle[1],
+                       *(self.no_clear if clear is None else clear[:3]))
         self.n_c, self.n_cl, n_ev, err = pair_step(
             act, t0, t0 + dt, p.x, p.v, p.radius, p.diameter, p.mass, first, second, nb_start,
             nb_pair, self.ci, self.cs, self.n_c, self.cl_t, self.cl_h, self.n_cl, self.law,
             self.steps_per_contact, self.box, self.periodic, self.pe, tp, nc, bin_of, cl_of,
             touched, pk, self.acc, self.vpred, self.bodies, self.mark, self.xs, self.vs,
-            self.wn_save, self.wt_save, wl)
+            self.wn_save, self.wt_save, wl, self.pk_min, self.cc)
         if err:
             raise RuntimeError(f"pair contacts: {ERROR_MESSAGES[err]}")
         if n_ev:

@@ -8,7 +8,9 @@ buffer, packed parameters), all made once in its constructor. It moves the run i
 that take the same steps:
 
 * :meth:`Stepper.step`, one step: injection, the gas sampled at the particles (Python), the
-  pieces of every particle in one ``advance`` call, the domain's sides and the checks;
+  pieces of every particle in one ``advance`` call (with pairs on, the pair phase first, and
+  the flights clear of every wall by :func:`~particle_erosion.engine.step_helpers.fly_clear`),
+  the domain's sides and the checks (compiled helpers, ``engine/step_helpers.py``);
 * :meth:`Stepper.run_steps`, up to ``k_max`` whole steps in one ``run_steps`` call, where the
   carrier can be sampled inside the kernels: a uniform gas, or a carrier whose
   ``kernel_fields()`` gives its grid (:func:`~particle_erosion.gas.field.kernel_fields`).
@@ -31,6 +33,7 @@ from particle_erosion.contact.coulomb import TANGENTIAL_CODES
 from particle_erosion.domain import SIDES
 from particle_erosion.engine import layout as lay
 from particle_erosion.engine import state as es
+from particle_erosion.engine import step_helpers as sh
 from particle_erosion.engine.build import RunParts
 from particle_erosion.gas.drag import drag_rate
 from particle_erosion.gas.drag_laws import rate_factors
@@ -145,6 +148,8 @@ class Stepper:
         """(step, particles still moving after it), as the fused steps count them."""
         self._make_buffers()
         self.pairs = None
+        self._clear: tuple[np.ndarray, ...] | None = None
+        """The pair path's carried clearances (:meth:`_fly_clear`), made at its first step."""
         if cfg.collisions.enabled:  # (imported here: collisions off load none of it)
             from particle_erosion.engine.pairs import PairPhase
 
@@ -177,6 +182,7 @@ class Stepper:
                      np.ascontiguousarray(d, dtype=float), self.drag_k[:, lay.DRAG_K_RE],
                      self.drag_k[:, lay.DRAG_K_STOKES])
         self.act_buf = np.zeros(n, dtype=np.int64)
+        self.side_buf = np.zeros(n, dtype=np.int64)  # the particles outside the box (boundaries)
         self.no_known = np.empty((0, lay.KNOWN_FIELDS))  # advance's hits: none (Stepper.step)
         self.no_grid = (np.zeros(lay.GRID_PARAMS), np.zeros((1, 1)))  # GasGrid off
         self.log_re = np.full((n, lay.LOG_RE_FIELDS), np.nan)  # run_steps' ln Re, kept
@@ -296,7 +302,7 @@ class Stepper:
         while particles are still to come)."""
         p = self.p
         act = self.active_indices()
-        speed = float(np.hypot(p.v[act, 0], p.v[act, 1]).max()) if act.size else 0.0
+        speed = float(sh.largest_speed_hypot(act, p.v)) if act.size else 0.0
         if self.next_inject < p.n:
             speed = max(speed, self.injection_speed)
         gas = self.carrier.max_speed()
@@ -399,8 +405,9 @@ class Stepper:
     def active_indices(self) -> np.ndarray:
         """Indices of the particles in the domain, kept up to date in O(active) per call."""
         act = self.active
-        act = act[self.p.status[act] == ACTIVE]
-        self.active = act
+        if sh.count_inactive(act, self.p.status):
+            act = act[self.p.status[act] == ACTIVE]
+            self.active = act
         return act
 
     def stalled_among(self, act: np.ndarray) -> np.ndarray:
@@ -419,9 +426,32 @@ class Stepper:
         if self.moving is not None and self.moving[0] == self.state.step:
             return self.moving[1] == 0
         act = self.active_indices()
-        return bool(np.all(self.stalled_among(act)))
+        return bool(sh.all_slower(act, self.p.v, float(self.cfg.run.stall_speed)))
 
     # -- one step --------------------------------------------------------------------------------
+    def _clearances(self) -> tuple[np.ndarray, ...]:
+        """The carried clearances of :meth:`_fly_clear` (x, y of the position each holds for,
+        NaN: none; the bound, m) and its list of the others, made at the first call."""
+        if self._clear is None:
+            n = self.p.n
+            self._clear = (np.full(n, np.nan), np.full(n, np.nan), np.zeros(n),
+                           np.zeros(n, dtype=np.int64))
+        return self._clear
+
+    def _fly_clear(self, active: np.ndarray) -> np.ndarray:
+        """The particles ``active`` with time left in the step: the free flights that cannot
+        reach a wall taken here (``engine.step_helpers.fly_clear``: ``advance``'s flight, to
+        the same bits), the others returned for :meth:`advance` (in the order of
+        ``active``)."""
+        p, g = self.p, self.gas_k
+        cx, cy, clear, live = self._clearances()
+        d = self.dist_k
+        n = sh.fly_clear(active, p.x, p.v, self.remaining, p.in_contact, self.lead,
+                              self.drag_k, g.u, g.eps, g.uniform, g.grav, g.density,
+                              g.drag_law, p.diameter, d.values, d.lower, d.spacing, cx, cy,
+                              clear, live)
+        return live[:n]
+
     def advance(self, idx: np.ndarray) -> None:
         """The pieces of particles ``idx`` to the end of the step (one ``advance`` call)."""
         p = self.p
@@ -451,24 +481,27 @@ class Stepper:
         t1 = t0 + self.dt
         act = self.active_indices()
         # a particle whose contact ran past the last step's end waits out its lead
-        self.remaining[act] = self.dt + np.minimum(self.remaining[act], 0.0)
+        sh.start_step(act, self.remaining, float(self.dt))
         self.inject(t0, t1)
         active = self.active_indices()
         self.sample_gas(active)
         active = self.active_indices()
-        if self.lead_steps > 0.0:
-            self.lead = np.where(self.forced(slice(None)), 0.0, self.lead_steps * self.dt)
+        if self.lead_steps > 0.0:  # (np.where(self.forced(slice(None)), 0, lead_steps dt))
+            sh.set_lead(self.p.u_gas, self.gravity, self.lead_steps * self.dt, self.lead)
         self.state.particle_steps += int(active.size)
         if self.pairs is not None:
             rows = self.pairs.step(self.p, active, t0, self.dt, self.remaining, self.dist_k,
-                                   self.walls_k, self.model_k)
+                                   self.walls_k, self.model_k, self._clearances())
             if rows is not None:  # wall members of pair contacts: wall impact events
                 blk = self.ev.shape[2]
                 for k, row in enumerate(rows):
                     self.ev[k // blk, :, k % blk] = row
                 self.record_events(rows.shape[0])
-        live = active[self.has_time(active)]
-        self.advance(live.astype(np.int64))
+        if self.pairs is None:
+            live = active[self.has_time(active)].astype(np.int64)
+        else:  # the free flights clear of every wall here, the others by advance
+            live = self._fly_clear(active)
+        self.advance(live)
         self.boundaries()
         self.check()
         self.state.time = t1
@@ -478,8 +511,9 @@ class Stepper:
         """The domain's sides act on the particles in flight."""
         p = self.p
         act = self.active_indices()
-        idx = act[~p.in_contact[act]]
-        hold = None if self.pairs is None else self.pairs.open_bodies(p.n)
+        # only those outside the box: Domain.apply changes no other (each particle alone)
+        idx = self.side_buf[:sh.outside(act, p.in_contact, p.x, self.bounds, self.side_buf)]
+        hold = None if self.pairs is None or idx.size == 0 else self.pairs.open_bodies(p.n)
         gone = self.domain.apply(p.x, p.v, idx, hold)
         for side, sel in gone.items():
             p.status[sel] = EXITED
@@ -491,8 +525,8 @@ class Stepper:
         (every :data:`INSIDE_CHECK_EVERY` steps and at the end)."""
         p = self.p
         act = self.active_indices()
-        finite = np.isfinite(p.x[act]).all(axis=1) & np.isfinite(p.v[act]).all(axis=1)
-        if not finite.all():
+        if not sh.all_finite(act, p.x, p.v):
+            finite = np.isfinite(p.x[act]).all(axis=1) & np.isfinite(p.v[act]).all(axis=1)
             self.flag(act[~finite], "non-finite position or velocity")
         if self.state.step % INSIDE_CHECK_EVERY and not self.finished:
             return
