@@ -184,11 +184,6 @@ def settle_slots(hot, q0, n_hot, hid, parts, con, walls, dist, cells, gbuf, gsta
     status, drag_k = parts.status, parts.drag_k
     in_contact, c_slots, cf, c_element = con.in_contact, con.slots, con.cf, con.element
     dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
-    cg_lower, cg_cell, cg_nx, cg_ny = cells.lower, cells.cell, cells.nx, cells.ny
-    cg_start, cg_items = cells.start, cells.items
-    a, tang, length, normal = walls.a, walls.tang, walls.length, walls.normal
-    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
-    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
     n_todo = 0
     for q in range(q0, n_hot):
         todo[n_todo] = q
@@ -212,12 +207,9 @@ def settle_slots(hot, q0, n_hot, hid, parts, con, walls, dist, cells, gbuf, gsta
             # within reach of a wall: the swept test of this flight's chord; only a hit
             # takes the scalar path (which flies its libm flight to this touch: known)
             query += 1
-            nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, px, py,
-                         hot[OX, q], hot[OY, q], gbuf, gstamp, query)
+            nc = _gather(cells, px, py, hot[OX, q], hot[OY, q], gbuf, gstamp, query)
             frac, seg, hnx, hny, face = _swept(px, py, hot[OX, q] - px, hot[OY, q] - py, r_i,
-                                               1.0, gbuf, nc, a, tang, length, normal,
-                                               seg_closed, end_vertex, vert, v_in, v_out,
-                                               v_closed, n_mid, gstamp, query)
+                                               1.0, gbuf, nc, walls, gstamp, query)
             if frac == np.inf:  # no clearance known: the grid is read next step
                 _take_flight(hot, q, -np.inf)
                 continue

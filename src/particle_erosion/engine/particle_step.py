@@ -154,12 +154,9 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
     drag_law, gas_uniform = gas.drag_law, gas.uniform
     overlap_frac, t_col_fixed = model.overlap_frac, model.t_col_fixed
     steps_per_contact, integ = model.steps_per_contact, model.integrator
-    a, tang, normal, length = walls.a, walls.tang, walls.normal, walls.length
-    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
-    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
+    a, tang, length = walls.a, walls.tang, walls.length
+    end_vertex, v_in = walls.end_vertex, walls.v_in
     dg, dg_lower, dg_spacing = dist.values, dist.lower, dist.spacing
-    cg_lower, cg_cell, cg_nx, cg_ny = cells.lower, cells.cell, cells.nx, cells.ny
-    cg_start, cg_items = cells.start, cells.items
     cos_same, touch_tol = model.cos_same, model.touch_tol
     bisections = model.bisections
     floor_frac = model.onset_floor
@@ -262,11 +259,9 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 elif _near_chord(x[i, 0], x[i, 1], x1, y1, travel, r, dg, dg_lower,
                                  dg_spacing):
                     query += 1
-                    nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items,
-                                 x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
-                    frac, seg, nx, ny, face = _swept(x[i, 0], x[i, 1], chx, chy, r, 1.0, buf, nc, a,
-                                               tang, length, normal, seg_closed, end_vertex,
-                                               vert, v_in, v_out, v_closed, n_mid, stamp, query)
+                    nc = _gather(cells, x[i, 0], x[i, 1], x1, y1, buf, stamp, query)
+                    frac, seg, nx, ny, face = _swept(x[i, 0], x[i, 1], chx, chy, r, 1.0, buf,
+                                                     nc, walls, stamp, query)
                 if frac == np.inf:
                     x[i, 0], x[i, 1] = x1, y1
                     v[i, 0], v[i, 1] = v1x, v1y
@@ -298,11 +293,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 if integ != INTEGRATOR_EXACT:  # a second feature touched at once: slot 1 too
                     query += 1
                     ex, ey = x[i, 0], x[i, 1]
-                    nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey,
-                                 ex, ey, buf, stamp, query)
-                    nf = _features(ex, ey, r * (1.0 + touch_tol), buf, nc, a, tang, length,
-                                   normal, seg_closed, end_vertex, vert, v_in, v_out, v_closed,
-                                   n_mid, fb)
+                    nc = _gather(cells, ex, ey, ex, ey, buf, stamp, query)
+                    nf = _features(ex, ey, r * (1.0 + touch_tol), buf, nc, walls, fb)
                     roles[0], roles[1] = 1, 0
                     _match(i, ex, ey, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
                            fcont)
@@ -332,10 +324,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 remaining[i] -= hs
                 ex, ey = x[i, 0], x[i, 1]
                 query += 1
-                nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey, ex,
-                             ey, buf, stamp, query)
-                nf = _features(ex, ey, r, buf, nc, a, tang, length, normal, seg_closed,
-                               end_vertex, vert, v_in, v_out, v_closed, n_mid, fb)
+                nc = _gather(cells, ex, ey, ex, ey, buf, stamp, query)
+                nf = _features(ex, ey, r, buf, nc, walls, fb)
                 for s in range(2):
                     roles[s] = 0 if act[s] == 0 else (2 if endg[s] == 1 else 1)
                 _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
@@ -396,10 +386,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                 ex = x0x + (-(y1 - y0) * nx + (w1 - w0) * tx)
                 ey = x0y + (-(y1 - y0) * ny + (w1 - w0) * ty)
                 query += 1
-                nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey, ex,
-                             ey, buf, stamp, query)
-                nf = _features(ex, ey, r, buf, nc, a, tang, length, normal, seg_closed,
-                               end_vertex, vert, v_in, v_out, v_closed, n_mid, fb)
+                nc = _gather(cells, ex, ey, ex, ey, buf, stamp, query)
+                nf = _features(ex, ey, r, buf, nc, walls, fb)
                 roles[0], roles[1] = 1, 0
                 _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest,
                        fcont)
@@ -476,10 +464,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
                     ended[0] = lost[0]
                 elif hp > 0.0:  # slot 0 found again where the piece was cut short
                     query += 1
-                    nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey,
-                                 ex, ey, buf, stamp, query)
-                    nf = _features(ex, ey, r, buf, nc, a, tang, length, normal, seg_closed,
-                                   end_vertex, vert, v_in, v_out, v_closed, n_mid, fb)
+                    nc = _gather(cells, ex, ey, ex, ey, buf, stamp, query)
+                    nf = _features(ex, ey, r, buf, nc, walls, fb)
                     roles[0], roles[1] = 1, 2
                     _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol,
                            fbest, fcont)
@@ -572,10 +558,8 @@ def advance(idx, t_end_step, parts, con, gas, model, walls, dist, cells, ev, ev0
             remaining[i] = -lead_i if hs >= h else remaining[i] - hs
             ex, ey = x[i, 0], x[i, 1]
             query += 1
-            nc = _gather(cg_lower, cg_cell, cg_nx, cg_ny, cg_start, cg_items, ex, ey, ex, ey,
-                         buf, stamp, query)
-            nf = _features(ex, ey, r, buf, nc, a, tang, length, normal, seg_closed, end_vertex,
-                           vert, v_in, v_out, v_closed, n_mid, fb)
+            nc = _gather(cells, ex, ey, ex, ey, buf, stamp, query)
+            nf = _features(ex, ey, r, buf, nc, walls, fb)
             roles[0] = 2 if ended[0] == 1 else 1
             roles[1] = 2 if ended[1] == 1 else 1
             _match(i, x0x, x0y, r, fb, nf, c_normal, roles, cos_same, touch_tol, fbest, fcont)

@@ -47,12 +47,15 @@ def _cells(cg_lower, cg_cell, nx, ny, x0, y0, x1, y1):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_closed, end_vertex,
-           vert, v_in, v_out, v_closed, n_mid, stamp, query):
+def _swept(x0, y0, vx, vy, r, h, cand, ncand, walls, stamp, query):
     """Earliest hit on the straight path ``x0 + v t``, ``t`` in [0, h]: (t, seg, nx, ny,
     face), ``face`` the segment of a face hit, -1 for a vertex (or no hit). ``cand[:ncand]``
-    from :func:`_gather` with ``stamp``, ``query``: a vertex shared by two candidates is tested
+    (segments of ``walls``, :class:`~particle_erosion.engine.state.Walls`) from
+    :func:`_gather` with ``stamp``, ``query``: a vertex shared by two candidates is tested
     once, as the start of the second (vertex ``k`` starts segment ``k``)."""
+    a, tang, length, normal = walls.a, walls.tang, walls.length, walls.normal
+    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
+    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
     best = np.inf
     bseg = -1
     bface = -1
@@ -138,14 +141,16 @@ def _swept(x0, y0, vx, vy, r, h, cand, ncand, a, tang, length, normal, seg_close
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _features(x, y, r, cand, ncand, a, tang, length, normal, seg_closed, end_vertex, vert,
-              v_in, v_out, v_closed, n_mid, fb):
+def _features(x, y, r, cand, ncand, walls, fb):
     """Every contact feature closer than ``r`` (the rules of ``contact_features``, without its
-    contacts of a centre inside a solid), as rows of ``fb`` (columns ``FEAT_OVERLAP`` ..
-    ``FEAT_SEGMENT``): overlap, normal (2), closest point (2), kind (0 face, 1 vertex),
-    attributed segment. Returns their number (at most
-    ``fb.shape[0]``). Each vertex is visited once: as the start of its outgoing segment, or as
-    an open end."""
+    contacts of a centre inside a solid) among the candidate segments ``cand[:ncand]`` of
+    ``walls`` (:class:`~particle_erosion.engine.state.Walls`), as rows of ``fb`` (columns
+    ``FEAT_OVERLAP`` .. ``FEAT_SEGMENT``): overlap, normal (2), closest point (2), kind (0
+    face, 1 vertex), attributed segment. Returns their number (at most ``fb.shape[0]``). Each
+    vertex is visited once: as the start of its outgoing segment, or as an open end."""
+    a, tang, length, normal = walls.a, walls.tang, walls.length, walls.normal
+    seg_closed, end_vertex, vert = walls.seg_closed, walls.end_vertex, walls.vert
+    v_in, v_out, v_closed, n_mid = walls.v_in, walls.v_out, walls.v_closed, walls.n_mid
     nf = 0
     cap = fb.shape[0]
     n_seg = a.shape[0]
@@ -272,10 +277,13 @@ def _reevaluate(i, fb, nf, fbest, fcont, roles, c_normal, c_stretch, cf, lost):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFCOUNT)
-def _gather(cg_lower, cg_cell, cnx, cny, cstart, citems, x0, y0, x1, y1, buf, stamp, query):
-    """Candidate segments of the cells covering the box of ``(x0, y0)-(x1, y1)``, each once
-    (``stamp[k] == query`` marks a segment already taken by this query)."""
-    ix0, ix1, iy0, iy1 = _cells(cg_lower, cg_cell, cnx, cny, x0, y0, x1, y1)
+def _gather(cells, x0, y0, x1, y1, buf, stamp, query):
+    """Candidate segments of the cells of ``cells`` (the cell grid,
+    :class:`~particle_erosion.engine.state.Cells`) covering the box of ``(x0, y0)-(x1, y1)``,
+    each once, into ``buf``; returns their number (``stamp[k] == query`` marks a segment
+    already taken by this query)."""
+    cny, cstart, citems = cells.ny, cells.start, cells.items
+    ix0, ix1, iy0, iy1 = _cells(cells.lower, cells.cell, cells.nx, cny, x0, y0, x1, y1)
     n = 0
     for ix in range(ix0, ix1 + 1):
         for iy in range(iy0, iy1 + 1):
