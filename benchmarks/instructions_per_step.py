@@ -19,15 +19,18 @@ the cache would miss and the kernels be compiled again for that CPU. The script 
 host's name and features natively and passes them as ``NUMBA_CPU_NAME`` and
 ``NUMBA_CPU_FEATURES``: the cached machine code, the one a native run executes, is loaded and
 counted. A run that compiled anyway (its warm-up step over ``--compile-limit`` seconds) is
-flagged.
+flagged. ``PYTHONHASHSEED=0`` takes out one source of start-up differences between runs (the
+order of sets and dicts of strings).
 
 ``--cache-sim`` adds Cachegrind's simulated caches (first level and last level, the host's
 sizes): misses per particle-step, deterministic, of a model cache, not the hardware's.
 
-    python benchmarks/instructions_per_step.py OUT_DIR TREE_A TREE_B [--sizes N1 N2]
-        [--steps K] [--repeat R] [--cache-sim] [-- cascade_throughput args, e.g. --flat-wall]
+    python benchmarks/instructions_per_step.py OUT_DIR TREE_A TREE_B [TREE ...]
+        [--sizes N1 N2] [--steps K] [--repeat R] [--cache-sim]
+        [-- cascade_throughput args, e.g. --flat-wall]
 
-``TREE_A``, ``TREE_B``: folders holding ``src/particle_erosion`` (e.g. two git worktrees).
+``TREE_A``, ``TREE_B``, ...: folders holding ``src/particle_erosion`` (e.g. git worktrees),
+each counted in turn; the ratios printed are each tree's mean count over the last tree's.
 """
 
 from __future__ import annotations
@@ -82,7 +85,7 @@ def run_once(tree: Path, parcels: int, out: Path, cpu: tuple[str, str], cache_si
     """One ``cascade_throughput.py`` run of ``tree`` under Cachegrind: its row and counts."""
     stem = out / f"{tree.name}-{parcels}"
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CPU_NAME=cpu[0],
-               NUMBA_CPU_FEATURES=cpu[1])
+               NUMBA_CPU_FEATURES=cpu[1], PYTHONHASHSEED="0")
     cmd = ["valgrind", "--tool=cachegrind", f"--cache-sim={'yes' if cache_sim else 'no'}",
            f"--cachegrind-out-file={stem}.cg", f"--log-file={stem}.log", sys.executable,
            str(BENCH), "--no-peer", "--parcels", str(parcels), "--json", f"{stem}.json", *extra]
@@ -95,7 +98,7 @@ def run_once(tree: Path, parcels: int, out: Path, cpu: tuple[str, str], cache_si
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
-    ap.add_argument("trees", type=Path, nargs=2)
+    ap.add_argument("trees", type=Path, nargs="+")
     ap.add_argument("--sizes", type=int, nargs=2, default=(20_000, 100_000),
                     metavar=("N1", "N2"))
     ap.add_argument("--steps", type=int, default=None,
@@ -106,6 +109,8 @@ def main() -> None:
     ap.add_argument("--compile-limit", type=float, default=120.0,
                     help="a warm-up step longer than this (s, under Valgrind) is flagged")
     args, extra = ap.parse_known_args()
+    if len(args.trees) < 2:
+        ap.error(f"trees: {len(args.trees)} given, at least two needed")
     extra = [a for a in extra if a != "--"] or ["--no-blades"]
     if args.steps is not None:
         extra += ["--set", f"run.max_steps={args.steps}"]
@@ -128,13 +133,15 @@ def main() -> None:
             per_step[tree.name].append(diff)
             print(f"{tree.name:10} run {k} per particle-step: "
                   + ", ".join(f"{e} {v:.3f}" for e, v in diff.items()), flush=True)
-    a, b = (t.name for t in args.trees)
-    for e in per_step[a][0]:
-        va = [d[e] for d in per_step[a]]
-        vb = [d[e] for d in per_step[b]]
-        ratio = (sum(va) / len(va)) / (sum(vb) / len(vb)) if sum(vb) else float("nan")
-        print(f"{e:6} per particle-step: {a} {', '.join(f'{v:.3f}' for v in va)}; "
-              f"{b} {', '.join(f'{v:.3f}' for v in vb)}; ratio {a}/{b} {ratio:.4f}")
+    base = args.trees[-1].name
+    for e in per_step[base][0]:
+        vals = {n: [d[e] for d in per_step[n]] for n in per_step}
+        mean = {n: sum(v) / len(v) for n, v in vals.items()}
+        print(f"{e:6} per particle-step: " + "; ".join(
+            f"{n} {', '.join(f'{x:.3f}' for x in v)}" for n, v in vals.items()))
+        for n in list(per_step)[:-1]:
+            ratio = mean[n] / mean[base] if mean[base] else float("nan")
+            print(f"{e:6} ratio {n}/{base} {ratio:.4f}")
 
 
 if __name__ == "__main__":

@@ -79,3 +79,63 @@ def test_no_engine_kernel_is_compiled_for_a_literal_argument():
                 literal = [t for t in key[0] if isinstance(t, types.Literal)]
                 assert not literal, (kernel.__name__, key[0])
     assert seen > 20  # the callees were compiled into the cache (or loaded from it)
+
+
+def test_the_wall_queries_take_walls_and_cells():
+    """``_gather``, ``_features`` and ``_swept`` read the stepper's ``Cells`` and ``Walls`` by
+    name: near the cascade's blade vertices, in the domain, they find the features of
+    ``contact_features`` and the first hits of ``swept_contact_time`` (the same rules,
+    one-sided closed walls)."""
+    from particle_erosion.engine.layout import (
+        FEAT_OVERLAP,
+        FEAT_SEGMENT,
+        FEAT_VERTEX,
+        FEATURE_FIELDS,
+    )
+    from particle_erosion.engine.wall_query import MAX_FEATURES
+    from particle_erosion.geometry.query import VERTEX, contact_features, swept_contact_time
+
+    stp = _cascade().stepper
+    walls, cells, ws = stp.walls_k, stp.cells_k, stp.walls.collision
+    n_seg = walls.a.shape[0]
+    buf = np.zeros(n_seg, dtype=np.int64)
+    stamp = np.full(n_seg, -1, dtype=np.int64)
+    fb = np.zeros((MAX_FEATURES, FEATURE_FIELDS))
+    r = float(stp.p.radius.max())
+    rng = np.random.default_rng(7)
+    x = walls.vert[rng.integers(0, walls.vert.shape[0], 400)] + rng.uniform(-2 * r, 2 * r,
+                                                                            (400, 2))
+    inside = np.all((x > stp.grid.lower + 2 * r) & (x < stp.grid.upper - 2 * r), axis=1)
+    x = x[inside]  # in the domain, as every particle is (the cells cover it only)
+    ref = contact_features(x, r, ws)
+    compared = 0
+    for i in range(x.shape[0]):
+        rows = ref.particle == i
+        if np.any(ref.distance[rows] < 0.0):
+            continue  # a centre inside a solid: contact_features' own rule, not _features'
+        nc = kn._gather(cells, x[i, 0], x[i, 1], x[i, 0], x[i, 1], buf, stamp, i)
+        nf = kn._features(x[i, 0], x[i, 1], r, buf, nc, walls, fb)
+        got = sorted((int(fb[f, FEAT_VERTEX]), int(fb[f, FEAT_SEGMENT]), fb[f, FEAT_OVERLAP])
+                     for f in range(nf))
+        want = sorted((int(k == VERTEX), int(s), r - d) for k, s, d in
+                      zip(ref.kind[rows], ref.segment[rows], ref.distance[rows], strict=True))
+        assert [g[:2] for g in got] == [w[:2] for w in want], i
+        np.testing.assert_allclose([g[2] for g in got], [w[2] for w in want], rtol=0,
+                                   atol=1e-12 * r)
+        compared += nf
+    assert compared > 50
+    free = np.setdiff1d(np.arange(x.shape[0]), ref.particle)  # no contact at the start
+    ang = rng.uniform(0.0, 2.0 * np.pi, free.size)
+    chord = 4.0 * r * np.column_stack([np.cos(ang), np.sin(ang)])
+    hit = swept_contact_time(x[free], chord, r, ws, 1.0)
+    for j, i in enumerate(free):
+        q = 1000 + j
+        nc = kn._gather(cells, x[i, 0], x[i, 1], x[i, 0] + chord[j, 0], x[i, 1] + chord[j, 1],
+                        buf, stamp, q)
+        t, seg, _, _, _ = kn._swept(x[i, 0], x[i, 1], chord[j, 0], chord[j, 1], r, 1.0, buf, nc,
+                                    walls, stamp, q)
+        if hit.t[j] == np.inf:
+            assert t == np.inf, i
+        else:
+            assert seg == hit.segment[j] and abs(t - hit.t[j]) <= 1e-9, i
+    assert np.isfinite(hit.t).sum() > 20
