@@ -172,12 +172,14 @@ def test_the_single_impact_schemes_converge_to_the_spring_dashpot(name, order):
 
 
 def test_the_engine_cache_stamp_covers_the_sub_step_laws():
-    """An edit of ``contact.substep`` drops the engine's cached kernels (which compile its
-    functions into themselves): the module is in ``engine.onset.CONTACT_LAWS_STAMP``."""
+    """An edit of ``contact.substep`` (or of Eq. 14's ``contact.coulomb``) drops the engine's
+    cached kernels (which compile their functions into themselves): the modules are in
+    ``engine.onset.CONTACT_LAWS_STAMP``."""
     from particle_erosion import kernel_cache
     from particle_erosion.contact import (
         closures,
         collision_time,
+        coulomb,
         face_pieces,
         onset_law,
         propagator,
@@ -186,7 +188,7 @@ def test_the_engine_cache_stamp_covers_the_sub_step_laws():
     from particle_erosion.engine import onset
 
     laws = (closures, collision_time, tangential, onset_law, propagator, face_pieces)
-    assert onset.CONTACT_LAWS_STAMP == kernel_cache.kernels_fingerprint((*laws, sub))
+    assert onset.CONTACT_LAWS_STAMP == kernel_cache.kernels_fingerprint((*laws, sub, coulomb))
 
 
 def test_the_single_impact_onset_is_the_flight_law_s_touch(monkeypatch):
