@@ -135,16 +135,7 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
     if max_overlap is not None and collision_time is not None:
         raise click.UsageError("--max-overlap and --collision-time exclude each other; "
                                "give one")
-    if tangential == "coulomb" and friction is None:
-        raise click.BadParameter("is needed with --tangential coulomb (a number >= 0)",
-                                 param_hint="'--friction'")
-    if tangential != "coulomb" and friction is not None:
-        raise click.BadParameter(f"{friction!r} is not allowed; it is used by --tangential "
-                                 "coulomb only", param_hint="'--friction'")
-    if tangential == "coulomb" and integrator != "exact":
-        raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
-                                 "coulomb is solved by the exact integrator only",
-                                 param_hint="'--integrator'")
+    _check_tangential(tangential, friction, integrator)
     if tangential == "coulomb" and gas != "none":
         raise click.BadParameter(f"{gas!r} is not allowed with --tangential coulomb; impact "
                                  "solves Eq. 14 in vacuum only (a case file's run takes a "
@@ -176,6 +167,22 @@ def impact(diameter, density, speed, angle, closure, restitution, max_overlap, o
         click.echo(json.dumps(summary, indent=2))
         return
     _print_impact(summary)
+
+
+def _check_tangential(tangential: str, friction: float | None, integrator: str) -> None:
+    """``--tangential``, ``--friction`` and ``--integrator`` of ``impact`` and ``collide``:
+    Eq. 14 (``coulomb``) needs a friction coefficient and the exact integrator; the
+    spring-dashpot takes none."""
+    if tangential == "coulomb" and friction is None:
+        raise click.BadParameter("is needed with --tangential coulomb (a number >= 0)",
+                                 param_hint="'--friction'")
+    if tangential != "coulomb" and friction is not None:
+        raise click.BadParameter(f"{friction!r} is not allowed; it is used by --tangential "
+                                 "coulomb only", param_hint="'--friction'")
+    if tangential == "coulomb" and integrator != "exact":
+        raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
+                                 "coulomb is solved by the exact integrator only",
+                                 param_hint="'--integrator'")
 
 
 def _check_steps_per_contact(command: str, integrator: str, steps_per_contact: float,
@@ -282,16 +289,7 @@ def collide(diameters, densities, speed, offset, closure, restitution, tangentia
     from particle_erosion.collide import CollideSetup, simulate_collision
     from particle_erosion.contact.pair import PairContactLaw
 
-    if tangential == "coulomb" and friction is None:
-        raise click.BadParameter("is needed with --tangential coulomb (a number >= 0)",
-                                 param_hint="'--friction'")
-    if tangential != "coulomb" and friction is not None:
-        raise click.BadParameter(f"{friction!r} is not allowed; it is used by --tangential "
-                                 "coulomb only", param_hint="'--friction'")
-    if tangential == "coulomb" and integrator != "exact":
-        raise click.BadParameter(f"{integrator!r} is not allowed with --tangential coulomb; "
-                                 "coulomb is solved by the exact integrator only",
-                                 param_hint="'--integrator'")
+    _check_tangential(tangential, friction, integrator)
     # the impact angle between the relative velocity and the contact plane is acos(offset)
     _check_steps_per_contact("collide", integrator, steps_per_contact,
                              float(restitution.targets(math.acos(offset))[0]))

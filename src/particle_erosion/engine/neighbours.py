@@ -99,6 +99,34 @@ def _image(d, length, periodic):
     return d
 
 
+@njit("int64(int64, int64, int64, boolean, int64, int64, boolean, boolean)", cache=True,
+      inline="always")
+def _stencil_cell(o, ax, ay, half, nx, ny, px, py):
+    """The cell (``ex + nx ey``) that entry ``o`` of the stencil visits from cell ``(ax, ay)``
+    of an ``nx`` by ``ny`` grid, -1 if it visits none: the half stencil (own cell, right, the
+    three above) where ``half``, else all 9, each distinct cell once on a periodic axis of
+    fewer than 3 cells; periodic axes (``px``, ``py``) wrap, others end."""
+    if half:
+        dx, dy = HALF_STENCIL_X[o], HALF_STENCIL_Y[o]
+    else:
+        dx, dy = o % 3 - 1, o // 3 - 1
+        # a periodic axis of one or two cells: each distinct cell once
+        if px and nx < 3 and dx != 0 and (nx == 1 or dx == 1):
+            return -1
+        if py and ny < 3 and dy != 0 and (ny == 1 or dy == 1):
+            return -1
+    ex, ey = ax + dx, ay + dy
+    if ex < 0 or ex >= nx:
+        if not px:
+            return -1
+        ex = ex + nx if ex < 0 else ex - nx
+    if ey < 0 or ey >= ny:
+        if not py:
+            return -1
+        ey = ey + ny if ey < 0 else ey - ny
+    return ex + nx * ey
+
+
 @njit("Tuple((int64[:], int64[:]))(float64[:, :], int64[:], float64, float64[:], float64[:], "
       "boolean[:])", cache=True)
 def candidate_pairs_among(x, idx, reach, lo, hi, periodic):
@@ -174,25 +202,9 @@ def candidate_pairs_among(x, idx, reach, lo, hi, periodic):
         ax, ay = cx[a], cy[a]
         xi, yi = xs[k], ys[k]
         for o in range(5 if half else 9):
-            if half:
-                dx, dy = HALF_STENCIL_X[o], HALF_STENCIL_Y[o]
-            else:
-                dx, dy = o % 3 - 1, o // 3 - 1
-                # a periodic axis of one or two cells: each distinct cell once
-                if px and nx < 3 and dx != 0 and (nx == 1 or dx == 1):
-                    continue
-                if py and ny < 3 and dy != 0 and (ny == 1 or dy == 1):
-                    continue
-            ex, ey = ax + dx, ay + dy
-            if ex < 0 or ex >= nx:
-                if not px:
-                    continue
-                ex = ex + nx if ex < 0 else ex - nx
-            if ey < 0 or ey >= ny:
-                if not py:
-                    continue
-                ey = ey + ny if ey < 0 else ey - ny
-            e = ex + nx * ey
+            e = _stencil_cell(o, ax, ay, half, nx, ny, px, py)
+            if e < 0:
+                continue
             q0 = k + 1 if (half and o == 0) else start[e]
             for q in range(q0, start[e + 1]):
                 if not half and order[q] <= a:
@@ -276,24 +288,7 @@ def _stencil_index(ax, ay, bx, by, half, nx, ny, px, py):
     """The stencil entry ``o`` by which :func:`candidate_pairs_among`'s scan of a particle in
     cell ``(ax, ay)`` visits cell ``(bx, by)`` first (its loop, its skips), -1 if none."""
     for o in range(5 if half else 9):
-        if half:
-            dx, dy = HALF_STENCIL_X[o], HALF_STENCIL_Y[o]
-        else:
-            dx, dy = o % 3 - 1, o // 3 - 1
-            if px and nx < 3 and dx != 0 and (nx == 1 or dx == 1):
-                continue
-            if py and ny < 3 and dy != 0 and (ny == 1 or dy == 1):
-                continue
-        ex, ey = ax + dx, ay + dy
-        if ex < 0 or ex >= nx:
-            if not px:
-                continue
-            ex = ex + nx if ex < 0 else ex - nx
-        if ey < 0 or ey >= ny:
-            if not py:
-                continue
-            ey = ey + ny if ey < 0 else ey - ny
-        if ex == bx and ey == by:
+        if _stencil_cell(o, ax, ay, half, nx, ny, px, py) == bx + nx * by:
             return o
     return -1
 
