@@ -23,11 +23,12 @@ from numba import njit
 from particle_erosion.contact.propagator import normal_prop
 
 TANGENTIAL_SPRING_DASHPOT, TANGENTIAL_COULOMB = 0, 1
-"""Codes of the wall contact's tangential laws in the kernels (``engine.state.Model.tangential``):
-Eq. (13), the seed's spring-dashpot, or Eq. (14)."""
+"""Codes of the tangential laws in the kernels (``engine.state.Model.tangential`` of the wall
+contacts, ``engine.pairs.PairLaw.tangential`` of the pair contacts): Eq. (13), the seed's
+spring-dashpot, or Eq. (14)."""
 
 TANGENTIAL_CODES = {"spring-dashpot": TANGENTIAL_SPRING_DASHPOT, "coulomb": TANGENTIAL_COULOMB}
-"""``contact.tangential``'s choices by their kernel code."""
+"""``contact.tangential``'s and ``collisions.tangential``'s choices by their kernel code."""
 
 STICK_BISECTIONS = 200
 """Cap on the halvings of the bracket of an Eq. (14) contact's stick time (it stops at the

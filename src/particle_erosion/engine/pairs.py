@@ -65,6 +65,11 @@ from numba import njit
 
 from particle_erosion.contact.closures import CLOSURE_CODES
 from particle_erosion.contact.collision_time import OVERLAP_RULE_CODES
+from particle_erosion.contact.coulomb import (
+    TANGENTIAL_CODES,
+    TANGENTIAL_COULOMB,
+    coulomb_restitution_scalar,
+)
 from particle_erosion.contact.coulomb import normal_impulse as _normal_impulse
 from particle_erosion.contact.coulomb import stick_time as _stick_time
 from particle_erosion.contact.substep import contact_force
@@ -156,10 +161,6 @@ MAX_EVENTS_PER_PARTICLE = 100_000
 CONTACTS_PER_PARTICLE = 4
 """Contact slots kept per particle (the table grows if more are open at once)."""
 
-TANGENTIAL_SPRING_DASHPOT, TANGENTIAL_COULOMB = 0, 1
-"""``PairLaw.tangential``: Eq. (13), or Eq. (14)."""
-TANGENTIAL_KINDS = {"spring-dashpot": TANGENTIAL_SPRING_DASHPOT, "coulomb": TANGENTIAL_COULOMB}
-"""``PairLaw.tangential`` of ``[collisions].tangential``."""
 
 class PairLaw(NamedTuple):
     """The pair contact law as the kernels take it (:class:`PairPhase` makes it from
@@ -393,10 +394,7 @@ def _open(ci, cs, n_c, i, j, t, rx, ry, wx, wy, mode, cluster, x, v, mass, diame
     if coulomb:
         k_t, eta_t, psi_t = 0.0, 0.0, 0.0
         t_stick = _stick_time(abs(v0t), v0n, psi_n, omega_n, law.friction)
-        e_t = 1.0
-        if v0t != 0.0:
-            e_t = max(0.0, 1.0 - law.friction * _normal_impulse(
-                math.pi / omega_n, v0n, psi_n, omega_n)[0] / abs(v0t))
+        e_t = coulomb_restitution_scalar(v0n, v0t, psi_n, omega_n, law.friction)
     ci[c, PI_A], ci[c, PI_B], ci[c, PI_MODE], ci[c, PI_CLUSTER] = i, j, mode, cluster
     big = mass[i] + mass[j]
     cs[c, PC_T_ON] = t
@@ -1729,7 +1727,7 @@ class PairPhase:
                            rest_tab=np.ascontiguousarray(rest_tab, dtype=float),
                            overlap_frac=float(col.max_overlap_fraction),
                            rule=OVERLAP_RULE_CODES["elastic"],
-                           tangential=TANGENTIAL_KINDS[col.tangential],
+                           tangential=TANGENTIAL_CODES[col.tangential],
                            friction=float(col.friction_coefficient or 0.0),
                            closing_speed=float(col.closing_speed))
         """The contact law the kernels take (:class:`PairLaw`)."""
