@@ -127,6 +127,48 @@ def _stencil_cell(o, ax, ay, half, nx, ny, px, py):
     return ex + nx * ey
 
 
+@njit("Tuple((int64, int64, int64[:], int64[:], int64[:], int64[:], int64[:]))(float64[:, :], "
+      "int64[:], float64, float64[:], float64[:], boolean[:])", cache=True)
+def _cell_sort(x, idx, reach, lo, hi, periodic):
+    """The cell list of :func:`candidate_pairs_among`: a uniform grid of ``nx`` by ``ny``
+    cells at least ``reach`` wide and at most about :data:`CELLS_PER_PARTICLE` per particle,
+    and a counting sort of the particles ``idx`` into it. Returns ``(nx, ny, cx, cy, start,
+    order, pos)``: each particle's cell (``cx[a]``, ``cy[a]``, ``a`` its position in
+    ``idx``), each cell's first entry in the sorted order (``start``, ``nx ny + 1`` long), the
+    particles by cell (``order``) and each particle's place in that order (``pos``, the
+    inverse of ``order``)."""
+    n = idx.shape[0]
+    length_x = hi[0] - lo[0]
+    length_y = hi[1] - lo[1]
+    px, py = periodic[0], periodic[1]
+    width = max(reach * (1.0 + CELL_WIDTH_MARGIN),
+                math.sqrt(length_x * length_y / (CELLS_PER_PARTICLE * max(n, 1))))
+    nx = _cells_along(length_x, width)
+    ny = _cells_along(length_y, width)
+    inv_x, inv_y = nx / length_x, ny / length_y
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(n):
+        i = idx[a]
+        cx[a] = _cell_of(x[i, 0], lo[0], inv_x, nx, px)
+        cy[a] = _cell_of(x[i, 1], lo[1], inv_y, ny, py)
+        start[cx[a] + nx * cy[a] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    order = np.empty(n, np.int64)      # the particles (positions in idx) by cell
+    pos = np.empty(n, np.int64)        # each particle's position in the cell order
+    for a in range(n):
+        c = cx[a] + nx * cy[a]
+        order[start[c]] = a
+        pos[a] = start[c]
+        start[c] += 1
+    for c in range(nx * ny, 0, -1):    # back to each cell's first entry
+        start[c] = start[c - 1]
+    start[0] = 0
+    return nx, ny, cx, cy, start, order, pos
+
+
 @njit("Tuple((int64[:], int64[:]))(float64[:, :], int64[:], float64, float64[:], float64[:], "
       "boolean[:])", cache=True)
 def candidate_pairs_among(x, idx, reach, lo, hi, periodic):
@@ -163,29 +205,7 @@ def candidate_pairs_among(x, idx, reach, lo, hi, periodic):
     length_x = hi[0] - lo[0]
     length_y = hi[1] - lo[1]
     px, py = periodic[0], periodic[1]
-    width = max(reach * (1.0 + CELL_WIDTH_MARGIN),
-                math.sqrt(length_x * length_y / (CELLS_PER_PARTICLE * max(n, 1))))
-    nx = _cells_along(length_x, width)
-    ny = _cells_along(length_y, width)
-    inv_x, inv_y = nx / length_x, ny / length_y
-    cx = np.empty(n, np.int64)
-    cy = np.empty(n, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
-    for a in range(n):
-        i = idx[a]
-        cx[a] = _cell_of(x[i, 0], lo[0], inv_x, nx, px)
-        cy[a] = _cell_of(x[i, 1], lo[1], inv_y, ny, py)
-        start[cx[a] + nx * cy[a] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    order = np.empty(n, np.int64)      # the particles (positions in idx) by cell
-    for a in range(n):
-        c = cx[a] + nx * cy[a]
-        order[start[c]] = a
-        start[c] += 1
-    for c in range(nx * ny, 0, -1):    # back to each cell's first entry
-        start[c] = start[c - 1]
-    start[0] = 0
+    nx, ny, cx, cy, start, order, _ = _cell_sort(x, idx, reach, lo, hi, periodic)
     xs = np.empty(n)                   # positions in that order: the scans read in sequence
     ys = np.empty(n)
     for k in range(n):
@@ -304,30 +324,10 @@ def in_cell_list_order(x, idx, reach, lo, hi, periodic, first, second, m, where,
     (the same cells, the same counting sort). ``where``: work array of ``len(x)`` (its values
     on entry do not matter). Returns ``m``; -1 if a pair is one that scan does not meet."""
     n = idx.shape[0]
-    length_x = hi[0] - lo[0]
-    length_y = hi[1] - lo[1]
     px, py = periodic[0], periodic[1]
-    width = max(reach * (1.0 + CELL_WIDTH_MARGIN),
-                math.sqrt(length_x * length_y / (CELLS_PER_PARTICLE * max(n, 1))))
-    nx = _cells_along(length_x, width)
-    ny = _cells_along(length_y, width)
-    inv_x, inv_y = nx / length_x, ny / length_y
-    cx = np.empty(n, np.int64)
-    cy = np.empty(n, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
+    nx, ny, cx, cy, _, _, pos = _cell_sort(x, idx, reach, lo, hi, periodic)
     for a in range(n):
-        i = idx[a]
-        where[i] = a
-        cx[a] = _cell_of(x[i, 0], lo[0], inv_x, nx, px)
-        cy[a] = _cell_of(x[i, 1], lo[1], inv_y, ny, py)
-        start[cx[a] + nx * cy[a] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    pos = np.empty(n, np.int64)  # each particle's position in the cell order
-    for a in range(n):
-        c = cx[a] + nx * cy[a]
-        pos[a] = start[c]
-        start[c] += 1
+        where[idx[a]] = a
     half = (nx >= 3 or not px) and (ny >= 3 or not py)
     key = np.empty(m, np.int64)
     for k in range(m):
