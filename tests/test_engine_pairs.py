@@ -333,19 +333,27 @@ def _brute_force_pairs_reversed(x, idx, reach, lo, hi, periodic):
     return idx[a][::-1].copy(), idx[b][::-1].copy()
 
 
+def fast_box_gas(n: int, phi: float, seed: int) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """``n`` disks of 40 um at 76.2 m/s in random directions in a periodic square box at area
+    fraction ``phi`` (the pair benchmark's gas): positions, velocities and the ``--set``
+    overrides of the ``granular_gas`` case that make its box, size and law."""
+    d, speed = 40e-6, 76.2
+    side = math.sqrt(n * math.pi * d * d / 4.0 / phi)
+    x, _ = gr.granular_gas_state(n, side, d, 1.0, seed=seed)
+    angle = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, n)
+    v = speed * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    sets = [f"domain.x=[0.0, {side!r}]", f"domain.y=[0.0, {side!r}]",
+            f"particles.diameter.value={d!r}", "collisions.restitution=0.6",
+            "collisions.max_overlap_fraction=0.1", "run.diameter_fraction_per_step=0.5"]
+    return x, v, sets
+
+
 @pytest.mark.parametrize("n, phi, steps", [(600, 0.01, 60), (200, 0.15, 30)])
 def test_a_run_does_not_depend_on_the_candidate_search(monkeypatch, n, phi, steps):
     """The same run with the compiled cell list and with brute-force candidates in another
     order: the same positions, velocities and pair records, bit for bit (dilute, and dense
     enough for clusters)."""
-    d, speed = 40e-6, 76.2
-    side = math.sqrt(n * math.pi * d * d / 4.0 / phi)
-    x, _ = gr.granular_gas_state(n, side, d, 1.0, seed=5)
-    angle = np.random.default_rng(5).uniform(0.0, 2.0 * math.pi, n)
-    v = speed * np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    sets = [f"domain.x=[0.0, {side!r}]", f"domain.y=[0.0, {side!r}]",
-            f"particles.diameter.value={d!r}", "collisions.restitution=0.6",
-            "collisions.max_overlap_fraction=0.1", "run.diameter_fraction_per_step=0.5"]
+    x, v, sets = fast_box_gas(n, phi, seed=5)
 
     def run():
         sim = gr.pair_simulation("granular_gas", x, v, sets)

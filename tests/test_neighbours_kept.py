@@ -119,19 +119,11 @@ def test_a_run_with_the_kept_list_is_the_run_built_every_step(monkeypatch, n, ph
     """The pair phase with its kept list and with one built every step (``reach_factor``
     1): the same positions, velocities and pair records, bit for bit (dilute, and dense
     enough for clusters), the kept list built far less often."""
-    import math
-
     from particle_erosion import granular as gr
     from particle_erosion.engine import neighbours
+    from tests.test_engine_pairs import fast_box_gas
 
-    d, speed = 40e-6, 76.2
-    side = math.sqrt(n * math.pi * d * d / 4.0 / phi)
-    x, _ = gr.granular_gas_state(n, side, d, 1.0, seed=8)
-    angle = np.random.default_rng(8).uniform(0.0, 2.0 * math.pi, n)
-    v = speed * np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    sets = [f"domain.x=[0.0, {side!r}]", f"domain.y=[0.0, {side!r}]",
-            f"particles.diameter.value={d!r}", "collisions.restitution=0.6",
-            "collisions.max_overlap_fraction=0.1", "run.diameter_fraction_per_step=0.5"]
+    x, v, sets = fast_box_gas(n, phi, seed=8)
 
     def run():
         sim = gr.pair_simulation("granular_gas", x, v, sets)
